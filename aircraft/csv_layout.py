@@ -1,0 +1,115 @@
+"""The CSV layout of aircraft time series, shared by ``robocue export`` and the cueing input.
+
+One header line, then one row per frame; columns as in :data:`aircraft.sample.SAMPLE_FIELDS`
+(``t,fx,fy,fz,p,q,r,pdot,qdot,rdot,phi,theta,psi,lat,lon,alt_msl,alt_agl,climb_rate,
+airspeed,groundspeed,mach,nz,wow,phase``) in the units of :mod:`aircraft.sample`. ``wow`` is
+0 or 1, ``phase`` one of the :class:`~aircraft.sample.FlightPhase` values.
+
+Recordings from other simulators need only the columns of :data:`REQUIRED_COLUMNS`; missing
+optional columns read as 0 (``wow`` as 0, ``phase`` as ``cruise``), missing angular
+accelerations are differentiated from the rates, and ``nz`` defaults to ``-fz / g``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Iterable
+
+from aircraft.errors import RecordingError
+from aircraft.sample import NUMERIC_FIELDS, SAMPLE_FIELDS, AircraftSample, FlightPhase
+
+REQUIRED_COLUMNS: tuple[str, ...] = ("t", "fx", "fy", "fz", "p", "q", "r", "phi", "theta", "psi")
+
+_G0 = 9.80665
+
+
+def write_csv(samples: Iterable[AircraftSample], path: Path) -> int:
+    """Writes ``samples`` to ``path``; returns the number of rows."""
+    count = 0
+    try:
+        with open(path, "w", newline="", encoding="utf-8") as out:
+            writer = csv.writer(out)
+            writer.writerow(SAMPLE_FIELDS)
+            for s in samples:
+                row = []
+                for name in SAMPLE_FIELDS:
+                    value = getattr(s, name)
+                    if name == "phase":
+                        row.append(value.value)
+                    elif name == "wow":
+                        row.append(int(value))
+                    else:
+                        row.append(repr(float(value)))
+                writer.writerow(row)
+                count += 1
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot write: {exc.strerror}") from None
+    return count
+
+
+def read_csv(path: Path) -> list[AircraftSample]:
+    """Reads aircraft samples in the documented layout; errors name the line and column."""
+    try:
+        handle = open(path, newline="", encoding="utf-8")
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    with handle:
+        reader = csv.reader(handle)
+        header = next(reader, None)
+        if header is None:
+            raise RecordingError(f"{path}: empty file")
+        header = [h.strip() for h in header]
+        missing = [c for c in REQUIRED_COLUMNS if c not in header]
+        if missing:
+            raise RecordingError(f"{path}:1: missing column(s): {', '.join(missing)}")
+        unknown = [c for c in header if c not in SAMPLE_FIELDS]
+        if unknown:
+            raise RecordingError(f"{path}:1: unknown column(s): {', '.join(unknown)}")
+        index = {name: header.index(name) for name in header}
+        rows: list[dict[str, object]] = []
+        for line, row in enumerate(reader, start=2):
+            if not row:
+                continue
+            if len(row) != len(header):
+                raise RecordingError(f"{path}:{line}: {len(row)} values, expected {len(header)}")
+            values: dict[str, object] = {}
+            for name, col in index.items():
+                text = row[col].strip()
+                if name == "phase":
+                    try:
+                        values[name] = FlightPhase(text)
+                    except ValueError:
+                        raise RecordingError(f"{path}:{line}: phase: unknown phase '{text}'") from None
+                    continue
+                try:
+                    number = float(text)
+                except ValueError:
+                    raise RecordingError(f"{path}:{line}: {name}: not a number: '{text}'") from None
+                if not math.isfinite(number):
+                    raise RecordingError(f"{path}:{line}: {name}: not a finite number: '{text}'")
+                values[name] = number
+            if rows and values["t"] <= rows[-1]["t"]:
+                raise RecordingError(f"{path}:{line}: t: time does not increase")
+            rows.append(values)
+    if not rows:
+        raise RecordingError(f"{path}: no data rows")
+    return _complete(rows)
+
+
+def _complete(rows: list[dict[str, object]]) -> list[AircraftSample]:
+    for rate, accel in (("p", "pdot"), ("q", "qdot"), ("r", "rdot")):
+        if accel in rows[0]:
+            continue
+        for i, row in enumerate(rows):
+            a, b = rows[max(i - 1, 0)], rows[min(i + 1, len(rows) - 1)]
+            dt = b["t"] - a["t"]
+            row[accel] = (b[rate] - a[rate]) / dt if dt > 0 else 0.0
+    samples = []
+    for row in rows:
+        row.setdefault("nz", -row["fz"] / _G0)
+        row.setdefault("phase", FlightPhase.CRUISE)
+        values = {name: float(row.get(name, 0.0)) for name in NUMERIC_FIELDS}
+        samples.append(AircraftSample(**values, wow=bool(row.get("wow", 0.0)), phase=row["phase"]))
+    return samples

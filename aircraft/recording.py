@@ -1,0 +1,236 @@
+"""Run databases: one SQLite file holds runs, their 60 Hz samples and their events.
+
+Writes go through :class:`RunRecorder` in WAL mode with a commit every ``batch`` frames, so a
+process that is killed loses at most about a second; a run that ends in an error keeps every
+sample before the error and says why it ended. A database may hold several runs; readers take
+the latest unless told otherwise.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import sqlite3
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+from aircraft.errors import RecordingError
+from aircraft.sample import SAMPLE_FIELDS, AircraftSample, FlightPhase
+
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    id INTEGER PRIMARY KEY,
+    scenario TEXT NOT NULL,
+    aircraft TEXT NOT NULL,
+    started_utc TEXT NOT NULL,
+    software_version TEXT NOT NULL,
+    frame_rate_hz REAL NOT NULL,
+    integration_rate_hz REAL NOT NULL,
+    realtime INTEGER NOT NULL,
+    status TEXT NOT NULL,
+    message TEXT NOT NULL DEFAULT '',
+    frames INTEGER NOT NULL DEFAULT 0,
+    duration_s REAL NOT NULL DEFAULT 0,
+    late_frames INTEGER NOT NULL DEFAULT 0,
+    ended_utc TEXT
+);
+CREATE TABLE IF NOT EXISTS samples (
+    run_id INTEGER NOT NULL REFERENCES runs(id),
+    frame INTEGER NOT NULL,
+    {columns},
+    PRIMARY KEY (run_id, frame)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS events (
+    run_id INTEGER NOT NULL REFERENCES runs(id),
+    t REAL NOT NULL,
+    kind TEXT NOT NULL,
+    message TEXT NOT NULL
+);
+"""
+
+
+def _column_sql() -> str:
+    kinds = {"wow": "INTEGER NOT NULL", "phase": "TEXT NOT NULL"}
+    return ",\n    ".join(f"{name} {kinds.get(name, 'REAL NOT NULL')}" for name in SAMPLE_FIELDS)
+
+
+def software_version() -> str:
+    try:
+        return metadata.version("robocue")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def _utc_now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    try:
+        db = sqlite3.connect(path)
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+    except sqlite3.Error as exc:
+        raise RecordingError(f"{path}: cannot open as a run database: {exc}") from None
+    return db
+
+
+class RunRecorder:
+    """Records one run into the database at ``path`` (created when missing).
+
+    batch: frames per commit (60: one commit a second at 60 Hz).
+    """
+
+    def __init__(self, path: Path, batch: int = 60):
+        self.path = Path(path)
+        self._batch = batch
+        self._db = _connect(self.path)
+        try:
+            self._db.executescript(_SCHEMA.format(columns=_column_sql()))
+            self._db.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)",
+                             (str(SCHEMA_VERSION),))
+            self._db.commit()
+        except sqlite3.Error as exc:
+            raise RecordingError(f"{self.path}: not a robocue run database: {exc}") from None
+        self._pending: list[tuple] = []
+        self._run_id: int | None = None
+        self._frames = 0
+        self._last_t = 0.0
+        self._insert = (f"INSERT INTO samples (run_id, frame, {', '.join(SAMPLE_FIELDS)}) "
+                        f"VALUES ({', '.join('?' * (len(SAMPLE_FIELDS) + 2))})")
+
+    @property
+    def run_id(self) -> int | None:
+        return self._run_id
+
+    def begin(self, scenario: str, aircraft: str, frame_rate: float, integration_rate: float,
+              realtime: bool) -> int:
+        """Opens a run; returns its id. Rates in [Hz]."""
+        cur = self._db.execute(
+            "INSERT INTO runs (scenario, aircraft, started_utc, software_version, frame_rate_hz,"
+            " integration_rate_hz, realtime, status) VALUES (?, ?, ?, ?, ?, ?, ?, 'running')",
+            (scenario, aircraft, _utc_now(), software_version(), frame_rate, integration_rate,
+             int(realtime)))
+        self._db.commit()
+        self._run_id = cur.lastrowid
+        return self._run_id
+
+    def append(self, s: AircraftSample) -> None:
+        row = [self._run_id, self._frames]
+        for name in SAMPLE_FIELDS:
+            value = getattr(s, name)
+            row.append(value.value if name == "phase" else int(value) if name == "wow" else value)
+        self._pending.append(tuple(row))
+        self._frames += 1
+        self._last_t = s.t
+        if len(self._pending) >= self._batch:
+            self.flush()
+
+    def event(self, t: float, kind: str, message: str) -> None:
+        """Records an event at sim time ``t`` [s] (phase change, failure, late frame...)."""
+        self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)", (self._run_id, t, kind, message))
+
+    def flush(self) -> None:
+        if self._pending:
+            self._db.executemany(self._insert, self._pending)
+            self._pending.clear()
+        self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
+                         (self._frames, self._last_t, self._run_id))
+        self._db.commit()
+
+    def finish(self, status: str, message: str = "", late_frames: int = 0) -> None:
+        """Closes the run with ``status`` ('completed', 'diverged', 'failed', 'interrupted')."""
+        self.flush()
+        self._db.execute(
+            "UPDATE runs SET status = ?, message = ?, late_frames = ?, ended_utc = ? WHERE id = ?",
+            (status, message, late_frames, _utc_now(), self._run_id))
+        self._db.commit()
+
+    def close(self) -> None:
+        if self._db is not None:
+            self.flush()
+            self._db.close()
+            self._db = None
+
+    def __enter__(self) -> "RunRecorder":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass(frozen=True, slots=True)
+class RunInfo:
+    """One row of the runs table. Rates in [Hz], duration in [s]."""
+
+    id: int
+    scenario: str
+    aircraft: str
+    started_utc: str
+    software_version: str
+    frame_rate_hz: float
+    integration_rate_hz: float
+    realtime: bool
+    status: str
+    message: str
+    frames: int
+    duration_s: float
+    late_frames: int
+
+
+def _open_existing(path: Path) -> sqlite3.Connection:
+    if not Path(path).is_file():
+        raise RecordingError(f"{path}: no such run database")
+    db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+    try:
+        db.execute("SELECT id FROM runs LIMIT 1")
+        db.execute("SELECT frame FROM samples LIMIT 1")
+    except sqlite3.Error:
+        db.close()
+        raise RecordingError(f"{path}: not a robocue run database") from None
+    return db
+
+
+def list_runs(path: Path) -> list[RunInfo]:
+    db = _open_existing(path)
+    try:
+        rows = db.execute(f"SELECT {', '.join(RunInfo.__slots__)} FROM runs ORDER BY id").fetchall()
+    finally:
+        db.close()
+    return [RunInfo(*row[:7], bool(row[7]), *row[8:]) for row in rows]
+
+
+def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:
+    """The run ``run_id`` (the latest when None) and its samples in frame order."""
+    runs = list_runs(path)
+    if not runs:
+        raise RecordingError(f"{path}: holds no run")
+    if run_id is None:
+        info = runs[-1]
+    else:
+        matches = [r for r in runs if r.id == run_id]
+        if not matches:
+            raise RecordingError(f"{path}: no run {run_id} (runs: {', '.join(str(r.id) for r in runs)})")
+        info = matches[0]
+    db = _open_existing(path)
+    try:
+        rows = db.execute(f"SELECT {', '.join(SAMPLE_FIELDS)} FROM samples WHERE run_id = ? "
+                          "ORDER BY frame", (info.id,)).fetchall()
+    finally:
+        db.close()
+    wow = SAMPLE_FIELDS.index("wow")
+    samples = [AircraftSample(*row[:wow], bool(row[wow]), FlightPhase(row[wow + 1])) for row in rows]
+    return info, samples
+
+
+def read_events(path: Path, run_id: int) -> list[tuple[float, str, str]]:
+    """(t [s], kind, message) of the run's events in time order."""
+    db = _open_existing(path)
+    try:
+        return db.execute("SELECT t, kind, message FROM events WHERE run_id = ? ORDER BY t, rowid",
+                          (run_id,)).fetchall()
+    finally:
+        db.close()

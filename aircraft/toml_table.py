@@ -1,0 +1,129 @@
+"""Typed, validated access to a TOML table, with errors that name the file, key and line.
+
+Every configuration file of the aircraft package is read through :class:`Table`: each value
+is taken with its expected type and allowed range, and :meth:`Table.finish` rejects keys
+nobody asked for, so a typo in a scenario is an error rather than a silent default.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from aircraft.errors import ConfigError
+
+_MISSING = object()
+
+
+def load_toml(path: Path) -> "Table":
+    """Parses ``path``; a syntax error becomes a :class:`ConfigError` naming the line."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    return Table(data, str(path), "", text.splitlines())
+
+
+class Table:
+    """One TOML table; ``where`` is the dotted key path from the file's root."""
+
+    def __init__(self, data: dict[str, Any], file: str, where: str, lines: list[str]):
+        self._data = data
+        self._file = file
+        self._where = where
+        self._lines = lines
+        self._used: set[str] = set()
+
+    @property
+    def file(self) -> str:
+        return self._file
+
+    def _key(self, key: str) -> str:
+        return f"{self._where}.{key}" if self._where else key
+
+    def _line_of(self, key: str) -> str:
+        pattern = re.compile(rf"^\s*{re.escape(key)}\s*=|[{{,]\s*{re.escape(key)}\s*=")
+        for number, line in enumerate(self._lines, start=1):
+            if pattern.search(line):
+                return f":{number}"
+        return ""
+
+    def error(self, key: str, message: str) -> ConfigError:
+        """A ConfigError about ``key`` of this table, located in the file where possible."""
+        return ConfigError(f"{self._file}{self._line_of(key)}: {self._key(key)}: {message}")
+
+    def has(self, key: str) -> bool:
+        return key in self._data
+
+    def _get(self, key: str, default: Any) -> Any:
+        self._used.add(key)
+        if key in self._data:
+            return self._data[key]
+        if default is _MISSING:
+            raise ConfigError(f"{self._file}: {self._key(key)}: missing (required)")
+        return default
+
+    def number(self, key: str, lo: float = -math.inf, hi: float = math.inf,
+               default: Any = _MISSING) -> float:
+        """A finite number in [lo, hi]; integers are accepted."""
+        value = self._get(key, default)
+        if value is None:
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, f"expected a number, got {value!r}")
+        if not math.isfinite(value) or not lo <= value <= hi:
+            raise self.error(key, f"{value!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        return float(value)
+
+    def integer(self, key: str, lo: int, hi: int, default: Any = _MISSING) -> int:
+        value = self._get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {value!r}")
+        if not lo <= value <= hi:
+            raise self.error(key, f"{value!r} is outside the allowed range [{lo}, {hi}]")
+        return value
+
+    def boolean(self, key: str, default: Any = _MISSING) -> bool:
+        value = self._get(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"expected true or false, got {value!r}")
+        return value
+
+    def string(self, key: str, choices: tuple[str, ...] | None = None,
+               default: Any = _MISSING) -> str:
+        value = self._get(key, default)
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"'{value}' is not one of: {', '.join(choices)}")
+        return value
+
+    def table(self, key: str, default: Any = _MISSING) -> "Table":
+        value = self._get(key, {} if default is not _MISSING else default)
+        if not isinstance(value, dict):
+            raise self.error(key, "expected a table")
+        return Table(value, self._file, self._key(key), self._lines)
+
+    def tables(self, key: str, default: Any = _MISSING) -> list["Table"]:
+        """An array of tables (``[[key]]`` or ``key = [{...}, ...]``)."""
+        value = self._get(key, default)
+        if not isinstance(value, list) or not all(isinstance(item, dict) for item in value):
+            raise self.error(key, "expected an array of tables")
+        return [Table(item, self._file, f"{self._key(key)}[{i}]", self._lines)
+                for i, item in enumerate(value)]
+
+    def keys(self) -> tuple[str, ...]:
+        return tuple(self._data)
+
+    def finish(self) -> None:
+        """Rejects keys that were never read (most often a typo)."""
+        unknown = [key for key in self._data if key not in self._used]
+        if unknown:
+            raise self.error(unknown[0], "unknown key")

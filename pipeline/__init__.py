@@ -1,0 +1,1 @@
+"""Motion cueing and the stage chain of robocue, and its command-line interface."""

@@ -1,0 +1,1 @@
+"""The robot side of robocue: the ABB IRB 7600-500 on its linear track and its link."""
