@@ -52,9 +52,10 @@ class Autopilot:
         self._pitch_i = Integrator(dt, 2.0)
         self._yaw_i = Integrator(dt, 20.0)
         self._throttle_i = Integrator(dt, 200.0)
-        self._climb_i = Integrator(dt, 200.0)
+        self._climb_i = Integrator(dt, 2.0)
         self._nz_i = Integrator(dt, 5.0)
         self._speed_i = Integrator(dt, 200.0)
+        self._roll_i = Integrator(dt, 1.0)
         self._pitch_base = 0.0
         self._throttle_base = 0.0
         self._elevator_base = 0.0
@@ -65,7 +66,7 @@ class Autopilot:
         self._throttle_base = throttle
         self._pitch_base = sample.theta
         for integrator in (self._pitch_i, self._yaw_i, self._throttle_i, self._climb_i,
-                           self._nz_i, self._speed_i):
+                           self._nz_i, self._speed_i, self._roll_i):
             integrator.value = 0.0
 
     def elevator_for_pitch(self, s: AircraftSample, theta_cmd: float) -> float:
@@ -88,7 +89,9 @@ class Autopilot:
                         lo: float = math.radians(-10), hi: float = math.radians(15)) -> float:
         """Pitch attitude [rad] that gives the climb rate ``climb_cmd`` [m/s]."""
         g = self.gains
-        error = climb_cmd - s.climb_rate
+        # Normalised by the airspeed, the error is a flight-path angle [rad], so one set of
+        # gains suits a light aircraft at 40 m/s and a jet at 180 m/s.
+        error = (climb_cmd - s.climb_rate) / max(s.airspeed, 20.0)
         theta = self._pitch_base + g.climb_kp * error + g.climb_ki * self._climb_i.add(error)
         return clamp(theta, lo, hi)
 
@@ -103,7 +106,9 @@ class Autopilot:
     def aileron_for_bank(self, s: AircraftSample, phi_cmd: float) -> float:
         """Aileron that drives the bank angle to ``phi_cmd`` [rad]."""
         g = self.gains
-        return clamp(g.roll_kp * (phi_cmd - s.phi) - g.roll_kd * s.p, -1.0, 1.0)
+        error = phi_cmd - s.phi
+        return clamp(g.roll_kp * error + g.roll_ki * self._roll_i.add(error) - g.roll_kd * s.p,
+                     -1.0, 1.0)
 
     def rudder_for_coordination(self, s: AircraftSample) -> float:
         """Rudder that cancels the lateral specific force (a coordinated, slip-free flight)."""

@@ -21,10 +21,11 @@ class Gains:
     """Autopilot loop gains (dimensionless per SI unit of the loop's error).
 
     pitch_*: elevator per rad of pitch error (kd per rad/s of pitch rate).
-    roll_*: aileron per rad of bank error (kd per rad/s of roll rate).
+    roll_*: aileron per rad of bank error (ki per rad·s, kd per rad/s of roll rate).
     yaw_ki: rudder per (m/s² · s) of lateral specific force (turn coordination).
     throttle_*: throttle per m/s of airspeed error.
-    climb_kp: rad of pitch per m/s of climb-rate error (integral climb_ki per m).
+    climb_kp: rad of pitch per rad of flight-path error (climb-rate error over airspeed;
+        climb_ki per rad·s).
     speed_kp, speed_ki: rad of pitch per m/s of airspeed excess (climb at fixed power).
     nz_kp, nz_ki: elevator per g of load-factor error (and per g·s).
     steer_kp: nose-wheel steering and rudder per rad of heading error on the ground.
@@ -34,6 +35,7 @@ class Gains:
     pitch_ki: float
     pitch_kd: float
     roll_kp: float
+    roll_ki: float
     roll_kd: float
     yaw_kp: float
     yaw_ki: float

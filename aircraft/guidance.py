@@ -302,9 +302,9 @@ class ApproachPhase(Phase):
     def command(self, ctx, s):
         ap = ctx.autopilot
         x, _ = ctx.position(s)
-        heading = _centreline_heading(ctx, s, gain_m=250.0)
+        heading = _centreline_heading(ctx, s, gain_m=300.0)
         bank_limit = self.max_bank_deg * _DEG if not self._flaring else 5 * _DEG
-        bank = self._bank.toward(ap.bank_for_heading(s, heading, bank_limit, gain=2.0), ctx.dt)
+        bank = self._bank.toward(ap.bank_for_heading(s, heading, bank_limit), ctx.dt)
         wheels = ctx.wheel_height(s)
         flare_height = self.flare_ft * 0.3048
         if wheels < flare_height and not self._flaring:
