@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import tempfile
 from contextlib import contextmanager
 from typing import Iterator
@@ -49,17 +50,21 @@ def _quiet_stdout() -> Iterator[None]:
                 os.close(fd)
 
 
-def _new_fdm(model: str):
-    """A fresh FGFDMExec with ``model`` loaded and its own outputs disabled."""
+def _new_fdm(model: str, scratch: str):
+    """A fresh FGFDMExec with ``model`` loaded and its own outputs disabled.
+
+    Disabling stops the outputs an aircraft declares from writing or sending anything, but
+    JSBSim still creates their files (with a header) at ``run_ic``: the output path points
+    at ``scratch``, a private directory removed with the model, so nothing lands in the
+    user's working directory.
+    """
     import jsbsim  # imported here so that the mock model works without JSBSim
 
     jsbsim.FGJSBBase().debug_lvl = 0
     with _quiet_stdout():
         fdm = jsbsim.FGFDMExec(None)
         fdm.set_debug_level(0)
-        # Aircraft that declare file outputs would create them relative to the output
-        # path; point it at a scratch directory as well as disabling the outputs.
-        fdm.set_output_path(tempfile.gettempdir())
+        fdm.set_output_path(scratch)
         loaded = fdm.load_model(model)
         fdm.disable_output()
     if not loaded:
@@ -75,9 +80,15 @@ class JSBSimFlightModel(FlightModel):
 
     def __init__(self, aircraft: str):
         self.profile: AircraftProfile = aircraft_profile(aircraft)
-        self._fdm = _new_fdm(self.profile.jsbsim_model)
+        self.scratch = tempfile.mkdtemp(prefix="robocue-jsbsim-")
+        try:
+            self._fdm = _new_fdm(self.profile.jsbsim_model, self.scratch)
+        except BaseException:
+            shutil.rmtree(self.scratch, ignore_errors=True)
+            raise
         self._fdm.set_dt(FRAME_DT / STEPS_PER_FRAME)
         self._phase = PhaseClassifier(FRAME_DT)
+        self._failed: set[int] = set()
         self._t0 = 0.0
         self._trim = Controls(throttle=(0.0,) * self.engines)
 
@@ -166,7 +177,7 @@ class JSBSimFlightModel(FlightModel):
         fdm[prop.BRAKE_RIGHT] = controls.brakes
         fdm[prop.BRAKE_CENTER] = controls.brakes
         for i, throttle in enumerate(controls.throttle[: self.engines]):
-            fdm[prop.THROTTLE_CMD.format(i=i)] = throttle
+            fdm[prop.THROTTLE_CMD.format(i=i)] = 0.0 if i in self._failed else throttle
         if self.profile.has_flaps:
             fdm[prop.FLAP_CMD] = controls.flaps
         if self.profile.retractable_gear:
@@ -179,6 +190,11 @@ class JSBSimFlightModel(FlightModel):
         if not 0 <= failure.index < self.engines:
             raise InitialConditionError(
                 f"{self.profile.name} has no engine {failure.index} (engines 0..{self.engines - 1})")
+        # Stopping the engine alone is not enough: a piston engine with its magnetos on and
+        # fuel flowing restarts itself. Cutting its fuel (mixture) keeps it stopped.
+        self._failed.add(failure.index)
+        self._fdm[prop.MIXTURE_CMD.format(i=failure.index)] = 0.0
+        self._fdm[prop.THROTTLE_CMD.format(i=failure.index)] = 0.0
         self._fdm[prop.ENGINE_SET_RUNNING.format(i=failure.index)] = 0
 
     def read(self, name: str) -> float:
@@ -221,6 +237,7 @@ class JSBSimFlightModel(FlightModel):
 
     def close(self) -> None:
         self._fdm = None
+        shutil.rmtree(self.scratch, ignore_errors=True)
 
 
 def _clip(value: float, lo: float = -1.0, hi: float = 1.0) -> float:

@@ -34,11 +34,13 @@ def load_toml(path: Path) -> "Table":
 class Table:
     """One TOML table; ``where`` is the dotted key path from the file's root."""
 
-    def __init__(self, data: dict[str, Any], file: str, where: str, lines: list[str]):
+    def __init__(self, data: dict[str, Any], file: str, where: str, lines: list[str],
+                 start: int = 0):
         self._data = data
         self._file = file
         self._where = where
         self._lines = lines
+        self._start = start  # index of the line where this table's keys begin
         self._used: set[str] = set()
 
     @property
@@ -50,10 +52,20 @@ class Table:
 
     def _line_of(self, key: str) -> str:
         pattern = re.compile(rf"^\s*{re.escape(key)}\s*=|[{{,]\s*{re.escape(key)}\s*=")
-        for number, line in enumerate(self._lines, start=1):
-            if pattern.search(line):
-                return f":{number}"
+        for number in range(self._start, len(self._lines)):
+            if pattern.search(self._lines[number]):
+                return f":{number + 1}"
         return ""
+
+    def _header_line(self, header: str, occurrence: int = 0) -> int:
+        """Index of the line after the ``occurrence``-th ``header`` line (else this table's)."""
+        seen = 0
+        for number in range(self._start, len(self._lines)):
+            if self._lines[number].strip().startswith(header):
+                if seen == occurrence:
+                    return number + 1
+                seen += 1
+        return self._start
 
     def error(self, key: str, message: str) -> ConfigError:
         """A ConfigError about ``key`` of this table, located in the file where possible."""
@@ -109,14 +121,17 @@ class Table:
         value = self._get(key, {} if default is not _MISSING else default)
         if not isinstance(value, dict):
             raise self.error(key, "expected a table")
-        return Table(value, self._file, self._key(key), self._lines)
+        name = self._key(key)
+        return Table(value, self._file, name, self._lines, self._header_line(f"[{name}]"))
 
     def tables(self, key: str, default: Any = _MISSING) -> list["Table"]:
         """An array of tables (``[[key]]`` or ``key = [{...}, ...]``)."""
         value = self._get(key, default)
         if not isinstance(value, list) or not all(isinstance(item, dict) for item in value):
             raise self.error(key, "expected an array of tables")
-        return [Table(item, self._file, f"{self._key(key)}[{i}]", self._lines)
+        name = self._key(key)
+        return [Table(item, self._file, f"{name}[{i}]", self._lines,
+                      self._header_line(f"[[{name}]]", i))
                 for i, item in enumerate(value)]
 
     def keys(self) -> tuple[str, ...]:

@@ -1,0 +1,51 @@
+"""The input guard stops non-finite and absurd values before they go anywhere."""
+
+import dataclasses
+import math
+
+import pytest
+
+from aircraft.errors import FlightDiverged
+from aircraft.guard import SampleGuard
+from aircraft.sample import AircraftSample, FlightPhase
+
+
+def level(**changes) -> AircraftSample:
+    base = AircraftSample(t=12.5, fx=0.0, fy=0.0, fz=-9.81, p=0.0, q=0.0, r=0.0, pdot=0.0,
+                          qdot=0.0, rdot=0.0, phi=0.0, theta=0.02, psi=1.46, lat=0.7778,
+                          lon=0.4551, alt_msl=400.0, alt_agl=300.0, climb_rate=0.0,
+                          airspeed=46.0, groundspeed=46.0, mach=0.14, nz=1.0, wow=False,
+                          phase=FlightPhase.CRUISE)
+    return dataclasses.replace(base, **changes)
+
+
+def test_normal_sample_passes():
+    sample = level()
+    assert SampleGuard().check(sample) is sample
+
+
+@pytest.mark.parametrize("field", ["fx", "q", "alt_agl", "airspeed", "lat"])
+def test_nan_names_time_and_signal(field):
+    with pytest.raises(FlightDiverged) as info:
+        SampleGuard().check(level(**{field: math.nan}))
+    assert info.value.signal == field
+    assert "t=12.500 s" in str(info.value) and field in str(info.value)
+
+
+def test_infinity_is_caught():
+    with pytest.raises(FlightDiverged, match="fz = -inf"):
+        SampleGuard().check(level(fz=-math.inf))
+
+
+def test_beyond_15_g():
+    """|f| of 16 g is a crash or a divergence; 14 g passes."""
+    SampleGuard().check(level(fz=-14 * 9.80665))
+    with pytest.raises(FlightDiverged, match=r"\|f\|.*beyond 15 g"):
+        SampleGuard().check(level(fz=-16 * 9.80665))
+
+
+def test_absurd_rate_and_below_terrain():
+    with pytest.raises(FlightDiverged, match="p = 12"):
+        SampleGuard().check(level(p=12.0))
+    with pytest.raises(FlightDiverged, match="below the terrain"):
+        SampleGuard().check(level(alt_agl=-50.0))
