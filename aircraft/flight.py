@@ -41,6 +41,7 @@ class ScenarioTimeout(AircraftError):
 def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
         recorder: RunRecorder | None = None, realtime: bool = False,
         on_frame: Callable[[AircraftSample, str], None] | None = None,
+        until: float | None = None,
         integration_rate: float = 2 * FRAME_RATE) -> FlightResult:
     """Flies ``scenario`` to the end of its last phase.
 
@@ -48,6 +49,7 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
     recorder: where samples and events go (nothing is recorded when None).
     realtime: pace frames at 60 Hz of wall time instead of as fast as possible.
     on_frame: called after each frame with the sample and the active phase name.
+    until: stop after this much simulated time [s] (the run is still 'completed').
 
     Raises :class:`FlightDiverged` (after recording every valid frame) when a sample fails
     the input guard, :class:`ScenarioTimeout` when the phases do not finish in time.
@@ -80,7 +82,7 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
                 if on_frame is not None:
                     on_frame(sample, phase.name if phase else "done")
                 controls = guidance.step(sample)
-                if guidance.done:
+                if guidance.done or (until is not None and sample.t >= until - 1e-9):
                     break
                 for failure in ctx.failures:
                     model.fail_engine(failure)

@@ -71,12 +71,14 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     if args.aircraft:
         scenario = scenario.with_aircraft(args.aircraft)
     out = Path(args.out) if args.out else Path(f"{scenario.name}.db")
-    progress = ProgressBar(scenario.nominal_duration, scenario.name,
+    expected = min(scenario.nominal_duration, args.duration or math.inf)
+    progress = ProgressBar(expected, scenario.name,
                            enabled=False if args.realtime or args.json else None)
     with RunRecorder(out) as recorder:
         try:
             result = fly(scenario, _jsbsim_factory, recorder=recorder, realtime=args.realtime,
-                         on_frame=lambda s, phase: progress.update(s.t, phase))
+                         on_frame=lambda s, phase: progress.update(s.t, phase),
+                         until=args.duration)
         finally:
             progress.close()
     summary = summarise(result.samples, scenario.runway)
@@ -114,6 +116,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: '{text}'") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds: '{text}'")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robocue", description="Motion pipeline for a robot-based flight "
                      "simulator: JSBSim flights, motion cueing, robot motion.")
@@ -138,6 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="RUN.db",
                    help="run database (default: SCENARIO.db here; an existing one gets a new run)")
     p.add_argument("--realtime", action="store_true", help="hold 60 Hz of wall time")
+    p.add_argument("--duration", type=_positive_seconds, metavar="S",
+                   help="stop after S seconds of flight (default: fly every phase)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_fly)
 
