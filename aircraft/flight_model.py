@@ -9,7 +9,7 @@ force and rates so that cueing and robot code can be tested without JSBSim.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from aircraft.sample import AircraftSample
 
@@ -80,7 +80,7 @@ class InitialCondition:
 class EngineFailure:
     """Stops one engine. index: engine number from 0."""
 
-    index: int = field(default=0)
+    index: int = 0
 
 
 class FlightModel(abc.ABC):

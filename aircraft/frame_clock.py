@@ -15,7 +15,8 @@ from typing import Callable
 @dataclass(frozen=True, slots=True)
 class PacingReport:
     """frames paced; late: frames that started more than ``tolerance`` after their deadline;
-    worst_late: largest lateness [s]; wall: wall time from the first to the last frame [s]."""
+    worst_late: largest lateness [s]; wall: wall time from the start of the first frame to
+    the start of the last [s], so that wall / (frames - 1) is the mean frame period."""
 
     frames: int
     late: int
@@ -39,6 +40,7 @@ class FrameClock:
         self._clock = clock
         self._sleep = sleep
         self._start: float | None = None
+        self._last = 0.0
         self._frames = 0
         self._late = 0
         self._worst = 0.0
@@ -57,8 +59,9 @@ class FrameClock:
             if lateness > self.tolerance:
                 self._late += 1
                 self._worst = max(self._worst, lateness)
+        self._last = self._clock()
         self._frames += 1
 
     def report(self) -> PacingReport:
-        wall = 0.0 if self._start is None else self._clock() - self._start
+        wall = 0.0 if self._start is None else self._last - self._start
         return PacingReport(self._frames, self._late, self._worst, wall)

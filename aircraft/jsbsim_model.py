@@ -16,7 +16,7 @@ from typing import Iterator
 
 from aircraft import properties as prop
 from aircraft.catalog import AircraftProfile, aircraft_profile
-from aircraft.errors import InitialConditionError, TrimFailure
+from aircraft.errors import FlightDiverged, InitialConditionError, TrimFailure
 from aircraft.flight_model import (
     FRAME_DT,
     Controls,
@@ -182,8 +182,14 @@ class JSBSimFlightModel(FlightModel):
             fdm[prop.FLAP_CMD] = controls.flaps
         if self.profile.retractable_gear:
             fdm[prop.GEAR_CMD] = 1.0 if controls.gear_down else 0.0
-        for _ in range(STEPS_PER_FRAME):
-            fdm.run()
+        import jsbsim
+
+        try:
+            for _ in range(STEPS_PER_FRAME):
+                fdm.run()
+        except jsbsim.BaseError as exc:
+            raise FlightDiverged(fdm[prop.SIM_TIME] - self._t0, "jsbsim", math.nan,
+                                 f"JSBSim failed: {exc}") from None
         return self._sample()
 
     def fail_engine(self, failure: EngineFailure) -> None:

@@ -32,12 +32,10 @@ VG = "velocities/vg-fps"
 MACH = "velocities/mach"
 NZ = "accelerations/Nz"
 WOW = "gear/wow"
-BETA = "aero/beta-rad"
-ALPHA = "aero/alpha-rad"
 
 SAMPLE_PROPERTIES: tuple[str, ...] = (
     SIM_TIME, A_PILOT_X, A_PILOT_Y, A_PILOT_Z, P, Q, R, PDOT, QDOT, RDOT, PHI, THETA, PSI,
-    LAT, LON, ALT_MSL, ALT_AGL, CLIMB_RATE, VC, VG, MACH, NZ, WOW, BETA, ALPHA,
+    LAT, LON, ALT_MSL, ALT_AGL, CLIMB_RATE, VC, VG, MACH, NZ, WOW,
 )
 
 # --- written every frame: controls (normalised) --------------------------------------------
@@ -77,7 +75,6 @@ IC_TERRAIN = "ic/terrain-elevation-ft"
 IC_AGL = "ic/h-agl-ft"
 IC_PSI = "ic/psi-true-deg"
 IC_PHI = "ic/phi-deg"
-IC_THETA = "ic/theta-deg"
 IC_GAMMA = "ic/gamma-deg"
 IC_VC = "ic/vc-kts"
 

@@ -71,6 +71,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     if args.aircraft:
         scenario = scenario.with_aircraft(args.aircraft)
     out = Path(args.out) if args.out else Path(f"{scenario.name}.db")
+    created = not out.exists()
     expected = min(scenario.nominal_duration, args.duration or math.inf)
     progress = ProgressBar(expected, scenario.name,
                            enabled=False if args.realtime or args.json else None)
@@ -79,6 +80,13 @@ def _cmd_fly(args: argparse.Namespace) -> int:
             result = fly(scenario, _jsbsim_factory, recorder=recorder, realtime=args.realtime,
                          on_frame=lambda s, phase: progress.update(s.t, phase),
                          until=args.duration)
+        except AircraftError:
+            if recorder.run_id is None and created:
+                # Nothing was flown (the initial condition failed): leave no empty database.
+                recorder.close()
+                for suffix in ("", "-wal", "-shm"):
+                    Path(f"{out}{suffix}").unlink(missing_ok=True)
+            raise
         finally:
             progress.close()
     summary = summarise(result.samples, scenario.runway)

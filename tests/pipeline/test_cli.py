@@ -102,7 +102,10 @@ def _short(tmp_path, name, height=1000, speed=90, duration=5, extra=""):
 
 
 def test_impossible_initial_condition(tmp_path):
-    assert_one_line_error(robocue("fly", _short(tmp_path, "slow", speed=8)), 2, "cannot be trimmed")
+    """A start that cannot be trimmed is a one-line error and leaves no empty database."""
+    proc = robocue("fly", _short(tmp_path, "slow", speed=8), cwd=tmp_path)
+    assert_one_line_error(proc, 2, "cannot be trimmed")
+    assert not (tmp_path / "slow.db").exists()
 
 
 def test_diverging_flight_exits_1_and_keeps_the_recording(tmp_path):
