@@ -107,7 +107,7 @@ class FlightModel(abc.ABC):
         """Controls that hold the state reached by :meth:`start` (neutral unless trimmed)."""
         return Controls(throttle=(0.0,) * self.engines)
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - a no-op is the right default
         """Releases the model's resources."""
 
     def __enter__(self) -> "FlightModel":

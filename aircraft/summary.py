@@ -61,7 +61,7 @@ def summarise(samples: list[AircraftSample], runway: Runway) -> FlightSummary:
     """Summary of ``samples`` (at least one), positions in the frame of ``runway``."""
     touchdown = None
     airborne = not samples[0].wow
-    for prev, s in zip(samples, samples[1:]):
+    for prev, s in zip(samples, samples[1:], strict=False):
         if not s.wow:
             airborne = True
         elif airborne and touchdown is None:

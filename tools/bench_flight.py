@@ -29,8 +29,12 @@ def main() -> None:
     walls, frame_costs, duration = [], [], 0.0
     for _ in range(args.repeats):
         stamps: list[float] = []
+
+        def stamp(sample, phase, stamps=stamps):
+            stamps.append(time.perf_counter())
+
         start = time.perf_counter()
-        result = fly(scenario, JSBSimFlightModel, on_frame=lambda s, p: stamps.append(time.perf_counter()))
+        result = fly(scenario, JSBSimFlightModel, on_frame=stamp)
         walls.append(time.perf_counter() - start)
         frame_costs.extend(np.diff(stamps))
         duration = result.duration

@@ -38,10 +38,12 @@ def main() -> None:
     print(f"scenario            {scenario.name}, {sim[-1]:.2f} s simulated, {len(sim)} frames")
     print(f"mean frame period   {mean:.4f} ms (target {FRAME_DT * 1e3:.4f} ms, "
           f"off by {abs(mean - FRAME_DT * 1e3) * 1e3:.1f} us)")
-    print(f"period deviation    median {np.median(jitter) * 1e3:.0f} us  p99 {np.percentile(jitter, 99) * 1e3:.0f} us"
-          f"  max {jitter.max() * 1e3:.0f} us")
-    print(f"late frames         {result.pacing.late} (> 2 ms late; worst {result.pacing.worst_late * 1e3:.2f} ms)")
-    print(f"sim - wall at end   {(sim[-1] - wall[-1]) * 1e3:+.2f} ms (one frame = {FRAME_DT * 1e3:.2f} ms)")
+    print(f"period deviation    median {np.median(jitter) * 1e3:.0f} us"
+          f"  p99 {np.percentile(jitter, 99) * 1e3:.0f} us  max {jitter.max() * 1e3:.0f} us")
+    print(f"late frames         {result.pacing.late} (> 2 ms late;"
+          f" worst {result.pacing.worst_late * 1e3:.2f} ms)")
+    print(f"sim - wall at end   {(sim[-1] - wall[-1]) * 1e3:+.2f} ms"
+          f" (one frame = {FRAME_DT * 1e3:.2f} ms)")
 
 
 if __name__ == "__main__":

@@ -199,7 +199,8 @@ def test_diverging_flight_stops_with_a_valid_recording(tmp_path):
 
 def test_impossible_initial_condition(tmp_path):
     """An airborne start at 10 kt cannot be trimmed."""
-    scenario = _scenario_file(tmp_path, LEVEL_AND_TURN.replace("airspeed_kt = 100\n\n[[", "airspeed_kt = 10\n\n[["))
+    slow = LEVEL_AND_TURN.replace("airspeed_kt = 100\n\n[[", "airspeed_kt = 10\n\n[[")
+    scenario = _scenario_file(tmp_path, slow)
     with pytest.raises(TrimFailure, match="c172p cannot be trimmed at 10 kt"):
         fly(scenario, JSBSimFlightModel)
 
