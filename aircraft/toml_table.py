@@ -18,25 +18,27 @@ from aircraft.errors import ConfigError
 _MISSING = object()
 
 
-def load_toml(path: Path) -> "Table":
-    """Parses ``path``; a syntax error becomes a :class:`ConfigError` naming the line."""
+def load_toml(path: Path, error: type[Exception] = ConfigError) -> "Table":
+    """Parses ``path``; a syntax error becomes ``error`` (a :class:`ConfigError` unless another
+    package passes its own) naming the line. The table raises the same type."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+        raise error(f"{path}: cannot read: {exc.strerror}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
-    return Table(data, str(path), "", text.splitlines())
+        raise error(f"{path}: invalid TOML: {exc}") from None
+    return Table(data, str(path), "", text.splitlines(), error=error)
 
 
 class Table:
     """One TOML table; ``where`` is the dotted key path from the file's root."""
 
     def __init__(self, data: dict[str, Any], file: str, where: str, lines: list[str],
-                 start: int = 0):
+                 start: int = 0, error: type[Exception] = ConfigError):
         self._data = data
+        self._error = error
         self._file = file
         self._where = where
         self._lines = lines
@@ -67,9 +69,9 @@ class Table:
                 seen += 1
         return self._start
 
-    def error(self, key: str, message: str) -> ConfigError:
-        """A ConfigError about ``key`` of this table, located in the file where possible."""
-        return ConfigError(f"{self._file}{self._line_of(key)}: {self._key(key)}: {message}")
+    def error(self, key: str, message: str) -> Exception:
+        """An error about ``key`` of this table, located in the file where possible."""
+        return self._error(f"{self._file}{self._line_of(key)}: {self._key(key)}: {message}")
 
     def has(self, key: str) -> bool:
         return key in self._data
@@ -79,7 +81,7 @@ class Table:
         if key in self._data:
             return self._data[key]
         if default is _MISSING:
-            raise ConfigError(f"{self._file}: {self._key(key)}: missing (required)")
+            raise self._error(f"{self._file}: {self._key(key)}: missing (required)")
         return default
 
     def number(self, key: str, lo: float = -math.inf, hi: float = math.inf,
@@ -122,7 +124,8 @@ class Table:
         if not isinstance(value, dict):
             raise self.error(key, "expected a table")
         name = self._key(key)
-        return Table(value, self._file, name, self._lines, self._header_line(f"[{name}]"))
+        return Table(value, self._file, name, self._lines, self._header_line(f"[{name}]"),
+                     self._error)
 
     def tables(self, key: str, default: Any = _MISSING) -> list["Table"]:
         """An array of tables (``[[key]]`` or ``key = [{...}, ...]``)."""
@@ -131,8 +134,20 @@ class Table:
             raise self.error(key, "expected an array of tables")
         name = self._key(key)
         return [Table(item, self._file, f"{name}[{i}]", self._lines,
-                      self._header_line(f"[[{name}]]", i))
+                      self._header_line(f"[[{name}]]", i), self._error)
                 for i, item in enumerate(value)]
+
+    def numbers(self, key: str, length: int, lo: float = -math.inf, hi: float = math.inf,
+                default: Any = _MISSING) -> tuple[float, ...]:
+        """An array of ``length`` finite numbers, each in [lo, hi]."""
+        value = self._get(key, default)
+        if (not isinstance(value, (list, tuple)) or len(value) != length
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)):
+            raise self.error(key, f"expected an array of {length} numbers, got {value!r}")
+        for v in value:
+            if not math.isfinite(v) or not lo <= v <= hi:
+                raise self.error(key, f"{v!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        return tuple(float(v) for v in value)
 
     def keys(self) -> tuple[str, ...]:
         return tuple(self._data)

@@ -12,6 +12,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from aircraft.catalog import aircraft_profile, supported_aircraft
 from aircraft.csv_layout import write_csv
 from aircraft.errors import AircraftError, FlightDiverged, RecordingError
@@ -20,6 +22,7 @@ from aircraft.flight_model import FRAME_RATE
 from aircraft.recording import RunRecorder, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
+from pipeline.errors import PipelineError
 from pipeline.progress import ProgressBar
 
 EXIT_RUN_FAILED = 1
@@ -134,6 +137,71 @@ def _positive_seconds(text: str) -> float:
     return value
 
 
+def _load_cue_input(path: Path) -> tuple[str, list]:
+    """(label, samples) from a run database or a CSV in the documented layout."""
+    from aircraft.csv_layout import read_csv
+
+    if path.suffix.lower() == ".csv":
+        return path.stem, read_csv(path)
+    info, samples = read_run(path)
+    return f"{info.scenario} (run {info.id})", samples
+
+
+def _cmd_cue(args: argparse.Namespace) -> int:
+    from pipeline.algorithms import make_stage
+    from pipeline.cue_io import write_cues
+    from pipeline.cueing_config import load_config
+    from pipeline.errors import CueInputError
+    from pipeline.metrics import evaluate
+
+    config = load_config(Path(args.config) if args.config else None)
+    source = Path(args.input)
+    label, samples = _load_cue_input(source)
+    if len(samples) < 2:
+        raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
+    stage = make_stage(args.algo, config)
+    series = stage.run(samples)
+    dt = float(np.median(np.diff(series.t))) if len(series) > 1 else 1 / 60
+    metrics = evaluate(series, config.vestibular.thresholds, config.budget,
+                       config.tilt_rate_limit, dt)
+    metrics = {"input": str(source), "algorithm": args.algo, **metrics}
+    out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
+    write_cues(series, out)
+    metrics_path = out.with_suffix(".metrics.json")
+    metrics_path.write_text(json.dumps(metrics, indent=2))
+    plots = []
+    if args.plot:
+        from pipeline.plots import plot_channels
+
+        plots = plot_channels(series, Path(args.plot), f"{label}, {args.algo}",
+                              config.tilt_rate_limit, config.vestibular.thresholds)
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+        return 0
+    print(f"{label}: {args.algo} washout, {len(series)} frames -> {out} (metrics {metrics_path})")
+    print(f"  {'channel':8} {'rho':>6} {'rho sensed':>10} {'err sensed':>10} {'delay s':>8} "
+          f"{'false s':>8} {'missing s':>9} {'reversed s':>10}")
+    for axis, c in metrics["channels"].items():
+        print(f"  {axis:8} {c['correlation']:6.3f} {c['perceived_correlation']:10.3f} "
+              f"{c['perceived_rms_error']:10.3f} {c['delay_s']:8.2f} {c['false_cue_s']:8.1f} "
+              f"{c['missing_cue_s']:9.1f} {c['reversed_cue_s']:10.1f}")
+    ws = metrics["workspace"]
+    print(f"  total perceived error {metrics['total_perceived_rms_error']:.3f} (threshold units)")
+    print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in ws["peak_displacement_m"])
+          + " m (budget " + ", ".join(f"{v:g}" for v in ws["budget_displacement_m"]) + ")")
+    print("  peak rotation        " + ", ".join(f"{math.degrees(v):.2f}" for v in ws["peak_rotation_rad"])
+          + " deg (budget " + ", ".join(f"{math.degrees(v):g}" for v in ws["budget_rotation_rad"])
+          + ")")
+    print(f"  peak tilt rate       {math.degrees(ws['peak_tilt_rate_rad_s']):.3f} deg/s "
+          f"(limit {math.degrees(ws['tilt_rate_limit_rad_s']):g})")
+    print(f"  inside budget        {'yes' if ws['inside_budget'] else 'NO'}")
+    if series.events:
+        print(f"  events               {len(series.events)} (first: {series.events[0].message})")
+    for path in plots:
+        print(f"  plot                 {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robocue", description="Motion pipeline for a robot-based flight "
                      "simulator: JSBSim flights, motion cueing, robot motion.")
@@ -163,6 +231,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_fly)
 
+    p = sub.add_parser("cue", help="run a motion-cueing algorithm over a recording",
+                       description="Run a washout filter over a recorded run (RUN.db, the latest "
+                       "run) or a CSV in the documented layout; write the cue series as CSV and "
+                       "the metrics as JSON.")
+    p.add_argument("input", metavar="INPUT", help="run database (.db) or aircraft CSV (.csv)")
+    p.add_argument("--algo", choices=("classical", "optimal"), default="optimal",
+                   help="cueing algorithm (default: optimal)")
+    p.add_argument("--config", metavar="FILE", help="cueing configuration overriding the defaults")
+    p.add_argument("--out", metavar="OUT.csv",
+                   help="cue series (default: INPUT-ALGO-cues.csv; metrics beside it as .metrics.json)")
+    p.add_argument("--plot", metavar="DIR", help="write one PNG figure per channel into DIR")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.set_defaults(func=_cmd_cue)
+
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "
                        "documented in the README.")
@@ -180,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
     except (FlightDiverged, ScenarioTimeout) as exc:
         print(f"robocue: error: {exc} (the recording up to that point is kept)", file=sys.stderr)
         return EXIT_RUN_FAILED
-    except (AircraftError, RecordingError) as exc:
+    except (AircraftError, RecordingError, PipelineError) as exc:
         print(f"robocue: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

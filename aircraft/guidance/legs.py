@@ -42,6 +42,7 @@ class LegsPhase(Phase):
         self._done = False
         self._bank = Slew(s.phi, 8.0 * DEG)
         self._speed = Slew(s.airspeed, 1.0)
+        self._pitch = Slew(s.theta, 3.0 * DEG)
 
     def _leg_geometry(self, s: AircraftSample, x: float, y: float):
         """(start, end, along, right, length) of the active leg, switching legs when the
@@ -91,7 +92,8 @@ class LegsPhase(Phase):
         if throttle >= 1.0 and s.airspeed < speed_cmd - 3.0:
             # Not enough power to climb and hold the speed: trade climb for speed.
             climb_cmd = min(climb_cmd, s.climb_rate - 0.3 * (speed_cmd - 3.0 - s.airspeed))
-        return self.airborne(ctx, s, ap.pitch_for_climb(s, climb_cmd), bank, throttle)
+        theta_cmd = self._pitch.toward(ap.pitch_for_climb(s, climb_cmd), ctx.dt)
+        return self.airborne(ctx, s, theta_cmd, bank, throttle)
 
     def finished(self, ctx, s):
         return self._done

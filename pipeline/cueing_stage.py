@@ -1,0 +1,180 @@
+"""The cueing stage: aircraft samples in, head cues out, streaming or over a whole recording.
+
+Per frame: input conditioning (guard, gravity, spike pre-filter, scaling), the washout, the
+tilt coordinator, the head kinematics (the simulator pilot's specific force and body rates
+from the head's acceleration and attitude), and the vestibular model of both pilots.
+
+:meth:`CueingStage.step` is the streaming form (constant time, state kept in the stage);
+:meth:`CueingStage.run` the batch form. Both use the same conditioner, the same discrete
+systems with the same arithmetic and the same tilt coordinator, so they give the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aircraft.sample import AircraftSample
+from pipeline.conditioning import Conditioned, CueEvent, InputConditioner
+from pipeline.head_cue import CUEING_TO_CELL, HeadCue, dcm
+from pipeline.scaling import AxisScaling
+from pipeline.tilt import TiltCoordinator
+from pipeline.vestibular import VestibularModel, VestibularParams
+from pipeline.washout import Washout
+
+G0 = 9.80665
+_GRAVITY = np.array((0.0, 0.0, G0))  # in the cueing frame (z down)
+
+
+@dataclass
+class CueSeries:
+    """A batch of cues: each field of :class:`HeadCue` as an array with the frame first."""
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    attitude: np.ndarray
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    tilt: np.ndarray
+    tilt_rate: np.ndarray
+    f_aircraft: np.ndarray
+    omega_aircraft: np.ndarray
+    f_simulator: np.ndarray
+    omega_simulator: np.ndarray
+    sensed_aircraft: np.ndarray
+    sensed_simulator: np.ndarray
+    held: np.ndarray
+    events: list[CueEvent] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def cue(self, k: int) -> HeadCue:
+        return HeadCue(*(getattr(self, name)[k] for name in HeadCue.__dataclass_fields__))
+
+
+class CueingStage:
+    """One washout with its conditioning, tilt coordination and vestibular models.
+
+    dt: frame period [s]; tilt_rate_limit [rad/s]; hold_s [s]; spike_threshold [m/s²] or None.
+    """
+
+    def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = 1 / 60, *,
+                 tilt_rate_limit: float = math.radians(3.0),
+                 vestibular: VestibularParams = VestibularParams(),
+                 hold_s: float = 0.5, recover_frames: int = 30,
+                 spike_threshold: float | None = None):
+        self.washout = washout
+        self.dt = dt
+        self.conditioner = InputConditioner(scaling, dt, hold_s, recover_frames, spike_threshold)
+        self.system = washout.system(dt)
+        self.tilt = TiltCoordinator(tilt_rate_limit, dt)
+        self.vestibular = VestibularModel(vestibular, dt, pilots=2)
+        self._rates = np.zeros(3)
+
+    @property
+    def events(self) -> list[CueEvent]:
+        return self.conditioner.events
+
+    def reset(self, first: AircraftSample) -> None:
+        """Starts every filter in the steady state of ``first`` (a run that starts in cruise
+        does not jump)."""
+        start = self.conditioner.reset(first)
+        self.system.reset(start.washout_input)
+        w = self.system.c @ self.system.x + self.system.d @ start.washout_input
+        self.tilt.reset(w[15], w[16])
+        attitude, rates, f_sim, omega_sim = _pose(w, (w[15], w[16], 0.0, 0.0))
+        self._rates = rates
+        self.vestibular.reset(np.concatenate([start.reference, f_sim + (0.0, 0.0, G0), omega_sim]))
+
+    def step(self, s: AircraftSample) -> HeadCue:
+        """The cue for sample ``s`` (after :meth:`reset`)."""
+        c = self.conditioner.step(s)
+        w = self.system.step(c.washout_input)
+        tilt = self.tilt.step(w[15], w[16])
+        attitude, rates, f_sim, omega_sim = _pose(w, tilt)
+        sensed = self.vestibular.step(np.concatenate([c.reference, f_sim + (0.0, 0.0, G0), omega_sim]))
+        angular_acceleration = (rates - self._rates) / self.dt
+        self._rates = rates
+        return HeadCue(
+            t=s.t,
+            position=CUEING_TO_CELL @ w[0:3],
+            velocity=CUEING_TO_CELL @ w[3:6],
+            acceleration=CUEING_TO_CELL @ w[6:9],
+            attitude=attitude,
+            angular_velocity=rates,
+            angular_acceleration=angular_acceleration,
+            tilt=np.array(tilt[:2]),
+            tilt_rate=np.array(tilt[2:]),
+            f_aircraft=c.reference[:3] - _GRAVITY,
+            omega_aircraft=c.reference[3:].copy(),
+            f_simulator=f_sim,
+            omega_simulator=omega_sim,
+            sensed_aircraft=sensed[:6],
+            sensed_simulator=sensed[6:],
+            held=c.held,
+        )
+
+    def run(self, samples: list[AircraftSample]) -> CueSeries:
+        """Cues for a whole recording, from a fresh :meth:`reset` on its first sample."""
+        self.reset(samples[0])
+        conditioned: list[Conditioned] = [self.conditioner.step(s) for s in samples]
+        u = np.array([c.washout_input for c in conditioned])
+        reference = np.array([c.reference for c in conditioned])
+        w = self.system.run(u)
+        tilt = self.tilt.run(w[:, 15:17])
+        attitude, rates, f_sim, omega_sim = _pose_batch(w, tilt)
+        sensed = self.vestibular.run(np.hstack([reference, f_sim + _GRAVITY, omega_sim]))
+        previous = np.vstack([self._rates, rates[:-1]])
+        self._rates = rates[-1]
+        to_cell = CUEING_TO_CELL.diagonal()
+        return CueSeries(
+            t=np.array([s.t for s in samples]),
+            position=w[:, 0:3] * to_cell,
+            velocity=w[:, 3:6] * to_cell,
+            acceleration=w[:, 6:9] * to_cell,
+            attitude=attitude,
+            angular_velocity=rates,
+            angular_acceleration=(rates - previous) / self.dt,
+            tilt=tilt[:, :2],
+            tilt_rate=tilt[:, 2:],
+            f_aircraft=reference[:, :3] - _GRAVITY,
+            omega_aircraft=reference[:, 3:],
+            f_simulator=f_sim,
+            omega_simulator=omega_sim,
+            sensed_aircraft=sensed[:, :6],
+            sensed_simulator=sensed[:, 6:],
+            held=np.array([c.held for c in conditioned]),
+            events=list(self.events),
+        )
+
+
+def _pose(w: np.ndarray, tilt: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """Attitude, Euler rates, specific force and body rates of the simulator pilot for one
+    washout output ``w`` and tilt (roll, pitch, roll rate, pitch rate)."""
+    phi, theta, psi = w[9] + tilt[0], w[10] + tilt[1], w[11]
+    dphi, dtheta, dpsi = w[12] + tilt[2], w[13] + tilt[3], w[14]
+    f_sim = dcm(phi, theta, psi) @ (w[6:9] - _GRAVITY)
+    sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+    omega = np.array((dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct))
+    return np.array((phi, theta, psi)), np.array((dphi, dtheta, dpsi)), f_sim, omega
+
+
+def _pose_batch(w: np.ndarray, tilt: np.ndarray) -> tuple[np.ndarray, ...]:
+    """:func:`_pose` for N frames at once: w (N, 17), tilt (N, 4)."""
+    phi, theta, psi = w[:, 9] + tilt[:, 0], w[:, 10] + tilt[:, 1], w[:, 11]
+    dphi, dtheta, dpsi = w[:, 12] + tilt[:, 2], w[:, 13] + tilt[:, 3], w[:, 14]
+    sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    sp, cp = np.sin(psi), np.cos(psi)
+    m = np.empty((len(w), 3, 3))
+    m[:, 0] = np.stack([ct * cp, ct * sp, -st], axis=1)
+    m[:, 1] = np.stack([sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct], axis=1)
+    m[:, 2] = np.stack([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct], axis=1)
+    f_sim = np.einsum("nij,nj->ni", m, w[:, 6:9] - _GRAVITY)
+    omega = np.stack([dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct],
+                     axis=1)
+    return np.stack([phi, theta, psi], axis=1), np.stack([dphi, dtheta, dpsi], axis=1), f_sim, omega

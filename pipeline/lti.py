@@ -1,0 +1,73 @@
+"""Discrete linear time-invariant systems run one frame at a time or over a whole series.
+
+:meth:`DiscreteLTI.step` and :meth:`DiscreteLTI.run` perform the same arithmetic in the same
+order (x ← A·x + B·u, y = C·x + D·u), so a streaming stage and a batch run give the same
+numbers. Continuous models are discretised with a zero-order hold: the input is constant over
+a frame, as it is for a 60 Hz sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import cont2discrete
+
+
+class DiscreteLTI:
+    """x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k]; dt is the sample period [s]."""
+
+    def __init__(self, a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray, dt: float):
+        self.a = np.ascontiguousarray(a, dtype=float)
+        self.b = np.ascontiguousarray(b, dtype=float)
+        self.c = np.ascontiguousarray(c, dtype=float)
+        self.d = np.ascontiguousarray(d, dtype=float)
+        self.dt = dt
+        self.x = np.zeros(self.a.shape[0])
+
+    @classmethod
+    def from_continuous(cls, a, b, c, d, dt: float) -> "DiscreteLTI":
+        """Zero-order-hold discretisation of the continuous system (a, b, c, d)."""
+        ad, bd, cd, dd, _ = cont2discrete((np.atleast_2d(a), np.atleast_2d(b), np.atleast_2d(c),
+                                           np.atleast_2d(d)), dt, method="zoh")
+        return cls(ad, bd, cd, dd, dt)
+
+    @property
+    def inputs(self) -> int:
+        return self.b.shape[1]
+
+    @property
+    def outputs(self) -> int:
+        return self.c.shape[0]
+
+    def steady_state(self, u: np.ndarray) -> np.ndarray:
+        """The state that a constant input u holds still: (I - A) x = B u."""
+        n = self.a.shape[0]
+        return np.linalg.solve(np.eye(n) - self.a, self.b @ u)
+
+    def reset(self, u0: np.ndarray | None = None) -> None:
+        """Starts at rest, or in the steady state of the constant input ``u0``."""
+        self.x = np.zeros(self.a.shape[0]) if u0 is None else self.steady_state(np.asarray(u0, float))
+
+    def step(self, u: np.ndarray) -> np.ndarray:
+        """Output for input u at this frame; then advances the state one frame."""
+        y = self.c @ self.x + self.d @ u
+        self.x = self.a @ self.x + self.b @ u
+        return y
+
+    def run(self, u: np.ndarray) -> np.ndarray:
+        """Outputs (N, outputs) for inputs u (N, inputs), from the current state; the state
+        advances past the last input, exactly as N calls of :meth:`step` would leave it."""
+        u = np.asarray(u, dtype=float)
+        n = len(u)
+        a, b = self.a, self.b
+        states = np.empty((n, a.shape[0]))
+        x = self.x
+        for k in range(n):
+            states[k] = x
+            x = a @ x + b @ u[k]
+        self.x = x
+        return states @ self.c.T + u @ self.d.T
+
+    def dc_gain(self) -> np.ndarray:
+        """Steady-state gain from input to output, (outputs, inputs)."""
+        n = self.a.shape[0]
+        return self.c @ np.linalg.solve(np.eye(n) - self.a, self.b) + self.d

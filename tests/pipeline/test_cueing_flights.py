@@ -1,0 +1,63 @@
+"""Cueing real JSBSim flights: the LROP circuit and the cruise sequence, both algorithms."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pipeline.algorithms import ALGORITHMS, make_stage
+from pipeline.cueing_config import load_config
+from pipeline.metrics import evaluate
+
+pytestmark = pytest.mark.jsbsim
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_config()
+
+
+@pytest.fixture(scope="module")
+def cued(fly_jsbsim, config):
+    out = {}
+    for scenario in ("lrop-08r-circuit", "cruise-1c"):
+        samples = fly_jsbsim(scenario).samples
+        for algo in ALGORITHMS:
+            series = make_stage(algo, config).run(samples)
+            metrics = evaluate(series, config.vestibular.thresholds, config.budget,
+                               config.tilt_rate_limit, 1 / 60)
+            out[scenario, algo] = series, metrics
+    return out
+
+
+@pytest.mark.parametrize("scenario", ["lrop-08r-circuit", "cruise-1c"])
+@pytest.mark.parametrize("algo", ALGORITHMS)
+def test_cues_and_metrics_are_produced(cued, scenario, algo):
+    series, metrics = cued[scenario, algo]
+    assert len(series) == metrics["frames"] > 2000
+    for name in ("position", "attitude", "f_simulator", "sensed_simulator"):
+        assert np.isfinite(getattr(series, name)).all()
+    for channel in metrics["channels"].values():
+        assert all(math.isfinite(v) for v in channel.values())
+    assert not series.held.any() and metrics["events"] == []
+
+
+@pytest.mark.parametrize("scenario", ["lrop-08r-circuit", "cruise-1c"])
+@pytest.mark.parametrize("algo", ALGORITHMS)
+def test_tilt_rate_never_above_its_limit(cued, config, scenario, algo):
+    series, metrics = cued[scenario, algo]
+    assert np.abs(series.tilt_rate).max() <= config.tilt_rate_limit * (1 + 1e-9)
+    assert metrics["workspace"]["time_above_tilt_rate_limit_s"] == 0.0
+
+
+def test_optimal_keeps_the_circuit_inside_the_budget(cued):
+    _, metrics = cued["lrop-08r-circuit", "optimal"]
+    assert metrics["workspace"]["inside_budget"]
+
+
+def test_optimal_renders_the_circuit_with_less_displacement(cued):
+    """The optimal filter uses less head displacement than the classical baseline."""
+    _, optimal = cued["lrop-08r-circuit", "optimal"]
+    _, classical = cued["lrop-08r-circuit", "classical"]
+    assert max(optimal["workspace"]["peak_displacement_m"]) < max(
+        classical["workspace"]["peak_displacement_m"])
