@@ -9,7 +9,7 @@
 3. Spike pre-filter (optional): a one-sample jump of the specific force by more than
    ``spike_threshold`` [m/s²] (touchdown produces 3 to 4.5 g for one frame) is replaced by
    the previous value unless the next sample confirms it.
-4. Scaling and limiting per axis (:mod:`pipeline.scaling`).
+The stage then scales and limits the cue input per axis (:mod:`pipeline.scaling`).
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.sample import AircraftSample
-from pipeline.scaling import AxisScaling
 
 G0 = 9.80665
 MAX_SPECIFIC_FORCE = 15 * G0
@@ -39,11 +38,11 @@ class CueEvent:
 
 @dataclass(frozen=True, slots=True)
 class Conditioned:
-    """One conditioned frame. washout_input: scaled (ax, ay, az, p, q, r); reference: the
-    aircraft pilot's (ax, ay, az, p, q, r) unscaled, gravity removed; held: the input was
-    replaced (rejected sample, hold or return to neutral)."""
+    """One conditioned frame. cue_input: (ax, ay, az, p, q, r) for the washout, before
+    scaling; reference: the aircraft pilot's (ax, ay, az, p, q, r), gravity removed; held: the
+    input was replaced (rejected sample, hold or return to neutral)."""
 
-    washout_input: np.ndarray
+    cue_input: np.ndarray
     reference: np.ndarray
     held: bool
 
@@ -70,9 +69,8 @@ def _valid(v: tuple[float, ...]) -> str | None:
 class InputConditioner:
     """Streaming conditioner; dt is the frame period [s]."""
 
-    def __init__(self, scaling: AxisScaling, dt: float, hold_s: float = 0.5,
-                 recover_frames: int = 30, spike_threshold: float | None = None):
-        self.scaling = scaling
+    def __init__(self, dt: float, hold_s: float = 0.5, recover_frames: int = 30,
+                 spike_threshold: float | None = None):
         self.dt = dt
         self.hold_frames = int(round(hold_s / dt))
         self.recover_frames = recover_frames
@@ -96,7 +94,7 @@ class InputConditioner:
         a[2] += G0
         self._last_good = a
         self._previous = a
-        return Conditioned(self.scaling.apply(a), a.copy(), False)
+        return Conditioned(a, a.copy(), False)
 
     def step(self, s: AircraftSample) -> Conditioned:
         v = raw_vector(s)
@@ -122,14 +120,31 @@ class InputConditioner:
             self.events.append(CueEvent(s.t, "input-resumed", f"t={s.t:.3f} s: input valid again"))
         cue_input = self._despike(s.t, a)
         self._last_good = cue_input
-        return Conditioned(self.scaling.apply(cue_input), a, False)
+        return Conditioned(cue_input, a, False)
+
+    def run(self, samples: list[AircraftSample]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cue inputs, references, held) of shapes (N, 6), (N, 6), (N,): N calls of
+        :meth:`step`. A recording with only good samples and no spike filter takes a
+        vectorised path with the same arithmetic."""
+        raw = np.array([raw_vector(s) for s in samples], dtype=float)
+        with np.errstate(invalid="ignore"):
+            good = (np.isfinite(raw).all()
+                    and np.sqrt(np.sum(raw[:, :3] ** 2, axis=1)).max() <= MAX_SPECIFIC_FORCE
+                    and np.abs(raw[:, 3:]).max() <= MAX_BODY_RATE)
+        if good and self.spike_threshold is None and not self._faulted:
+            raw[:, 2] += G0
+            self._last_good = raw[-1].copy()
+            return raw, raw.copy(), np.zeros(len(raw), dtype=bool)
+        steps = [self.step(s) for s in samples]
+        return (np.array([c.cue_input for c in steps]), np.array([c.reference for c in steps]),
+                np.array([c.held for c in steps]))
 
     def _substitute(self) -> Conditioned:
         if self._bad_frames and self._bad_frames <= self.hold_frames and not self._good_run:
             a = self._last_good
         else:
             a = np.zeros(6)
-        return Conditioned(self.scaling.apply(a), a.copy(), True)
+        return Conditioned(a, a.copy(), True)
 
     def _despike(self, t: float, a: np.ndarray) -> np.ndarray:
         if self.spike_threshold is None:

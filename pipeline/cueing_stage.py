@@ -17,15 +17,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aircraft.sample import AircraftSample
-from pipeline.conditioning import Conditioned, CueEvent, InputConditioner
+from pipeline.conditioning import CueEvent, InputConditioner
 from pipeline.head_cue import CUEING_TO_CELL, HeadCue, dcm
 from pipeline.scaling import AxisScaling
 from pipeline.tilt import TiltCoordinator
-from pipeline.vestibular import VestibularModel, VestibularParams
+from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularModel, VestibularParams
 from pipeline.washout import Washout
 
 G0 = 9.80665
 _GRAVITY = np.array((0.0, 0.0, G0))  # in the cueing frame (z down)
+_TO_CELL = CUEING_TO_CELL.diagonal().copy()
 
 
 @dataclass
@@ -65,12 +66,13 @@ class CueingStage:
 
     def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = 1 / 60, *,
                  tilt_rate_limit: float = math.radians(3.0),
-                 vestibular: VestibularParams = VestibularParams(),
+                 vestibular: VestibularParams = DEFAULT_VESTIBULAR,
                  hold_s: float = 0.5, recover_frames: int = 30,
                  spike_threshold: float | None = None):
         self.washout = washout
         self.dt = dt
-        self.conditioner = InputConditioner(scaling, dt, hold_s, recover_frames, spike_threshold)
+        self.scaling = scaling
+        self.conditioner = InputConditioner(dt, hold_s, recover_frames, spike_threshold)
         self.system = washout.system(dt)
         self.tilt = TiltCoordinator(tilt_rate_limit, dt)
         self.vestibular = VestibularModel(vestibular, dt, pilots=2)
@@ -84,8 +86,9 @@ class CueingStage:
         """Starts every filter in the steady state of ``first`` (a run that starts in cruise
         does not jump)."""
         start = self.conditioner.reset(first)
-        self.system.reset(start.washout_input)
-        w = self.system.c @ self.system.x + self.system.d @ start.washout_input
+        u0 = self.scaling.apply(start.cue_input)
+        self.system.reset(u0)
+        w = self.system.dc_gain() @ u0
         self.tilt.reset(w[15], w[16])
         attitude, rates, f_sim, omega_sim = _pose(w, (w[15], w[16], 0.0, 0.0))
         self._rates = rates
@@ -94,7 +97,7 @@ class CueingStage:
     def step(self, s: AircraftSample) -> HeadCue:
         """The cue for sample ``s`` (after :meth:`reset`)."""
         c = self.conditioner.step(s)
-        w = self.system.step(c.washout_input)
+        w = self.system.step(self.scaling.apply(c.cue_input))
         tilt = self.tilt.step(w[15], w[16])
         attitude, rates, f_sim, omega_sim = _pose(w, tilt)
         sensed = self.vestibular.step(np.concatenate([c.reference, f_sim + (0.0, 0.0, G0), omega_sim]))
@@ -102,9 +105,9 @@ class CueingStage:
         self._rates = rates
         return HeadCue(
             t=s.t,
-            position=CUEING_TO_CELL @ w[0:3],
-            velocity=CUEING_TO_CELL @ w[3:6],
-            acceleration=CUEING_TO_CELL @ w[6:9],
+            position=w[0:3] * _TO_CELL,
+            velocity=w[3:6] * _TO_CELL,
+            acceleration=w[6:9] * _TO_CELL,
             attitude=attitude,
             angular_velocity=rates,
             angular_acceleration=angular_acceleration,
@@ -122,21 +125,18 @@ class CueingStage:
     def run(self, samples: list[AircraftSample]) -> CueSeries:
         """Cues for a whole recording, from a fresh :meth:`reset` on its first sample."""
         self.reset(samples[0])
-        conditioned: list[Conditioned] = [self.conditioner.step(s) for s in samples]
-        u = np.array([c.washout_input for c in conditioned])
-        reference = np.array([c.reference for c in conditioned])
-        w = self.system.run(u)
+        cue_input, reference, held = self.conditioner.run(samples)
+        w = self.system.run(self.scaling.apply(cue_input))
         tilt = self.tilt.run(w[:, 15:17])
         attitude, rates, f_sim, omega_sim = _pose_batch(w, tilt)
         sensed = self.vestibular.run(np.hstack([reference, f_sim + _GRAVITY, omega_sim]))
         previous = np.vstack([self._rates, rates[:-1]])
         self._rates = rates[-1]
-        to_cell = CUEING_TO_CELL.diagonal()
         return CueSeries(
             t=np.array([s.t for s in samples]),
-            position=w[:, 0:3] * to_cell,
-            velocity=w[:, 3:6] * to_cell,
-            acceleration=w[:, 6:9] * to_cell,
+            position=w[:, 0:3] * _TO_CELL,
+            velocity=w[:, 3:6] * _TO_CELL,
+            acceleration=w[:, 6:9] * _TO_CELL,
             attitude=attitude,
             angular_velocity=rates,
             angular_acceleration=(rates - previous) / self.dt,
@@ -148,7 +148,7 @@ class CueingStage:
             omega_simulator=omega_sim,
             sensed_aircraft=sensed[:, :6],
             sensed_simulator=sensed[:, 6:],
-            held=np.array([c.held for c in conditioned]),
+            held=held,
             events=list(self.events),
         )
 

@@ -1,9 +1,9 @@
 """Discrete linear time-invariant systems run one frame at a time or over a whole series.
 
 :meth:`DiscreteLTI.step` and :meth:`DiscreteLTI.run` perform the same arithmetic in the same
-order (x ← A·x + B·u, y = C·x + D·u), so a streaming stage and a batch run give the same
-numbers. Continuous models are discretised with a zero-order hold: the input is constant over
-a frame, as it is for a 60 Hz sample.
+order: one product of the stacked matrix [[C, D], [A, B]] with [x; u] gives y and the next x,
+so a streaming stage and a batch run give the same numbers. Continuous models are discretised
+with a zero-order hold: the input is constant over a frame, as it is for a 60 Hz sample.
 """
 
 from __future__ import annotations
@@ -22,6 +22,8 @@ class DiscreteLTI:
         self.d = np.ascontiguousarray(d, dtype=float)
         self.dt = dt
         self.x = np.zeros(self.a.shape[0])
+        self._stacked = np.ascontiguousarray(np.block([[self.c, self.d], [self.a, self.b]]))
+        self._ny = self.c.shape[0]
 
     @classmethod
     def from_continuous(cls, a, b, c, d, dt: float) -> "DiscreteLTI":
@@ -49,23 +51,27 @@ class DiscreteLTI:
 
     def step(self, u: np.ndarray) -> np.ndarray:
         """Output for input u at this frame; then advances the state one frame."""
-        y = self.c @ self.x + self.d @ u
-        self.x = self.a @ self.x + self.b @ u
-        return y
+        result = self._stacked @ np.concatenate((self.x, u))
+        self.x = result[self._ny:]
+        return result[:self._ny]
 
     def run(self, u: np.ndarray) -> np.ndarray:
         """Outputs (N, outputs) for inputs u (N, inputs), from the current state; the state
         advances past the last input, exactly as N calls of :meth:`step` would leave it."""
         u = np.asarray(u, dtype=float)
-        n = len(u)
-        a, b = self.a, self.b
-        states = np.empty((n, a.shape[0]))
+        n, nx, ny = len(u), self.a.shape[0], self._ny
+        m = self._stacked
+        xu = np.empty((n, nx + u.shape[1]))
+        xu[:, nx:] = u
+        outputs = np.empty((n, ny))
         x = self.x
         for k in range(n):
-            states[k] = x
-            x = a @ x + b @ u[k]
+            xu[k, :nx] = x
+            result = m @ xu[k]
+            outputs[k] = result[:ny]
+            x = result[ny:]
         self.x = x
-        return states @ self.c.T + u @ self.d.T
+        return outputs
 
     def dc_gain(self) -> np.ndarray:
         """Steady-state gain from input to output, (outputs, inputs)."""

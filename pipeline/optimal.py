@@ -28,7 +28,7 @@ from scipy.linalg import block_diag
 
 from pipeline.errors import FilterDesignError
 from pipeline.lti import DiscreteLTI
-from pipeline.vestibular import VestibularParams, siso_ss
+from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularParams, siso_ss
 from pipeline.washout import Washout
 
 G0 = 9.80665
@@ -91,7 +91,7 @@ class OptimalParams:
     """Weights per channel (see :class:`ChannelWeights`) and the vestibular model used."""
 
     weights: dict[str, ChannelWeights] = field(default_factory=_default_weights)
-    vestibular: VestibularParams = VestibularParams()
+    vestibular: VestibularParams = DEFAULT_VESTIBULAR
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,7 @@ def _vestibular(channel: str, params: VestibularParams) -> tuple[np.ndarray, ...
 
 
 def design_channel(channel: str, weights: ChannelWeights,
-                   vestibular: VestibularParams = VestibularParams()) -> ChannelDesign:
+                   vestibular: VestibularParams = DEFAULT_VESTIBULAR) -> ChannelDesign:
     """Solves the LQR problem of one channel; raises :class:`FilterDesignError` on failure."""
     a_v, b_v, c_v, d_v = _vestibular(channel, vestibular)
     a_d, b_d, e_u, e_d = _platform(channel)

@@ -83,4 +83,4 @@ class AxisScaling:
         """Scales u of shape (..., 6): (ax, ay, az, p, q, r), all axes in one pass."""
         p1, p2, p3 = self._p
         magnitude = np.minimum(np.abs(u), self._amax)
-        return np.sign(u) * (((p3 * magnitude + p2) * magnitude + p1) * magnitude)
+        return np.copysign(((p3 * magnitude + p2) * magnitude + p1) * magnitude, u)

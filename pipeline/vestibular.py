@@ -101,6 +101,10 @@ class VestibularParams:
         return a, b, c, d
 
 
+DEFAULT_VESTIBULAR = VestibularParams()
+"""The Telban & Cardullo parameters of the thesis."""
+
+
 class VestibularModel:
     """The six channels discretised at ``dt`` [s]; input (fx, fy, fz + g, p, q, r), output the
     sensed signals in the order of :data:`AXES`. ``pilots`` copies run side by side (the
