@@ -54,6 +54,12 @@ def raw_vector(s: AircraftSample) -> tuple[float, ...]:
 
 def _valid(v: tuple[float, ...]) -> str | None:
     """None when v is usable, else why not."""
+    # Fast path: NaN fails every comparison, so one chain of comparisons accepts only
+    # finite values inside the bounds; the reasons are worked out only for a bad sample.
+    if (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] <= MAX_SPECIFIC_FORCE**2
+            and abs(v[3]) <= MAX_BODY_RATE and abs(v[4]) <= MAX_BODY_RATE
+            and abs(v[5]) <= MAX_BODY_RATE):
+        return None
     for name, value in zip(("fx", "fy", "fz", "p", "q", "r"), v, strict=True):
         if not math.isfinite(value):
             return f"{name} is not finite"
@@ -107,8 +113,7 @@ class InputConditioner:
             self._good_run = 0
             self._bad_frames += 1
             return self._substitute()
-        a = np.array(v, dtype=float)
-        a[2] += G0
+        a = np.array((v[0], v[1], v[2] + G0, v[3], v[4], v[5]))
         if self._faulted:
             self._good_run += 1
             if self._good_run < self.recover_frames:

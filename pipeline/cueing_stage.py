@@ -18,7 +18,7 @@ import numpy as np
 
 from aircraft.sample import AircraftSample
 from pipeline.conditioning import CueEvent, InputConditioner
-from pipeline.head_cue import CUEING_TO_CELL, HeadCue, dcm
+from pipeline.head_cue import CUEING_TO_CELL, HeadCue
 from pipeline.scaling import AxisScaling
 from pipeline.tilt import TiltCoordinator
 from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularModel, VestibularParams
@@ -111,8 +111,8 @@ class CueingStage:
             attitude=attitude,
             angular_velocity=rates,
             angular_acceleration=angular_acceleration,
-            tilt=np.array(tilt[:2]),
-            tilt_rate=np.array(tilt[2:]),
+            tilt=np.array((tilt[0], tilt[1])),
+            tilt_rate=np.array((tilt[2], tilt[3])),
             f_aircraft=c.reference[:3] - _GRAVITY,
             omega_aircraft=c.reference[3:].copy(),
             f_simulator=f_sim,
@@ -155,11 +155,18 @@ class CueingStage:
 
 def _pose(w: np.ndarray, tilt: tuple[float, ...]) -> tuple[np.ndarray, ...]:
     """Attitude, Euler rates, specific force and body rates of the simulator pilot for one
-    washout output ``w`` and tilt (roll, pitch, roll rate, pitch rate)."""
+    washout output ``w`` and tilt (roll, pitch, roll rate, pitch rate). Scalar arithmetic:
+    the same formulas as :func:`_pose_batch`, without a 3×3 matrix per frame."""
     phi, theta, psi = w[9] + tilt[0], w[10] + tilt[1], w[11]
     dphi, dtheta, dpsi = w[12] + tilt[2], w[13] + tilt[3], w[14]
-    f_sim = dcm(phi, theta, psi) @ (w[6:9] - _GRAVITY)
     sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+    sp, cp = math.sin(psi), math.cos(psi)
+    ax, ay, az = w[6], w[7], w[8] - G0
+    f_sim = np.array((
+        ct * cp * ax + ct * sp * ay - st * az,
+        (sf * st * cp - cf * sp) * ax + (sf * st * sp + cf * cp) * ay + sf * ct * az,
+        (cf * st * cp + sf * sp) * ax + (cf * st * sp - sf * cp) * ay + cf * ct * az,
+    ))
     omega = np.array((dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct))
     return np.array((phi, theta, psi)), np.array((dphi, dtheta, dpsi)), f_sim, omega
 
@@ -170,11 +177,12 @@ def _pose_batch(w: np.ndarray, tilt: np.ndarray) -> tuple[np.ndarray, ...]:
     dphi, dtheta, dpsi = w[:, 12] + tilt[:, 2], w[:, 13] + tilt[:, 3], w[:, 14]
     sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     sp, cp = np.sin(psi), np.cos(psi)
-    m = np.empty((len(w), 3, 3))
-    m[:, 0] = np.stack([ct * cp, ct * sp, -st], axis=1)
-    m[:, 1] = np.stack([sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct], axis=1)
-    m[:, 2] = np.stack([cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct], axis=1)
-    f_sim = np.einsum("nij,nj->ni", m, w[:, 6:9] - _GRAVITY)
+    ax, ay, az = w[:, 6], w[:, 7], w[:, 8] - G0
+    f_sim = np.stack([
+        ct * cp * ax + ct * sp * ay - st * az,
+        (sf * st * cp - cf * sp) * ax + (sf * st * sp + cf * cp) * ay + sf * ct * az,
+        (cf * st * cp + sf * sp) * ax + (cf * st * sp - sf * cp) * ay + cf * ct * az,
+    ], axis=1)
     omega = np.stack([dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct],
                      axis=1)
     return np.stack([phi, theta, psi], axis=1), np.stack([dphi, dtheta, dpsi], axis=1), f_sim, omega
