@@ -65,24 +65,23 @@ class ChannelWeights:
 def _default_weights() -> dict[str, ChannelWeights]:
     """The default weights (chosen; the thesis does not publish its own).
 
-    Sensed errors are weighted by 1/threshold². In the surge/pitch and sway/roll channels the
-    column of W that takes the aircraft's angular rate is designed with the canal weight
-    raised by ``rotation_q_scale`` (100): with threshold weights alone the filter renders
-    almost no rotation, because rotating the cabin tilts gravity into the otoliths, which the
-    threshold weights price far higher, and the rotational cues lose their correlation with
-    the aircraft's. The column that takes the specific force keeps the threshold weights, so
-    that the tilt renders sustained specific force. The platform weights keep the LROP
-    circuit inside the default workspace budget.
+    Every sensed error is weighted by 1/threshold² (REFERENCE.md §5): with these weights a
+    sustained 1 m/s² surge comes out as a tilt of about 5° that renders most of it, the
+    displacement washed back to zero. The platform weights keep the LROP circuit inside the
+    default workspace budget. ``rotation_q_scale`` (1 here) raises the canal weight of the
+    design of the rotational column alone: it buys rotational cues (their correlation with
+    the aircraft's) at the price of the false specific force that rotating the cabin tilts
+    into the otoliths.
     """
     otolith_xy = 1 / 0.17**2
     canal_rp = 1 / 2.0**2
     tilted = ChannelWeights(q=(canal_rp, otolith_xy), r_d=(4.0, 8.0, 30.0, 4.0), r=(1.0, 1.0),
-                            gamma=1.0, rotation_q_scale=100.0)
+                            gamma=1.0)
     return {
         "surge-pitch": tilted,
         "sway-roll": tilted,
         "heave": ChannelWeights(q=(1 / 0.28**2,), r_d=(8.0, 50.0, 6.0), r=(1.0,), gamma=1.0),
-        "yaw": ChannelWeights(q=(100 / 1.6**2,), r_d=(30.0, 3.0), r=(1.0,), gamma=1.0),
+        "yaw": ChannelWeights(q=(1 / 1.6**2,), r_d=(30.0, 3.0), r=(1.0,), gamma=1.0),
     }
 
 
@@ -214,10 +213,10 @@ class OptimalWashout(Washout):
     """The LQR optimal washout of all four channels, with the output layout of
     :mod:`pipeline.washout`.
 
-    The surge/pitch and sway/roll channels are realised column by column (one design for the
-    rotational input, one for the specific-force input; see :func:`_default_weights`) so that
-    the tilt, the part of the attitude driven by specific force, can be rate limited on its
-    own downstream.
+    The surge/pitch and sway/roll channels are realised column by column (a design for the
+    rotational input and one for the specific-force input, the same unless
+    ``rotation_q_scale`` differs from 1) so that the tilt, the part of the attitude driven by
+    specific force, can be rate limited on its own downstream.
     """
 
     name = "optimal"

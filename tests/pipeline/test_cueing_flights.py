@@ -55,9 +55,38 @@ def test_optimal_keeps_the_circuit_inside_the_budget(cued):
     assert metrics["workspace"]["inside_budget"]
 
 
-def test_optimal_renders_the_circuit_with_less_displacement(cued):
-    """The optimal filter uses less head displacement than the classical baseline."""
-    _, optimal = cued["lrop-08r-circuit", "optimal"]
-    _, classical = cued["lrop-08r-circuit", "classical"]
-    assert max(optimal["workspace"]["peak_displacement_m"]) < max(
+@pytest.mark.parametrize("scenario", ["lrop-08r-circuit", "cruise-1c"])
+def test_optimal_total_error_no_larger_than_classical(cued, scenario):
+    """The optimal filter's total sensed error (threshold units) is no larger than the
+    classical filter's, with no more head displacement."""
+    _, optimal = cued[scenario, "optimal"]
+    _, classical = cued[scenario, "classical"]
+    assert optimal["total_perceived_rms_error"] <= classical["total_perceived_rms_error"]
+    assert max(optimal["workspace"]["peak_displacement_m"]) <= max(
         classical["workspace"]["peak_displacement_m"])
+
+
+def test_optimal_keeps_the_cruise_inside_the_budget(cued):
+    _, metrics = cued["cruise-1c", "optimal"]
+    assert metrics["workspace"]["inside_budget"]
+
+
+def test_rotation_weight_buys_rotational_cues(fly_jsbsim, config):
+    """Raising the canal weight of the rotational column (rotation_q_scale) raises the
+    correlation of the sensed roll cues on cruise-1c to 0.85 and above."""
+    import dataclasses
+
+    from pipeline.optimal import OptimalParams
+
+    weights = dict(config.optimal.weights)
+    for channel in ("surge-pitch", "sway-roll"):
+        weights[channel] = dataclasses.replace(weights[channel], rotation_q_scale=100.0)
+    boosted = dataclasses.replace(config, optimal=OptimalParams(weights, config.vestibular))
+    samples = fly_jsbsim("cruise-1c").samples
+    rho = {}
+    for name, cfg in (("default", config), ("boosted", boosted)):
+        series = make_stage("optimal", cfg).run(samples)
+        metrics = evaluate(series, cfg.vestibular.thresholds, cfg.budget, cfg.tilt_rate_limit,
+                           1 / 60)
+        rho[name] = metrics["channels"]["roll"]["perceived_correlation"]
+    assert rho["boosted"] >= 0.85 > rho["default"]
