@@ -76,7 +76,7 @@ class CueingStage:
         self.system = washout.system(dt)
         self.tilt = TiltCoordinator(tilt_rate_limit, dt)
         self.vestibular = VestibularModel(vestibular, dt, pilots=2)
-        self._rates = np.zeros(3)
+        self._rates = (0.0, 0.0, 0.0)
 
     @property
     def events(self) -> list[CueEvent]:
@@ -88,35 +88,43 @@ class CueingStage:
         start = self.conditioner.reset(first)
         u0 = self.scaling.apply(start.cue_input)
         self.system.reset(u0)
-        w = self.system.dc_gain() @ u0
+        w = (self.system.dc_gain() @ u0).tolist()
         self.tilt.reset(w[15], w[16])
         attitude, rates, f_sim, omega_sim = _pose(w, (w[15], w[16], 0.0, 0.0))
         self._rates = rates
-        self.vestibular.reset(np.concatenate([start.reference, f_sim + (0.0, 0.0, G0), omega_sim]))
+        self.vestibular.reset(np.array((*start.reference.tolist(), f_sim[0], f_sim[1],
+                                        f_sim[2] + G0, *omega_sim)))
 
     def step(self, s: AircraftSample) -> HeadCue:
         """The cue for sample ``s`` (after :meth:`reset`)."""
         c = self.conditioner.step(s)
-        w = self.system.step(self.scaling.apply(c.cue_input))
+        # Python floats from here on: scalar arithmetic on them is several times cheaper than
+        # on numpy scalars, and gives the same IEEE results.
+        w = self.system.step(self.scaling.apply(c.cue_input)).tolist()
         tilt = self.tilt.step(w[15], w[16])
         attitude, rates, f_sim, omega_sim = _pose(w, tilt)
-        sensed = self.vestibular.step(np.concatenate([c.reference, f_sim + (0.0, 0.0, G0), omega_sim]))
-        angular_acceleration = (rates - self._rates) / self.dt
-        self._rates = rates
+        reference = c.reference.tolist()
+        sensed = self.vestibular.step(np.array((*reference, f_sim[0], f_sim[1], f_sim[2] + G0,
+                                                *omega_sim)))
+        previous, self._rates = self._rates, rates
+        dt = self.dt
+        # Cueing frame to cell frame: T = diag(1, -1, -1), as _TO_CELL in the batch form.
         return HeadCue(
             t=s.t,
-            position=w[0:3] * _TO_CELL,
-            velocity=w[3:6] * _TO_CELL,
-            acceleration=w[6:9] * _TO_CELL,
-            attitude=attitude,
-            angular_velocity=rates,
-            angular_acceleration=angular_acceleration,
+            position=np.array((w[0], -w[1], -w[2])),
+            velocity=np.array((w[3], -w[4], -w[5])),
+            acceleration=np.array((w[6], -w[7], -w[8])),
+            attitude=np.array(attitude),
+            angular_velocity=np.array(rates),
+            angular_acceleration=np.array(((rates[0] - previous[0]) / dt,
+                                           (rates[1] - previous[1]) / dt,
+                                           (rates[2] - previous[2]) / dt)),
             tilt=np.array((tilt[0], tilt[1])),
             tilt_rate=np.array((tilt[2], tilt[3])),
-            f_aircraft=c.reference[:3] - _GRAVITY,
-            omega_aircraft=c.reference[3:].copy(),
-            f_simulator=f_sim,
-            omega_simulator=omega_sim,
+            f_aircraft=np.array((reference[0], reference[1], reference[2] - G0)),
+            omega_aircraft=np.array(reference[3:]),
+            f_simulator=np.array(f_sim),
+            omega_simulator=np.array(omega_sim),
             sensed_aircraft=sensed[:6],
             sensed_simulator=sensed[6:],
             held=c.held,
@@ -131,7 +139,7 @@ class CueingStage:
         attitude, rates, f_sim, omega_sim = _pose_batch(w, tilt)
         sensed = self.vestibular.run(np.hstack([reference, f_sim + _GRAVITY, omega_sim]))
         previous = np.vstack([self._rates, rates[:-1]])
-        self._rates = rates[-1]
+        self._rates = tuple(rates[-1].tolist())
         return CueSeries(
             t=np.array([s.t for s in samples]),
             position=w[:, 0:3] * _TO_CELL,
@@ -153,22 +161,22 @@ class CueingStage:
         )
 
 
-def _pose(w: np.ndarray, tilt: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+def _pose(w: list[float], tilt: tuple[float, ...]) -> tuple[tuple[float, float, float], ...]:
     """Attitude, Euler rates, specific force and body rates of the simulator pilot for one
-    washout output ``w`` and tilt (roll, pitch, roll rate, pitch rate). Scalar arithmetic:
-    the same formulas as :func:`_pose_batch`, without a 3×3 matrix per frame."""
+    washout output ``w`` and tilt (roll, pitch, roll rate, pitch rate), as tuples of floats:
+    the formulas of :func:`_pose_batch` on scalars."""
     phi, theta, psi = w[9] + tilt[0], w[10] + tilt[1], w[11]
     dphi, dtheta, dpsi = w[12] + tilt[2], w[13] + tilt[3], w[14]
     sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
     sp, cp = math.sin(psi), math.cos(psi)
     ax, ay, az = w[6], w[7], w[8] - G0
-    f_sim = np.array((
+    f_sim = (
         ct * cp * ax + ct * sp * ay - st * az,
         (sf * st * cp - cf * sp) * ax + (sf * st * sp + cf * cp) * ay + sf * ct * az,
         (cf * st * cp + sf * sp) * ax + (cf * st * sp - sf * cp) * ay + cf * ct * az,
-    ))
-    omega = np.array((dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct))
-    return np.array((phi, theta, psi)), np.array((dphi, dtheta, dpsi)), f_sim, omega
+    )
+    omega = (dphi - dpsi * st, dtheta * cf + dpsi * sf * ct, -dtheta * sf + dpsi * cf * ct)
+    return (phi, theta, psi), (dphi, dtheta, dpsi), f_sim, omega
 
 
 def _pose_batch(w: np.ndarray, tilt: np.ndarray) -> tuple[np.ndarray, ...]:
