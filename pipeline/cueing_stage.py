@@ -7,6 +7,8 @@ from the head's acceleration and attitude), and the vestibular model of both pil
 :meth:`CueingStage.step` is the streaming form (constant time, state kept in the stage);
 :meth:`CueingStage.run` the batch form. Both use the same conditioner, the same discrete
 systems with the same arithmetic and the same tilt coordinator, so they give the same numbers.
+Indices into a washout output ``w`` follow the layout of :mod:`pipeline.washout`: 0-2 head
+position, 3-5 velocity, 6-8 acceleration, 9-11 attitude, 12-14 its rates, 15-16 tilt targets.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from pipeline.head_cue import CUEING_TO_CELL, HeadCue
 from pipeline.scaling import AxisScaling
 from pipeline.tilt import TiltCoordinator
 from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularModel, VestibularParams
-from pipeline.washout import Washout
+from pipeline.washout import PITCH_TILT, ROLL_TILT, TILT_TARGET, Washout
 
 G0 = 9.80665
 _GRAVITY = np.array((0.0, 0.0, G0))  # in the cueing frame (z down)
@@ -89,8 +91,8 @@ class CueingStage:
         u0 = self.scaling.apply(start.cue_input)
         self.system.reset(u0)
         w = (self.system.dc_gain() @ u0).tolist()
-        self.tilt.reset(w[15], w[16])
-        attitude, rates, f_sim, omega_sim = _pose(w, (w[15], w[16], 0.0, 0.0))
+        self.tilt.reset(w[ROLL_TILT], w[PITCH_TILT])
+        attitude, rates, f_sim, omega_sim = _pose(w, (w[ROLL_TILT], w[PITCH_TILT], 0.0, 0.0))
         self._rates = rates
         self.vestibular.reset(np.array((*start.reference.tolist(), f_sim[0], f_sim[1],
                                         f_sim[2] + G0, *omega_sim)))
@@ -101,7 +103,7 @@ class CueingStage:
         # Python floats from here on: scalar arithmetic on them is several times cheaper than
         # on numpy scalars, and gives the same IEEE results.
         w = self.system.step(self.scaling.apply(c.cue_input)).tolist()
-        tilt = self.tilt.step(w[15], w[16])
+        tilt = self.tilt.step(w[ROLL_TILT], w[PITCH_TILT])
         attitude, rates, f_sim, omega_sim = _pose(w, tilt)
         reference = c.reference.tolist()
         sensed = self.vestibular.step(np.array((*reference, f_sim[0], f_sim[1], f_sim[2] + G0,
@@ -135,7 +137,7 @@ class CueingStage:
         self.reset(samples[0])
         cue_input, reference, held = self.conditioner.run(samples)
         w = self.system.run(self.scaling.apply(cue_input))
-        tilt = self.tilt.run(w[:, 15:17])
+        tilt = self.tilt.run(w[:, TILT_TARGET])
         attitude, rates, f_sim, omega_sim = _pose_batch(w, tilt)
         sensed = self.vestibular.run(np.hstack([reference, f_sim + _GRAVITY, omega_sim]))
         previous = np.vstack([self._rates, rates[:-1]])

@@ -26,6 +26,7 @@ ATTITUDE_RATE = slice(12, 15)
 """Their rates [rad/s]."""
 TILT_TARGET = slice(15, 17)
 """Tilt-coordination targets (roll, pitch) before rate limiting [rad]."""
+ROLL_TILT, PITCH_TILT = 15, 16
 OUTPUTS = 17
 
 

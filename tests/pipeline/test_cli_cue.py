@@ -70,3 +70,21 @@ def test_too_short_input(tmp_path, flight_csv):
     short = tmp_path / "short.csv"
     short.write_text("\n".join(flight_csv.read_text().splitlines()[:2]) + "\n")
     assert_one_line_error(robocue("cue", str(short)), 2, "at least 2 are needed")
+
+
+def test_cue_a_run_database(tmp_path):
+    """A recording made by robocue fly is cued straight from its database."""
+    from aircraft.recording import RunRecorder
+
+    model = MockFlightModel(MotionScript.sine(0, 1.0, 0.2))
+    path = tmp_path / "run.db"
+    with RunRecorder(path) as recorder:
+        recorder.begin("mock", "mock", 60, 120, False)
+        recorder.append(model.start(IC))
+        for _ in range(300):
+            recorder.append(model.step(model.trim_controls()))
+        recorder.finish("completed")
+    proc = robocue("cue", str(path), "--algo", "classical", "--out", str(tmp_path / "c.csv"))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("mock (run 1): classical washout, 301 frames")
+    assert (tmp_path / "c.metrics.json").is_file()
