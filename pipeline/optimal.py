@@ -71,7 +71,8 @@ def _default_weights() -> dict[str, ChannelWeights]:
     default workspace budget. ``rotation_q_scale`` (1 here) raises the canal weight of the
     design of the rotational column alone: it buys rotational cues (their correlation with
     the aircraft's) at the price of the false specific force that rotating the cabin tilts
-    into the otoliths.
+    into the otoliths. On the LROP circuit, 10 raises the sensed roll correlation from 0.31
+    to 0.58 but gives 19 s of false lateral cues (none at 1).
     """
     otolith_xy = 1 / 0.17**2
     canal_rp = 1 / 2.0**2
