@@ -102,7 +102,7 @@ class CueingStage:
         c = self.conditioner.step(s)
         # Python floats from here on: scalar arithmetic on them is several times cheaper than
         # on numpy scalars, and gives the same IEEE results.
-        w = self.system.step(self.scaling.apply(c.cue_input)).tolist()
+        w = self.system.step(self.scaling.apply_frame(c.cue_input.tolist())).tolist()
         tilt = self.tilt.step(w[ROLL_TILT], w[PITCH_TILT])
         attitude, rates, f_sim, omega_sim = _pose(w, tilt)
         reference = c.reference.tolist()
@@ -110,26 +110,22 @@ class CueingStage:
                                                 *omega_sim)))
         previous, self._rates = self._rates, rates
         dt = self.dt
-        # Cueing frame to cell frame: T = diag(1, -1, -1), as _TO_CELL in the batch form.
+        # One buffer for every vector of the cue (sliced below); cueing frame to cell frame
+        # is T = diag(1, -1, -1), as _TO_CELL in the batch form.
+        b = np.array((
+            w[0], -w[1], -w[2], w[3], -w[4], -w[5], w[6], -w[7], -w[8],
+            *attitude, *rates,
+            (rates[0] - previous[0]) / dt, (rates[1] - previous[1]) / dt,
+            (rates[2] - previous[2]) / dt,
+            *tilt, reference[0], reference[1], reference[2] - G0, *reference[3:],
+            *f_sim, *omega_sim,
+        ))
         return HeadCue(
-            t=s.t,
-            position=np.array((w[0], -w[1], -w[2])),
-            velocity=np.array((w[3], -w[4], -w[5])),
-            acceleration=np.array((w[6], -w[7], -w[8])),
-            attitude=np.array(attitude),
-            angular_velocity=np.array(rates),
-            angular_acceleration=np.array(((rates[0] - previous[0]) / dt,
-                                           (rates[1] - previous[1]) / dt,
-                                           (rates[2] - previous[2]) / dt)),
-            tilt=np.array((tilt[0], tilt[1])),
-            tilt_rate=np.array((tilt[2], tilt[3])),
-            f_aircraft=np.array((reference[0], reference[1], reference[2] - G0)),
-            omega_aircraft=np.array(reference[3:]),
-            f_simulator=np.array(f_sim),
-            omega_simulator=np.array(omega_sim),
-            sensed_aircraft=sensed[:6],
-            sensed_simulator=sensed[6:],
-            held=c.held,
+            t=s.t, position=b[0:3], velocity=b[3:6], acceleration=b[6:9], attitude=b[9:12],
+            angular_velocity=b[12:15], angular_acceleration=b[15:18], tilt=b[18:20],
+            tilt_rate=b[20:22], f_aircraft=b[22:25], omega_aircraft=b[25:28],
+            f_simulator=b[28:31], omega_simulator=b[31:34],
+            sensed_aircraft=sensed[:6], sensed_simulator=sensed[6:], held=c.held,
         )
 
     def run(self, samples: list[AircraftSample]) -> CueSeries:

@@ -8,6 +8,7 @@ are rejected when P is not increasing on [0, x_amax] (the output would fold back
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,8 +63,7 @@ class PolynomialScaling:
         """Scaled and limited x (same shape as x)."""
         _, p1, p2, p3 = self.coefficients
         magnitude = np.minimum(np.abs(x), self.x_amax)
-        value = ((p3 * magnitude + p2) * magnitude + p1) * magnitude
-        return np.sign(x) * value
+        return np.copysign(((p3 * magnitude + p2) * magnitude + p1) * magnitude, x)
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,20 @@ class AxisScaling:
         coefficients = np.array([axis.coefficients for axis in self.axes])
         object.__setattr__(self, "_p", coefficients[:, 1:].T.copy())
         object.__setattr__(self, "_amax", np.array([axis.x_amax for axis in self.axes]))
+        object.__setattr__(self, "_rows", tuple(
+            (axis.x_amax, *axis.coefficients[1:]) for axis in self.axes))
 
     def apply(self, u: np.ndarray) -> np.ndarray:
         """Scales u of shape (..., 6): (ax, ay, az, p, q, r), all axes in one pass."""
         p1, p2, p3 = self._p
         magnitude = np.minimum(np.abs(u), self._amax)
         return np.copysign(((p3 * magnitude + p2) * magnitude + p1) * magnitude, u)
+
+    def apply_frame(self, u: list[float]) -> np.ndarray:
+        """:meth:`apply` for one frame of six Python floats: the same arithmetic on scalars,
+        which costs less than six-element array operations in a 60 Hz loop."""
+        out = []
+        for x, (amax, p1, p2, p3) in zip(u, self._rows, strict=True):
+            m = min(abs(x), amax)
+            out.append(math.copysign(((p3 * m + p2) * m + p1) * m, x))
+        return np.array(out)
