@@ -49,8 +49,13 @@ def write_csv(samples: Iterable[AircraftSample], path: Path) -> int:
     return count
 
 
-def read_csv(path: Path) -> list[AircraftSample]:
-    """Reads aircraft samples in the documented layout; errors name the line and column."""
+def read_csv(path: Path, allow_non_finite: bool = False) -> list[AircraftSample]:
+    """Reads aircraft samples in the documented layout; errors name the line and column.
+
+    allow_non_finite: accept NaN and infinite values (in every column but ``t``), for a
+    consumer that guards its input itself, as the cueing stage does; by default they are
+    errors.
+    """
     try:
         handle = open(path, newline="", encoding="utf-8")
     except OSError as exc:
@@ -87,7 +92,7 @@ def read_csv(path: Path) -> list[AircraftSample]:
                     number = float(text)
                 except ValueError:
                     raise RecordingError(f"{path}:{line}: {name}: not a number: '{text}'") from None
-                if not math.isfinite(number):
+                if not math.isfinite(number) and (name == "t" or not allow_non_finite):
                     raise RecordingError(f"{path}:{line}: {name}: not a finite number: '{text}'")
                 values[name] = number
             if rows and values["t"] <= rows[-1]["t"]:

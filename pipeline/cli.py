@@ -142,7 +142,8 @@ def _load_cue_input(path: Path) -> tuple[str, list]:
     from aircraft.csv_layout import read_csv
 
     if path.suffix.lower() == ".csv":
-        return path.stem, read_csv(path)
+        # Non-finite values are the cueing stage's to guard (hold, return to neutral, event).
+        return path.stem, read_csv(path, allow_non_finite=True)
     info, samples = read_run(path)
     return f"{info.scenario} (run {info.id})", samples
 

@@ -88,3 +88,23 @@ def test_cue_a_run_database(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("mock (run 1): classical washout, 301 frames")
     assert (tmp_path / "c.metrics.json").is_file()
+
+
+def test_nan_and_absurd_rows_are_guarded_not_fatal(tmp_path, flight_csv):
+    """NaN, infinite and absurd rows in a CSV input: the run completes with finite output,
+    the frames are held and the event is in the metrics."""
+    lines = flight_csv.read_text().splitlines()
+    for k in range(100, 130):
+        fields = lines[k].split(",")
+        fields[1] = "nan" if k < 110 else ("inf" if k < 120 else "1e9")
+        lines[k] = ",".join(fields)
+    bad = tmp_path / "rows.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    proc = robocue("cue", str(bad), "--json", "--out", str(tmp_path / "rows-cues.csv"))
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads(proc.stdout)
+    assert metrics["held_frames"] >= 30
+    assert metrics["events"][0]["kind"] == "input-rejected"
+    with open(tmp_path / "rows-cues.csv") as handle:
+        rows = list(csv.reader(handle))[1:]
+    assert all(math.isfinite(float(v)) for row in rows for v in row)
