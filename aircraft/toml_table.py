@@ -149,6 +149,11 @@ class Table:
                 raise self.error(key, f"{v!r} is outside the allowed range [{lo:g}, {hi:g}]")
         return tuple(float(v) for v in value)
 
+    def raw(self, key: str, default: Any = _MISSING) -> Any:
+        """The value of ``key`` as parsed, for shapes the typed readers do not cover (the
+        caller validates it and reports through :meth:`error`)."""
+        return self._get(key, default)
+
     def keys(self) -> tuple[str, ...]:
         return tuple(self._data)
 

@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
 from pipeline.errors import PipelineError
 from pipeline.progress import ProgressBar
+from robot.errors import RobotError, UnreachablePose
 
 EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
@@ -203,6 +205,57 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robot_fk(args: argparse.Namespace) -> int:
+    from scipy.spatial.transform import Rotation
+
+    from robot.cell import load_cell
+    from robot.model import RobotModel
+
+    cell = load_cell(Path(args.cell) if args.cell else None)
+    track = cell.track_neutral if args.track is None else args.track / 1000
+    q = np.array([track, *(math.radians(v) for v in args.joints)])
+    pose = RobotModel(cell).pose(q, args.frame)
+    rotation = Rotation.from_matrix(pose[:3, :3])
+    x, y, z, w = rotation.as_quat()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # gimbal lock at pitch ±90°: the roll is then set to 0
+        yaw, pitch, roll = rotation.as_euler("ZYX", degrees=True)
+    print(json.dumps({
+        "frame": args.frame, "track_mm": track * 1000, "joints_deg": list(args.joints),
+        "position_mm": (pose[:3, 3] * 1000).tolist(),
+        "quaternion_wxyz": [w, x, y, z],
+        "euler_zyx_deg": {"yaw": yaw, "pitch": pitch, "roll": roll},
+    }, indent=2))
+    return 0
+
+
+def _cmd_robot_ik(args: argparse.Namespace) -> int:
+    from scipy.spatial.transform import Rotation
+
+    from robot.cell import load_cell
+    from robot.errors import UnreachablePose
+    from robot.ik import HeadIK
+    from robot.model import RobotModel
+
+    cell = load_cell(Path(args.cell) if args.cell else None)
+    x, y, z, roll, pitch, yaw = args.pose
+    target = np.eye(4)
+    target[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix()
+    target[:3, 3] = np.array((x, y, z)) / 1000
+    result = HeadIK(RobotModel(cell), args.frame).solve(
+        target, track=None if args.track is None else args.track / 1000)
+    if not result.reached:
+        raise UnreachablePose(f"pose not reachable: closest is {result.position_error_mm:.1f} mm "
+                              f"and {result.rotation_error_deg:.2f} deg away")
+    print(json.dumps({
+        "frame": args.frame, "track_mm": result.q[0] * 1000,
+        "joints_deg": [math.degrees(v) for v in result.q[1:]],
+        "residual_mm": result.position_error_mm, "residual_deg": result.rotation_error_deg,
+        "iterations": result.iterations,
+    }, indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robocue", description="Motion pipeline for a robot-based flight "
                      "simulator: JSBSim flights, motion cueing, robot motion.")
@@ -246,6 +299,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=_cmd_cue)
 
+    robot = sub.add_parser("robot", help="robot kinematics for people and scripts",
+                           description="Forward and inverse kinematics of the cell's robot.")
+    robot_sub = robot.add_subparsers(dest="robot_command", required=True, parser_class=_Parser,
+                                     metavar="COMMAND")
+    p = robot_sub.add_parser("fk", help="pose of a frame for six joint angles",
+                             description="Print the pose of the flange (or another frame) for "
+                             "joint angles in degrees, as JSON: position in mm, quaternion, "
+                             "ZYX Euler angles in degrees.")
+    p.add_argument("joints", nargs=6, type=float, metavar="Q", help="joint angles q1..q6 [deg]")
+    p.add_argument("--track", type=float, metavar="MM", help="carriage position (default: neutral)")
+    p.add_argument("--frame", choices=("flange", "cabin", "head"), default="flange")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.set_defaults(func=_cmd_robot_fk)
+    p = robot_sub.add_parser("ik", help="joint angles for a pose",
+                             description="Print the axis positions that put the head (or the "
+                             "flange) at a pose: X Y Z in mm in the cell frame, ROLL PITCH YAW "
+                             "in degrees (ZYX).")
+    p.add_argument("pose", nargs=6, type=float, metavar="V", help="X Y Z [mm] ROLL PITCH YAW [deg]")
+    p.add_argument("--frame", choices=("flange", "head"), default="head")
+    p.add_argument("--track", type=float, metavar="MM", help="hold the carriage at MM")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.set_defaults(func=_cmd_robot_ik)
+
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "
                        "documented in the README.")
@@ -263,7 +339,10 @@ def main(argv: list[str] | None = None) -> int:
     except (FlightDiverged, ScenarioTimeout) as exc:
         print(f"robocue: error: {exc} (the recording up to that point is kept)", file=sys.stderr)
         return EXIT_RUN_FAILED
-    except (AircraftError, RecordingError, PipelineError) as exc:
+    except UnreachablePose as exc:
+        print(f"robocue: error: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    except (AircraftError, RecordingError, PipelineError, RobotError) as exc:
         print(f"robocue: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

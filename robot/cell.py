@@ -1,0 +1,180 @@
+"""The cell description: robot kinematics and limits, track, cabin, head point, neutral pose.
+
+Loaded from TOML (``robot/data/irb7600-cell.toml`` by default) into typed values, validated
+with errors that name the file, the key and the line. Inside the program angles are in
+[rad], lengths in [m]; the file uses degrees and millimetres where people do.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from aircraft.toml_table import Table, load_toml
+from robot.errors import CellConfigError
+
+DEFAULT_CELL = Path(str(resources.files("robot") / "data" / "irb7600-cell.toml"))
+
+
+@dataclass(frozen=True, slots=True)
+class DHRow:
+    """Standard Denavit-Hartenberg parameters of one link: a, d [m]; alpha, offset [rad]."""
+
+    a: float
+    alpha: float
+    d: float
+    offset: float
+
+    def transform(self, theta: float) -> np.ndarray:
+        """T = Rz(θ + offset)·Tz(d)·Tx(a)·Rx(α) as a 4×4 matrix."""
+        ct, st = math.cos(theta + self.offset), math.sin(theta + self.offset)
+        ca, sa = math.cos(self.alpha), math.sin(self.alpha)
+        return np.array([
+            [ct, -st * ca, st * sa, self.a * ct],
+            [st, ct * ca, -ct * sa, self.a * st],
+            [0.0, sa, ca, self.d],
+            [0.0, 0.0, 0.0, 1.0],
+        ])
+
+
+@dataclass(frozen=True, slots=True)
+class AxisLimits:
+    """Limits of one axis: hardware and working (software) position range, speed,
+    acceleration, jerk. Revolute axes in [rad], [rad/s]...; the track in [m], [m/s]..."""
+
+    hardware: tuple[float, float]
+    working: tuple[float, float]
+    speed: float
+    acceleration: float
+    jerk: float
+
+
+@dataclass(frozen=True, slots=True)
+class Cell:
+    """A motion cell. axes: the track first, then joints 1..6. neutral: the neutral
+    configuration (track [m], joints [rad]). mount: cabin frame relative to the flange and
+    head: head point in the cabin frame, both 4×4 / (3,) in [m]."""
+
+    name: str
+    dh: tuple[DHRow, ...]
+    axes: tuple[AxisLimits, ...]
+    track_neutral: float
+    neutral: np.ndarray
+    mount: np.ndarray
+    head: np.ndarray
+    source: str
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Working lower limits of the seven axes (track [m], joints [rad])."""
+        return np.array([a.working[0] for a in self.axes])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([a.working[1] for a in self.axes])
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Rz(yaw)·Ry(pitch)·Rx(roll), angles in [rad]."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def _check_pair(t: Table, key: str, pair: object, lo: float, hi: float) -> tuple[float, float]:
+    if not isinstance(pair, list) or len(pair) != 2:
+        raise t.error(key, f"expected [min, max], got {pair!r}")
+    for v in pair:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+            raise t.error(key, f"{v!r} is outside the allowed range [{lo:g}, {hi:g}]")
+    if not pair[0] < pair[1]:
+        raise t.error(key, f"{pair}: the minimum must be below the maximum")
+    return float(pair[0]), float(pair[1])
+
+
+def _pair(t: Table, key: str, lo: float, hi: float) -> tuple[float, float]:
+    """A [min, max] range."""
+    return _check_pair(t, key, t.raw(key), lo, hi)
+
+
+def _pairs(t: Table, key: str, n: int, lo: float, hi: float) -> list[tuple[float, float]]:
+    """``n`` [min, max] ranges."""
+    value = t.raw(key)
+    if not isinstance(value, list) or len(value) != n:
+        raise t.error(key, f"expected {n} ranges [min, max]")
+    return [_check_pair(t, key, pair, lo, hi) for pair in value]
+
+
+def load_cell(path: Path | None = None) -> Cell:
+    """The cell described by the TOML file at ``path`` (the shipped cell by default)."""
+    path = Path(path) if path is not None else DEFAULT_CELL
+    root = load_toml(path, error=CellConfigError)
+    rad = math.radians
+    robot = root.table("robot")
+    name = robot.string("model")
+    rows = []
+    for t in robot.tables("dh"):
+        rows.append(DHRow(t.number("a_m", -10, 10), rad(t.number("alpha_deg", -360, 360)),
+                          t.number("d_m", -10, 10), rad(t.number("offset_deg", -360, 360))))
+        t.finish()
+    if len(rows) != 6:
+        raise robot.error("dh", f"expected 6 links, got {len(rows)}")
+    robot.finish()
+
+    j = root.table("joints")
+    hardware = _pairs(j, "hardware_limits_deg", 6, -720, 720)
+    working = _pairs(j, "optimised_limits_deg", 6, -720, 720)
+    speed = j.numbers("speed_dps", 6, 1e-3, 1000)
+    accel = j.numbers("acceleration_dps2", 6, 1e-3, 100000)
+    jerk = j.numbers("jerk_dps3", 6, 1e-3, 1e7)
+    j.finish()
+    for k, (hw, wk) in enumerate(zip(hardware, working, strict=True)):
+        if wk[0] < hw[0] or wk[1] > hw[1]:
+            raise j.error("optimised_limits_deg",
+                          f"joint {k + 1}: {list(wk)} is outside the hardware limits {list(hw)}")
+
+    tr = root.table("track")
+    tr_hw = _pair(tr, "hardware_range_mm", -1e6, 1e6)
+    tr_use = _pair(tr, "usable_range_mm", -1e6, 1e6)
+    neutral_mm = tr.number("neutral_mm", -1e6, 1e6)
+    track = AxisLimits((tr_hw[0] / 1000, tr_hw[1] / 1000), (tr_use[0] / 1000, tr_use[1] / 1000),
+                       tr.number("speed_mm_s", 1e-3, 1e5) / 1000,
+                       tr.number("acceleration_mm_s2", 1e-3, 1e6) / 1000,
+                       tr.number("jerk_mm_s3", 1e-3, 1e8) / 1000)
+    if tr_use[0] < tr_hw[0] or tr_use[1] > tr_hw[1]:
+        raise tr.error("usable_range_mm", "is outside the hardware range")
+    if not tr_use[0] <= neutral_mm <= tr_use[1]:
+        raise tr.error("neutral_mm", f"{neutral_mm:g} is outside the usable range {list(tr_use)}")
+    tr.finish()
+
+    cab = root.table("cabin")
+    roll, pitch, yaw = (rad(v) for v in cab.numbers("mount_rpy_deg", 3, -360, 360))
+    mount = np.eye(4)
+    mount[:3, :3] = rpy_matrix(roll, pitch, yaw)
+    mount[:3, 3] = cab.numbers("mount_xyz_m", 3, -10, 10)
+    head = np.array(cab.numbers("head_xyz_m", 3, -10, 10))
+    cab.finish()
+
+    neu = root.table("neutral")
+    neutral_deg = neu.numbers("joints_deg", 6, -720, 720)
+    neu.finish()
+    axes = (track, *(AxisLimits((rad(h[0]), rad(h[1])), (rad(w[0]), rad(w[1])), rad(v), rad(a),
+                                rad(jk))
+                     for h, w, v, a, jk in zip(hardware, working, speed, accel, jerk, strict=True)))
+    neutral = np.array([neutral_mm / 1000, *(rad(v) for v in neutral_deg)])
+    for k in range(1, 7):
+        lo, hi = axes[k].working
+        if not lo <= neutral[k] <= hi:
+            raise neu.error("joints_deg", f"joint {k}: {neutral_deg[k - 1]:g}° is outside its "
+                            f"working limits [{math.degrees(lo):g}, {math.degrees(hi):g}]")
+    root.finish()
+    return Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, str(path))

@@ -1,0 +1,15 @@
+"""Exceptions of the robot package."""
+
+from __future__ import annotations
+
+
+class RobotError(Exception):
+    """Base of every error raised by the robot package."""
+
+
+class CellConfigError(RobotError):
+    """The cell description is malformed or out of range (names the file, key and line)."""
+
+
+class UnreachablePose(RobotError):
+    """No configuration inside the working limits reaches the requested pose."""

@@ -1,0 +1,126 @@
+"""Inverse kinematics: a desired head (or flange) pose to seven axis positions.
+
+Damped least squares on Pinocchio's frame Jacobian, warm-started from the previous frame:
+
+- the error is the SE(3) logarithm of (current⁻¹ · target) in the frame's own axes;
+- the step is weighted so that the track, cheap to move, takes the surge travel;
+- a posture term toward the neutral pose acts in the null space of the task;
+- the damping grows near the q5 = 0 wrist singularity;
+- every iterate is projected onto the working limits, so no result is ever outside them.
+
+An unreachable pose returns the closest configuration found, flagged, with the residual in
+millimetres and degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from robot.model import RobotModel
+
+
+@dataclass(frozen=True, slots=True)
+class IKResult:
+    """q: axis positions (track [m], joints [rad]); reached: the tolerances were met;
+    position_error_mm, rotation_error_deg: the residual; iterations used."""
+
+    q: np.ndarray
+    reached: bool
+    position_error_mm: float
+    rotation_error_deg: float
+    iterations: int
+
+
+@dataclass(frozen=True, slots=True)
+class IKSettings:
+    """Tolerances [m], [rad]; damping λ (dimensionless); wrist_zone: |q5| below which the
+    damping rises [rad]; track_weight: cost of track motion relative to a joint (below 1:
+    the track moves first); posture_gain: pull toward neutral in the null space per iteration."""
+
+    position_tolerance: float = 1e-5
+    rotation_tolerance: float = math.radians(0.001)
+    max_iterations: int = 60
+    damping: float = 1e-4
+    wrist_zone: float = math.radians(10.0)
+    wrist_damping: float = 0.05
+    track_weight: float = 0.2
+    posture_gain: float = 0.05
+    max_step: float = 0.3
+
+
+class HeadIK:
+    """IK for one frame of ``model`` ('head' or 'flange')."""
+
+    def __init__(self, model: RobotModel, frame: str = "head", settings: IKSettings = IKSettings()):
+        self.model = model
+        self.frame = frame
+        self.settings = settings
+        self._fid = model.frame_ids[frame]
+        self._lower = model.cell.lower
+        self._upper = model.cell.upper
+        self._neutral = model.cell.neutral
+        weights = np.ones(model.nq)
+        weights[0] = settings.track_weight
+        self._w_inv = np.diag(1.0 / weights)
+
+    def _error(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+        m, d = self.model.model, self.model.data
+        pin.framesForwardKinematics(m, d, q)
+        current = d.oMf[self._fid]
+        error = pin.log6(current.actInv(target)).vector
+        pin.computeJointJacobians(m, d, q)
+        jac = pin.getFrameJacobian(m, d, self._fid, pin.ReferenceFrame.LOCAL)
+        # The log's Jacobian corrects the local Jacobian for large errors.
+        jac = pin.Jlog6(current.actInv(target)) @ jac
+        return error, jac
+
+    def solve(self, target: np.ndarray, q_start: np.ndarray | None = None,
+              track: float | None = None) -> IKResult:
+        """Axis positions that put the frame at ``target`` (4×4 in the cell frame), starting
+        from ``q_start`` (the neutral pose by default). With ``track`` [m] the carriage stays
+        there and only the six joints move. A non-finite target returns the start unchanged,
+        not reached, with an infinite residual."""
+        s = self.settings
+        lower, upper = self._lower.copy(), self._upper.copy()
+        w_inv = self._w_inv
+        if track is not None:
+            lower[0] = upper[0] = min(max(track, lower[0]), upper[0])
+            w_inv = w_inv.copy()
+            w_inv[0, 0] = 0.0  # the carriage is held: the step must not count on it
+        q = np.clip(np.array(self._neutral if q_start is None else q_start, dtype=float),
+                    lower, upper)
+        if not np.isfinite(target).all() or not np.isfinite(q).all():
+            safe = q if np.isfinite(q).all() else np.clip(self._neutral, lower, upper)
+            return IKResult(safe, False, math.inf, math.inf, 0)
+        target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
+        best_q, best_cost = q.copy(), math.inf
+        n = self.model.nq
+        for iteration in range(1, s.max_iterations + 1):
+            error, jac = self._error(q, target_se3)
+            pos, rot = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+            cost = pos + rot * 0.5
+            if cost < best_cost:
+                best_q, best_cost, best = q.copy(), cost, (pos, rot)
+            if pos <= s.position_tolerance and rot <= s.rotation_tolerance:
+                return IKResult(q, True, pos * 1000, math.degrees(rot), iteration - 1)
+            wrist = abs(q[5])
+            damping = s.damping
+            if wrist < s.wrist_zone:
+                damping += s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
+            jw = jac @ w_inv
+            gram = jw @ jac.T + damping * np.eye(6)
+            task = w_inv @ jac.T @ np.linalg.solve(gram, error)
+            pinv = w_inv @ jac.T @ np.linalg.solve(gram, jac)
+            posture = (np.eye(n) - pinv) @ (w_inv @ (s.posture_gain * (self._neutral - q)))
+            step = task + posture
+            largest = np.abs(step).max()
+            if largest > s.max_step:
+                step *= s.max_step / largest
+            q = np.clip(q + step, lower, upper)
+        pos, rot = best
+        return IKResult(best_q, pos <= s.position_tolerance and rot <= s.rotation_tolerance,
+                        pos * 1000, math.degrees(rot), s.max_iterations)

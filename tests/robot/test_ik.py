@@ -1,0 +1,100 @@
+"""Inverse kinematics: round trips, warm starts, limits, unreachable and non-finite poses."""
+
+import math
+
+import numpy as np
+import pytest
+
+from robot.cell import load_cell
+from robot.ik import HeadIK
+from robot.model import RobotModel
+
+
+@pytest.fixture(scope="module")
+def setup():
+    cell = load_cell()
+    model = RobotModel(cell)
+    return cell, model, HeadIK(model)
+
+
+def _inside(cell, q):
+    return np.all(q >= cell.lower - 1e-12) and np.all(q <= cell.upper + 1e-12)
+
+
+def test_round_trip_from_neutral(setup):
+    """1000 head poses around neutral (track ±0.3 m, joints ±14°), each solved from neutral:
+    residual below 0.01 mm and 0.001°, inside the working limits."""
+    cell, model, ik = setup
+    rng = np.random.default_rng(11)
+    for _ in range(1000):
+        q = np.clip(cell.neutral + np.concatenate([[rng.uniform(-0.3, 0.3)],
+                                                   rng.uniform(-0.25, 0.25, 6)]),
+                    cell.lower, cell.upper)
+        result = ik.solve(model.pose(q))
+        assert result.reached
+        assert result.position_error_mm < 0.01 and result.rotation_error_deg < 0.001
+        assert _inside(cell, result.q)
+
+
+def test_smooth_trajectory_warm_started(setup):
+    """A head path of ±0.2 m surge, ±0.1 m heave and ±8° pitch, solved frame to frame from
+    the previous solution: every frame reached in a few iterations, joints continuous."""
+    cell, model, ik = setup
+    neutral = model.pose(cell.neutral)
+    q = cell.neutral.copy()
+    previous = q
+    for k in range(600):
+        t = k / 60
+        target = neutral.copy()
+        target[0, 3] += 0.2 * math.sin(0.5 * t)
+        target[2, 3] += 0.1 * math.sin(0.8 * t)
+        pitch = math.radians(8) * math.sin(0.3 * t)
+        c, s = math.cos(pitch), math.sin(pitch)
+        target[:3, :3] = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]) @ neutral[:3, :3]
+        result = ik.solve(target, q)
+        assert result.reached and result.iterations <= 4 and _inside(cell, result.q)
+        assert np.abs(result.q - previous).max() < 0.02
+        previous = q = result.q
+
+
+def test_track_takes_the_surge(setup):
+    """A pure surge of the head is taken mostly by the track."""
+    cell, model, ik = setup
+    target = model.pose(cell.neutral)
+    target[0, 3] += 0.3
+    result = ik.solve(target)
+    assert result.reached and result.q[0] - cell.neutral[0] > 0.2
+
+
+def test_unreachable_pose_gives_the_closest_and_the_residual(setup):
+    cell, model, ik = setup
+    target = model.pose(cell.neutral)
+    target[0, 3] += 5.0
+    result = ik.solve(target)
+    assert not result.reached and result.position_error_mm > 1000
+    assert _inside(cell, result.q)
+    assert np.linalg.norm(model.pose(result.q)[:3, 3] - target[:3, 3]) * 1000 == pytest.approx(
+        result.position_error_mm, rel=1e-6)
+
+
+def test_non_finite_pose_is_refused_safely(setup):
+    cell, model, ik = setup
+    target = model.pose(cell.neutral)
+    target[1, 3] = math.nan
+    result = ik.solve(target, cell.neutral)
+    assert not result.reached and math.isinf(result.position_error_mm)
+    assert np.array_equal(result.q, cell.neutral)
+
+
+def test_wrist_singularity_is_crossed_without_blowing_up(setup):
+    """A path that drives q5 through zero stays finite, inside the limits and continuous."""
+    cell, model, ik = setup
+    q = cell.neutral.copy()
+    previous = q
+    for k in range(200):
+        goal = cell.neutral.copy()
+        goal[5] = math.radians(45 - 90 * k / 199)
+        result = ik.solve(model.pose(goal), q)
+        assert np.isfinite(result.q).all() and _inside(cell, result.q)
+        assert np.abs(result.q - previous).max() < 0.2
+        previous = q = result.q
