@@ -1,0 +1,149 @@
+"""Trajectory limits: Ruckig over the seven axes at the controller cycle.
+
+Each 60 Hz frame brings a target configuration (from the IK and the collision filter); the
+limiter produces the setpoints of the controller cycles that cover the frame (4 ms, or
+4.032 ms on a real IRC5), jerk-limited and within the velocity and acceleration limits of the
+cell. Ruckig's community version ignores position limits, so the limiter enforces them
+itself: targets are clamped to the working limits, and on every cycle each axis's allowed
+velocity toward a limit is lowered to what it can still brake from, with the cell's
+acceleration and jerk, before reaching it. An axis therefore never passes a limit and is
+always able to come to rest before one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError, Synchronization
+
+from robot.cell import Cell
+from robot.errors import RobotError
+
+CONTROLLER_CYCLE = 0.004
+"""The controller cycle of the mock and of the bridge [s] (4.032 ms on a real IRC5)."""
+
+
+@dataclass(frozen=True, slots=True)
+class JointCommand:
+    """Setpoints for the seven axes on the controller grid, starting at time ``t`` [s], one
+    every ``cycle`` [s]. positions, velocities, accelerations: (k, 7), track [m, m/s, m/s²]
+    then joints [rad, rad/s, rad/s²]."""
+
+    t: float
+    cycle: float
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+
+def braking_speed(distance: float, acceleration: float, jerk: float) -> float:
+    """Largest speed [units/s] from which an axis can still stop within ``distance`` with the
+    given acceleration and jerk limits, starting from zero acceleration (conservative):
+    the stopping distance v²/(2a) + v·a/j must not exceed the distance."""
+    if distance <= 0.0:
+        return 0.0
+    # v²/(2a) + v·a/j - d = 0  →  v = a·(-a/j + sqrt((a/j)² + 2d/a))
+    ratio = acceleration / jerk
+    return acceleration * (-ratio + math.sqrt(ratio * ratio + 2.0 * distance / acceleration))
+
+
+class TrajectoryLimiter:
+    """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
+
+    def __init__(self, cell: Cell, cycle: float = CONTROLLER_CYCLE, frame: float = 1 / 60,
+                 margin: float = 0.98, position_margin: float = 1e-4):
+        """margin: fraction of each velocity, acceleration and jerk limit the limiter uses,
+        so that rounding never puts a setpoint over a limit. position_margin [m or rad]: the
+        limiter works inside the position limits by this much (the braking estimate starts
+        from zero acceleration; an axis still accelerating toward a limit needs a little
+        more room)."""
+        self.cycle = cycle
+        self.frame = frame
+        self.lower = cell.lower + position_margin
+        self.upper = cell.upper - position_margin
+        self.v_max = np.array([a.speed for a in cell.axes]) * margin
+        self.a_max = np.array([a.acceleration for a in cell.axes]) * margin
+        self.j_max = np.array([a.jerk for a in cell.axes]) * margin
+        self._otg = Ruckig(7, cycle)
+        self._inp = InputParameter(7)
+        self._out = OutputParameter(7)
+        self._inp.max_acceleration = self.a_max.tolist()
+        self._inp.min_acceleration = (-self.a_max).tolist()
+        self._inp.max_jerk = self.j_max.tolist()
+        # Each axis follows its own target as fast as it can: tracking needs no common
+        # arrival time, and per-axis profiles always exist.
+        self._inp.synchronization = Synchronization.No
+        self._time = 0.0
+        self._previous_target: np.ndarray | None = None
+
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Current (position, velocity, acceleration) of the seven axes."""
+        inp = self._inp
+        return (np.array(inp.current_position), np.array(inp.current_velocity),
+                np.array(inp.current_acceleration))
+
+    def reset(self, q: np.ndarray, t: float = 0.0) -> None:
+        """Starts at rest at configuration q (clamped to the working limits) at time t [s]."""
+        q = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        self._inp.current_position = q.tolist()
+        self._inp.current_velocity = [0.0] * 7
+        self._inp.current_acceleration = [0.0] * 7
+        self._inp.target_position = q.tolist()
+        self._inp.target_velocity = [0.0] * 7
+        self._inp.target_acceleration = [0.0] * 7
+        self._time = t
+        self._previous_target = q
+
+    def _velocity_window(self, position: np.ndarray) -> tuple[list[float], list[float]]:
+        # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
+        # well under a micrometre (or microradian).
+        floor = 1e-4
+        up = [max(floor, min(v, braking_speed(hi - x, a, j))) for x, hi, v, a, j in
+              zip(position, self.upper, self.v_max, self.a_max, self.j_max, strict=True)]
+        down = [-max(floor, min(v, braking_speed(x - lo, a, j))) for x, lo, v, a, j in
+                zip(position, self.lower, self.v_max, self.a_max, self.j_max, strict=True)]
+        return up, down
+
+    def step(self, target: np.ndarray) -> JointCommand:
+        """Setpoints for the next frame toward ``target`` (seven axis positions). A non-finite
+        target holds the previous one."""
+        target = np.asarray(target, dtype=float)
+        if not np.isfinite(target).all():
+            target = self._previous_target
+        target = np.clip(target, self.lower, self.upper)
+        # Feed-forward the target's own motion, stopping it where it meets a limit.
+        velocity = (target - self._previous_target) / self.frame
+        velocity = np.clip(velocity, -self.v_max, self.v_max)
+        at_limit = (target <= self.lower) | (target >= self.upper)
+        velocity[at_limit] = 0.0
+        self._previous_target = target
+        inp, out = self._inp, self._out
+        inp.target_position = target.tolist()
+        inp.target_velocity = velocity.tolist()
+        start = self._time
+        cycles = max(1, int(round(self.frame / self.cycle)))
+        positions = np.empty((cycles, 7))
+        velocities = np.empty((cycles, 7))
+        accelerations = np.empty((cycles, 7))
+        for k in range(cycles):
+            up, down = self._velocity_window(inp.current_position)
+            inp.max_velocity, inp.min_velocity = up, down
+            inp.target_velocity = np.clip(velocity, np.array(down) * 0.9, np.array(up) * 0.9).tolist()
+            try:
+                result = self._otg.update(inp, out)
+            except (RuckigError, ValueError) as exc:
+                raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
+            if result not in (Result.Working, Result.Finished):
+                raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
+            positions[k] = out.new_position
+            velocities[k] = out.new_velocity
+            accelerations[k] = out.new_acceleration
+            out.pass_to_input(inp)
+            self._time += self.cycle
+        return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)
