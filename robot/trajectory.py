@@ -12,7 +12,6 @@ always able to come to rest before one.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,15 +40,14 @@ class JointCommand:
         return len(self.positions)
 
 
-def braking_speed(distance: float, acceleration: float, jerk: float) -> float:
+def braking_speed(distance, acceleration, jerk):
     """Largest speed [units/s] from which an axis can still stop within ``distance`` with the
-    given acceleration and jerk limits, starting from zero acceleration (conservative):
-    the stopping distance v²/(2a) + v·a/j must not exceed the distance."""
-    if distance <= 0.0:
-        return 0.0
+    given acceleration and jerk limits, starting from zero acceleration: the stopping
+    distance v²/(2a) + v·a/j must not exceed the distance. Scalars or arrays."""
     # v²/(2a) + v·a/j - d = 0  →  v = a·(-a/j + sqrt((a/j)² + 2d/a))
     ratio = acceleration / jerk
-    return acceleration * (-ratio + math.sqrt(ratio * ratio + 2.0 * distance / acceleration))
+    d = np.maximum(distance, 0.0)
+    return acceleration * (-ratio + np.sqrt(ratio * ratio + 2.0 * d / acceleration))
 
 
 class TrajectoryLimiter:
@@ -100,14 +98,14 @@ class TrajectoryLimiter:
         self._time = t
         self._previous_target = q
 
-    def _velocity_window(self, position: np.ndarray) -> tuple[list[float], list[float]]:
+    def _velocity_window(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
         # well under a micrometre (or microradian).
         floor = 1e-4
-        up = [max(floor, min(v, braking_speed(hi - x, a, j))) for x, hi, v, a, j in
-              zip(position, self.upper, self.v_max, self.a_max, self.j_max, strict=True)]
-        down = [-max(floor, min(v, braking_speed(x - lo, a, j))) for x, lo, v, a, j in
-                zip(position, self.lower, self.v_max, self.a_max, self.j_max, strict=True)]
+        up = np.maximum(floor, np.minimum(self.v_max, braking_speed(self.upper - position,
+                                                                    self.a_max, self.j_max)))
+        down = -np.maximum(floor, np.minimum(self.v_max, braking_speed(position - self.lower,
+                                                                       self.a_max, self.j_max)))
         return up, down
 
     def step(self, target: np.ndarray) -> JointCommand:
@@ -131,17 +129,18 @@ class TrajectoryLimiter:
         positions = np.empty((cycles, 7))
         velocities = np.empty((cycles, 7))
         accelerations = np.empty((cycles, 7))
+        position = np.array(inp.current_position)
         for k in range(cycles):
-            up, down = self._velocity_window(inp.current_position)
-            inp.max_velocity, inp.min_velocity = up, down
-            inp.target_velocity = np.clip(velocity, np.array(down) * 0.9, np.array(up) * 0.9).tolist()
+            up, down = self._velocity_window(position)
+            inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
+            inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
             try:
                 result = self._otg.update(inp, out)
             except (RuckigError, ValueError) as exc:
                 raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
             if result not in (Result.Working, Result.Finished):
                 raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
-            positions[k] = out.new_position
+            positions[k] = position = np.array(out.new_position)
             velocities[k] = out.new_velocity
             accelerations[k] = out.new_acceleration
             out.pass_to_input(inp)
