@@ -54,6 +54,28 @@ class AxisLimits:
 
 
 @dataclass(frozen=True, slots=True)
+class Obstacle:
+    """A fixed box of the scene: center and size [m] in the cell frame (axis-aligned)."""
+
+    name: str
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class CollisionGeometry:
+    """margin [m]; link_radii: capsule radii of base, upper arm, elbow, forearm, wrist [m];
+    cabin box center and size in the cabin frame [m]; pilot sphere radius [m]; obstacles."""
+
+    margin: float
+    link_radii: tuple[float, ...]
+    cabin_center: tuple[float, float, float]
+    cabin_size: tuple[float, float, float]
+    pilot_radius: float
+    obstacles: tuple[Obstacle, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class Cell:
     """A motion cell. axes: the track first, then joints 1..6. neutral: the neutral
     configuration (track [m], joints [rad]). mount: cabin frame relative to the flange and
@@ -66,6 +88,7 @@ class Cell:
     neutral: np.ndarray
     mount: np.ndarray
     head: np.ndarray
+    collision: CollisionGeometry
     source: str
 
     @property
@@ -176,5 +199,21 @@ def load_cell(path: Path | None = None) -> Cell:
         if not lo <= neutral[k] <= hi:
             raise neu.error("joints_deg", f"joint {k}: {neutral_deg[k - 1]:g}° is outside its "
                             f"working limits [{math.degrees(lo):g}, {math.degrees(hi):g}]")
+    col = root.table("collision")
+    obstacles = []
+    for t in col.tables("obstacle"):
+        obstacles.append(Obstacle(t.string("name"), t.numbers("center_m", 3, -1e3, 1e3),
+                                  t.numbers("size_m", 3, 1e-3, 1e3)))
+        t.finish()
+    geometry = CollisionGeometry(
+        margin=col.number("margin_m", 0.0, 1.0),
+        link_radii=col.numbers("link_radii_m", 5, 0.01, 2.0),
+        cabin_center=col.numbers("cabin_center_m", 3, -10, 10),
+        cabin_size=col.numbers("cabin_size_m", 3, 0.01, 10),
+        pilot_radius=col.number("pilot_radius_m", 0.01, 2.0),
+        obstacles=tuple(obstacles),
+    )
+    col.finish()
     root.finish()
-    return Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, str(path))
+    return Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, geometry,
+                str(path))
