@@ -8,6 +8,10 @@ fixed scene (floor, track, second robot, controller cabinets, wall) through FCL'
 manager, and the cabin against the robot's links other than the wrist it is mounted on.
 Transforms are updated in place each frame.
 
+"Keeps a clearance c" is a collision query on copies of the moving objects grown by c (the
+grown box is conservative at its corners), far cheaper than a distance query; distances are
+computed only to report the closest pair.
+
 :meth:`CollisionFilter.filter` takes a candidate configuration and returns one that is safe:
 the candidate itself, or the furthest point toward it from the last safe configuration
 (found by bisection), recording an event with the pair of objects and the distance.
@@ -15,6 +19,7 @@ the candidate itself, or the furthest point toward it from the last safe configu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import fcl
@@ -28,8 +33,8 @@ _LINKS = ("base", "upper-arm", "elbow", "forearm", "wrist")
 
 @dataclass(frozen=True, slots=True)
 class Clearance:
-    """The closest pair at a configuration: distance [m] (negative or zero: in contact) and
-    the two object names."""
+    """The closest pair at a configuration: distance [m] (FCL reports -1 for objects in
+    contact) and the two object names."""
 
     distance: float
     pair: tuple[str, str]
@@ -45,60 +50,90 @@ class CollisionEvent:
     fraction: float
 
 
-def _transform(rotation: np.ndarray, translation: np.ndarray) -> fcl.Transform:
-    return fcl.Transform(rotation, translation)
-
-
 def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Rotation taking z onto a→b, the midpoint, the length."""
-    axis = b - a
-    length = float(np.linalg.norm(axis))
-    z = axis / length if length > 1e-9 else np.array((0.0, 0.0, 1.0))
-    helper = np.array((1.0, 0.0, 0.0)) if abs(z[0]) < 0.9 else np.array((0.0, 1.0, 0.0))
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    return np.column_stack([x, y, z]), (a + b) / 2, length
+    """Rotation taking z onto a→b, the midpoint, the length (scalar arithmetic: np.cross
+    costs tens of microseconds on 3-vectors)."""
+    ax, ay, az = (b - a).tolist()
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    if length < 1e-9:
+        return np.eye(3), (a + b) / 2, length
+    zx, zy, zz = ax / length, ay / length, az / length
+    # x = helper × z with helper = e_x (or e_y when z is near e_x), normalised; y = z × x.
+    if abs(zx) < 0.9:
+        xx, xy, xz = 0.0, -zz, zy
+    else:
+        xx, xy, xz = zz, 0.0, -zx
+    n = math.sqrt(xx * xx + xy * xy + xz * xz)
+    xx, xy, xz = xx / n, xy / n, xz / n
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    rotation = np.array(((xx, yx, zx), (xy, yy, zy), (xz, yz, zz)))
+    return rotation, (a + b) / 2, length
+
+
+class _MovingSet:
+    """The moving objects (links, cabin, pilot) grown by ``grow`` [m], with their manager."""
+
+    def __init__(self, radii, lengths, cabin_size, pilot_radius, grow: float):
+        self.link_shapes = [fcl.Capsule(r + grow, length) for r, length in zip(radii, lengths,
+                                                                              strict=True)]
+        self.cabin_shape = fcl.Box(*(v + 2 * grow for v in cabin_size))
+        self.pilot_shape = fcl.Sphere(pilot_radius + grow)
+        self.links = [fcl.CollisionObject(s, fcl.Transform()) for s in self.link_shapes]
+        self.cabin = fcl.CollisionObject(self.cabin_shape, fcl.Transform())
+        self.pilot = fcl.CollisionObject(self.pilot_shape, fcl.Transform())
+        self.manager = fcl.DynamicAABBTreeCollisionManager()
+        self.manager.registerObjects([*self.links, self.cabin, self.pilot])
+        self.manager.setup()
+
+    def place(self, link_tfs, cabin_tf, pilot_tf) -> None:
+        for obj, tf in zip(self.links, link_tfs, strict=True):
+            obj.setTransform(tf)
+        self.cabin.setTransform(cabin_tf)
+        self.pilot.setTransform(pilot_tf)
+        self.manager.update()
 
 
 class CollisionFilter:
-    """Collision checks of ``model``'s robot, cabin and pilot against its cell's scene."""
+    """Collision checks of ``model``'s robot, cabin and pilot against its cell's scene.
 
-    def __init__(self, model: RobotModel, bisection_steps: int = 5):
+    clearances: extra clearances [m] (besides the cell's margin) for which :meth:`safe` keeps
+    grown copies ready; bisection_steps: refinement of a scaled-back step.
+    """
+
+    def __init__(self, model: RobotModel, clearances: tuple[float, ...] = (),
+                 bisection_steps: int = 5):
         self.model = model
         geometry = model.cell.collision
         self.margin = geometry.margin
         self.bisection_steps = bisection_steps
-        self._radii = geometry.link_radii
+        self._cabin_center = np.array(geometry.cabin_center)
         self._names: dict[int, str] = {}
         self._scene = fcl.DynamicAABBTreeCollisionManager()
-        scene_objects = []
-        # FCL reports the geometries of the closest pair; names are kept by geometry (the
-        # geometries are held here, so their ids stay valid).
-        self._geometries: list[object] = []
+        self._keep: list[object] = []  # shapes named here stay alive, so their ids stay valid
+        scene = []
         for obstacle in geometry.obstacles:
             shape = fcl.Box(*obstacle.size)
-            scene_objects.append(fcl.CollisionObject(
-                shape, _transform(np.eye(3), np.array(obstacle.center))))
+            scene.append(fcl.CollisionObject(shape, fcl.Transform(np.eye(3),
+                                                                  np.array(obstacle.center))))
             self._name(shape, obstacle.name)
-        self._scene.registerObjects(scene_objects)
+        self._scene.registerObjects(scene)
         self._scene.setup()
-        # Capsules are rebuilt only when their length changes (the elbow offset is rigid:
-        # every segment has a fixed length, so this happens once).
-        self._links: list[fcl.CollisionObject] = []
-        self._link_shapes: list[object] = []
-        cabin_shape, pilot_shape = fcl.Box(*geometry.cabin_size), fcl.Sphere(geometry.pilot_radius)
-        self._cabin = fcl.CollisionObject(cabin_shape, fcl.Transform())
-        self._pilot = fcl.CollisionObject(pilot_shape, fcl.Transform())
-        self._cabin_center = np.array(geometry.cabin_center)
-        self._name(cabin_shape, "cabin")
-        self._name(pilot_shape, "pilot")
-        self._moving = fcl.DynamicAABBTreeCollisionManager()
+        lengths = [max(length, 1e-3) for _, _, length in
+                   (_segment_pose(a, b) for a, b in self._segments(model.cell.neutral))]
+        args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
+        self._exact = _MovingSet(*args, 0.0)
+        for shape, name in zip(self._exact.link_shapes, _LINKS, strict=True):
+            self._name(shape, name)
+        self._name(self._exact.cabin_shape, "cabin")
+        self._name(self._exact.pilot_shape, "pilot")
+        self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
+        self._placed: np.ndarray | None = None
         self._last_safe: np.ndarray | None = None
         self.events: list[CollisionEvent] = []
-        self._place(model.cell.neutral)
-        self._moving.registerObjects([*self._links, self._cabin, self._pilot])
-        self._moving.setup()
+
+    def _name(self, shape: object, name: str) -> None:
+        self._keep.append(shape)
+        self._names[id(shape)] = name
 
     def _segments(self, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         m, d = self.model.model, self.model.data
@@ -106,51 +141,56 @@ class CollisionFilter:
         joints = [d.oMi[m.getJointId(f"joint_{k}")].translation.copy() for k in range(1, 7)]
         base_axis = d.oMi[m.getJointId("joint_1")].rotation[:, 2]
         flange = d.oMf[self.model.frame_ids["flange"]].translation.copy()
-        base_low = joints[0] + 0.5 * base_axis
-        return [(base_low, joints[1]), (joints[1], joints[2]), (joints[2], joints[3]),
-                (joints[3], joints[4]), (joints[4], flange)]
+        return [(joints[0] + 0.5 * base_axis, joints[1]), (joints[1], joints[2]),
+                (joints[2], joints[3]), (joints[3], joints[4]), (joints[4], flange)]
 
     def _place(self, q: np.ndarray) -> None:
         q = np.asarray(q, dtype=float)
-        segments = self._segments(q)
-        if not self._links:
-            for (a, b), radius, name in zip(segments, self._radii, _LINKS, strict=True):
-                _, _, length = _segment_pose(a, b)
-                shape = fcl.Capsule(radius, max(length, 1e-3))
-                self._links.append(fcl.CollisionObject(shape, fcl.Transform()))
-                self._link_shapes.append(shape)
-                self._name(shape, name)
-        for obj, (a, b) in zip(self._links, segments, strict=True):
+        if self._placed is not None and np.array_equal(q, self._placed):
+            return
+        link_tfs = []
+        for a, b in self._segments(q):
             rotation, middle, _ = _segment_pose(a, b)
-            obj.setTransform(_transform(rotation, middle))
-        cabin = self.model.data.oMf[self.model.frame_ids["cabin"]]
-        self._cabin.setTransform(_transform(cabin.rotation, cabin.act(self._cabin_center)))
-        head = self.model.data.oMf[self.model.frame_ids["head"]]
-        self._pilot.setTransform(_transform(np.eye(3), head.translation.copy()))
+            link_tfs.append(fcl.Transform(rotation, middle))
+        data = self.model.data
+        cabin = data.oMf[self.model.frame_ids["cabin"]]
+        head = data.oMf[self.model.frame_ids["head"]]
+        cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
+        pilot_tf = fcl.Transform(np.eye(3), head.translation.copy())
+        self._exact.place(link_tfs, cabin_tf, pilot_tf)
+        for moving in self._grown.values():
+            moving.place(link_tfs, cabin_tf, pilot_tf)
+        self._placed = q.copy()
 
     def clearance(self, q: np.ndarray) -> Clearance:
-        """The closest pair at configuration q."""
+        """The closest pair at configuration q (distance queries)."""
         self._place(q)
-        self._moving.update()
         data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
-        self._scene.distance(self._moving, data, fcl.defaultDistanceCallback)
-        best = Clearance(data.result.min_distance, self._pair(data.result))
+        self._scene.distance(self._exact.manager, data, fcl.defaultDistanceCallback)
+        best = Clearance(data.result.min_distance, (self._names.get(id(data.result.o1), "?"),
+                                                     self._names.get(id(data.result.o2), "?")))
         # The cabin against the robot's own links (not the wrist it is mounted on).
-        for link, shape in zip(self._links[:-1], self._link_shapes[:-1], strict=True):
-            distance = fcl.distance(self._cabin, link, fcl.DistanceRequest(), fcl.DistanceResult())
+        for link, shape in zip(self._exact.links[:-1], self._exact.link_shapes[:-1], strict=True):
+            distance = fcl.distance(self._exact.cabin, link, fcl.DistanceRequest(),
+                                    fcl.DistanceResult())
             if distance < best.distance:
                 best = Clearance(distance, ("cabin", self._names[id(shape)]))
         return best
 
-    def _name(self, shape: object, name: str) -> None:
-        self._geometries.append(shape)
-        self._names[id(shape)] = name
-
-    def _pair(self, result: fcl.DistanceResult) -> tuple[str, str]:
-        return (self._names.get(id(result.o1), "?"), self._names.get(id(result.o2), "?"))
-
-    def safe(self, q: np.ndarray) -> bool:
-        return self.clearance(q).distance >= self.margin
+    def safe(self, q: np.ndarray, extra: float = 0.0) -> bool:
+        """True when nothing comes closer than the margin plus ``extra`` [m] (one of the
+        clearances given at construction) at configuration q."""
+        if not np.isfinite(q).all():
+            return False
+        self._place(q)
+        grown = self._grown[extra]
+        data = fcl.CollisionData(request=fcl.CollisionRequest())
+        self._scene.collide(grown.manager, data, fcl.defaultCollisionCallback)
+        if data.result.is_collision:
+            return False
+        request = fcl.CollisionRequest()
+        return not any(fcl.collide(grown.cabin, link, request, fcl.CollisionResult())
+                       for link in self._exact.links[:-1])
 
     def reset(self, q: np.ndarray) -> None:
         """Starts from a configuration known to be safe (the neutral pose, typically)."""
@@ -160,14 +200,14 @@ class CollisionFilter:
     def filter(self, candidate: np.ndarray) -> np.ndarray:
         """A safe configuration: ``candidate`` if it keeps the margin, else the furthest
         point toward it from the last safe configuration (an event is recorded)."""
-        candidate = np.asarray(candidate, dtype=float)
         if self._last_safe is None:
             raise RuntimeError("CollisionFilter.filter before reset")
+        candidate = np.asarray(candidate, dtype=float)
         if np.isfinite(candidate).all():
-            clearance = self.clearance(candidate)
-            if clearance.distance >= self.margin:
+            if self.safe(candidate):
                 self._last_safe = candidate.copy()
                 return candidate
+            clearance = self.clearance(candidate)
         else:
             clearance = Clearance(float("nan"), ("input", "non-finite"))
             candidate = self._last_safe
@@ -183,3 +223,7 @@ class CollisionFilter:
         self.events.append(CollisionEvent(clearance.pair, clearance.distance, lo))
         self._last_safe = result.copy()
         return result
+
+    def accept(self, q: np.ndarray) -> None:
+        """Makes q (verified safe by the caller) the last safe configuration."""
+        self._last_safe = np.array(q, dtype=float)

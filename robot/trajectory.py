@@ -98,15 +98,56 @@ class TrajectoryLimiter:
         self._time = t
         self._previous_target = q
 
-    def _velocity_window(self, position: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _velocity_window(self, position: np.ndarray, velocity: np.ndarray,
+                         acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-axis (max, min) velocity for the next cycle: what the axis can still stop from
+        before each limit. An axis still accelerating toward a limit keeps accelerating for
+        a/j while its jerk turns the acceleration round; the distance and speed it gains
+        meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is allowed."""
+        a, j = self.a_max, self.j_max
         # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
         # well under a micrometre (or microradian).
         floor = 1e-4
-        up = np.maximum(floor, np.minimum(self.v_max, braking_speed(self.upper - position,
-                                                                    self.a_max, self.j_max)))
-        down = -np.maximum(floor, np.minimum(self.v_max, braking_speed(position - self.lower,
-                                                                       self.a_max, self.j_max)))
+        toward_up = np.maximum(acceleration, 0.0)
+        toward_down = np.maximum(-acceleration, 0.0)
+        room_up = (self.upper - position - np.maximum(velocity, 0.0) * toward_up / j
+                   - toward_up**3 / (3 * j * j))
+        room_down = (position - self.lower - np.maximum(-velocity, 0.0) * toward_down / j
+                     - toward_down**3 / (3 * j * j))
+        up = np.maximum(floor, np.minimum(self.v_max, braking_speed(room_up, a, j)
+                                          - toward_up**2 / (2 * j)))
+        down = -np.maximum(floor, np.minimum(self.v_max, braking_speed(room_down, a, j)
+                                             - toward_down**2 / (2 * j)))
         return up, down
+
+    def snapshot(self) -> tuple:
+        """The limiter's state, to :meth:`restore` if a planned frame is refused."""
+        inp = self._inp
+        return (list(inp.current_position), list(inp.current_velocity),
+                list(inp.current_acceleration), self._time, self._previous_target.copy())
+
+    def restore(self, snapshot: tuple) -> None:
+        inp = self._inp
+        (inp.current_position, inp.current_velocity, inp.current_acceleration, self._time,
+         self._previous_target) = snapshot
+
+    def stop_point(self) -> np.ndarray:
+        """Where each axis comes to rest if it brakes now (per axis, from its speed and its
+        acceleration toward the direction of motion; conservative)."""
+        x, v, a = self.state
+        direction = np.sign(v)
+        pushing = np.maximum(a * direction, 0.0)
+        ramp = np.abs(v) * pushing / self.j_max + pushing**3 / (3 * self.j_max**2)
+        speed = np.abs(v) + pushing**2 / (2 * self.j_max)
+        travel = speed**2 / (2 * self.a_max) + speed * self.a_max / self.j_max + ramp
+        return np.clip(x + direction * travel, self.lower, self.upper)
+
+    def hold(self) -> JointCommand:
+        """Setpoints that bring every axis to rest at the current position (overshooting at
+        most to :meth:`stop_point`) and come back to it."""
+        position = np.array(self._inp.current_position)
+        self._previous_target = position
+        return self.step(position)
 
     def step(self, target: np.ndarray) -> JointCommand:
         """Setpoints for the next frame toward ``target`` (seven axis positions). A non-finite
@@ -130,8 +171,10 @@ class TrajectoryLimiter:
         velocities = np.empty((cycles, 7))
         accelerations = np.empty((cycles, 7))
         position = np.array(inp.current_position)
+        speed = np.array(inp.current_velocity)
+        accel = np.array(inp.current_acceleration)
         for k in range(cycles):
-            up, down = self._velocity_window(position)
+            up, down = self._velocity_window(position, speed, accel)
             inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
             inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
             try:
@@ -141,8 +184,8 @@ class TrajectoryLimiter:
             if result not in (Result.Working, Result.Finished):
                 raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
             positions[k] = position = np.array(out.new_position)
-            velocities[k] = out.new_velocity
-            accelerations[k] = out.new_acceleration
+            velocities[k] = speed = np.array(out.new_velocity)
+            accelerations[k] = accel = np.array(out.new_acceleration)
             out.pass_to_input(inp)
             self._time += self.cycle
         return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)

@@ -1,0 +1,94 @@
+"""The robot motion stage end to end: whatever the head is asked to do, the setpoints break
+no limit, collide with nothing and keep the margin."""
+
+import math
+
+import numpy as np
+import pytest
+
+from robot.cell import load_cell
+from robot.model import RobotModel
+from robot.motion_stage import RobotMotionStage
+from robot.trajectory import CONTROLLER_CYCLE
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel(load_cell())
+
+
+def _rotation(roll, pitch, yaw):
+    from robot.cell import rpy_matrix
+
+    return rpy_matrix(roll, pitch, yaw)
+
+
+def _check(stage, frames, sample_every=4):
+    cell = stage.model.cell
+    v_max = np.array([a.speed for a in cell.axes])
+    a_max = np.array([a.acceleration for a in cell.axes])
+    j_max = np.array([a.jerk for a in cell.axes])
+    positions = np.vstack([f.command.positions for f in frames])
+    velocities = np.vstack([f.command.velocities for f in frames])
+    accelerations = np.vstack([f.command.accelerations for f in frames])
+    jerk = np.diff(accelerations, axis=0) / CONTROLLER_CYCLE
+    assert np.isfinite(positions).all()
+    assert np.all(positions >= cell.lower) and np.all(positions <= cell.upper)
+    assert np.all(np.abs(velocities) <= v_max) and np.all(np.abs(accelerations) <= a_max)
+    assert np.all(np.abs(jerk) <= j_max * (1 + 1e-9))
+    clearances = [stage.collision.clearance(p).distance for p in positions[::sample_every]]
+    assert min(clearances) >= stage.collision.margin
+    return min(clearances)
+
+
+def test_head_pushed_past_the_workspace_edge_on_every_axis(model):
+    """Each of the six head axes in turn is driven to twice the default budget and back
+    (0.5/0.4/0.3 m, 15/15/20°, so 1.0 m, 30° ...), then a NaN cue: every setpoint inside every
+    limit, collision-free and outside the margin; unreachable poses are reported."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    amplitudes = (1.0, 0.8, 0.6, math.radians(30), math.radians(30), math.radians(40))
+    frames = []
+    k = 0
+    for axis, amplitude in enumerate(amplitudes):
+        for j in range(240):
+            value = amplitude * math.sin(math.pi * j / 120)
+            position, angles = np.zeros(3), np.zeros(3)
+            if axis < 3:
+                position[axis] = value
+            else:
+                angles[axis - 3] = value
+            frames.append(stage.step(k / 60, position, _rotation(*angles)))
+            k += 1
+    frames.append(stage.step(k / 60, np.full(3, math.nan), np.eye(3)))
+    _check(stage, frames)
+    assert any(e.layer == "ik" for e in stage.events)
+
+
+def test_recorded_cue_series(model, fly_jsbsim):
+    """The optimal filter's cues for the first 90 s of the LROP circuit (take-off and climb)
+    run through the stage with zero violations and zero collisions."""
+    from pipeline.algorithms import make_stage
+    from pipeline.cueing_config import load_config
+
+    samples = fly_jsbsim("lrop-08r-circuit").samples[: 90 * 60]
+    series = make_stage("optimal", load_config()).run(samples)
+    stage = RobotMotionStage(model)
+    stage.reset()
+    frames = [stage.step(series.t[k], series.position[k], series.cue(k).rotation())
+              for k in range(len(series))]
+    _check(stage, frames, sample_every=20)
+    assert all(f.reached for f in frames)
+
+
+def test_pose_inside_an_obstacle_is_refused(model):
+    """A head pose 1.5 m down (the cabin into the floor and the track): the stage keeps a
+    safe configuration, records the collision event and never comes inside the margin."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    frames = []
+    for k in range(180):
+        depth = -min(1.5, 1.5 * k / 90)
+        frames.append(stage.step(k / 60, np.array((0.0, 0.0, depth)), np.eye(3)))
+    _check(stage, frames)
+    assert any(e.layer == "collision" for e in stage.events)
