@@ -256,6 +256,81 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_workspace(args: argparse.Namespace) -> int:
+    from pipeline.cueing_config import load_config
+    from robot.cell import load_cell
+    from robot.collision import CollisionFilter
+    from robot.model import RobotModel
+    from robot.workspace import (
+        AXES,
+        envelope_score,
+        head_envelope,
+        largest_rectangle,
+        recommend_neutral,
+        wrist_space,
+    )
+
+    cell = load_cell(Path(args.cell) if args.cell else None)
+    model = RobotModel(cell)
+    budget_cfg = load_config().budget
+    budget = np.array([*budget_cfg.displacement, *budget_cfg.rotation])
+    envelope = head_envelope(model, cell.neutral)
+    neutral, best_envelope, best_score = recommend_neutral(model, budget)
+    space = wrist_space(model, CollisionFilter(model), args.step)
+    window = math.radians(args.window)
+    near2 = np.abs(space.q2 - cell.neutral[2]) <= window + 1e-9
+    near3 = np.abs(space.q3 - cell.neutral[3]) <= window + 1e-9
+    everywhere = space.free[np.ix_(near2, near3)].all(axis=(0, 1))
+    rect = largest_rectangle(everywhere)
+    deg = np.degrees
+    wrist = None
+    if rect is not None:
+        q4, q5 = space.q4[rect[0]], space.q5[rect[1]]
+        wrist = {"q4_deg": [float(deg(q4[0])), float(deg(q4[-1]))],
+                 "q5_deg": [float(deg(q5[0])), float(deg(q5[-1]))]}
+
+    def reach(env):
+        return {a: {"minus": float(env.minus[k] if k < 3 else deg(env.minus[k])),
+                    "plus": float(env.plus[k] if k < 3 else deg(env.plus[k]))}
+                for k, a in enumerate(AXES)}
+
+    report = {
+        "neutral_deg": [float(v) for v in deg(cell.neutral[1:])], "neutral_track_mm": cell.neutral[0] * 1000,
+        "envelope": reach(envelope), "score": envelope_score(envelope, budget),
+        "recommended_neutral_deg": [float(v) for v in deg(neutral[1:])],
+        "recommended_envelope": reach(best_envelope), "recommended_score": best_score,
+        "wrist_step_deg": args.step, "wrist_free_fraction": float(space.free.mean()),
+        "wrist_window_deg": args.window, "wrist_rectangle": wrist,
+    }
+    if args.out:
+        from robot.workspace_plots import plot_workspace
+
+        report["plots"] = [str(p) for p in plot_workspace(Path(args.out), space, everywhere, rect,
+                                                           envelope, best_envelope, budget)]
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"head envelope around the neutral pose {np.round(report['neutral_deg'], 1).tolist()} deg "
+          "(m for x, y, z; deg for roll, pitch, yaw)")
+    print(f"  {'axis':6} {'minus':>8} {'plus':>8} {'budget':>8}   recommended: {'minus':>8} {'plus':>8}")
+    for k, axis in enumerate(AXES):
+        b = budget[k] if k < 3 else deg(budget[k])
+        e, r = report["envelope"][axis], report["recommended_envelope"][axis]
+        print(f"  {axis:6} {e['minus']:8.3f} {e['plus']:8.3f} {b:8.3f}                {r['minus']:8.3f} "
+              f"{r['plus']:8.3f}")
+    print(f"  score {report['score']:.2f} (smallest reach over budget); recommended neutral "
+          f"{np.round(report['recommended_neutral_deg'], 1).tolist()} deg, score {best_score:.2f}")
+    where = f"q2/q3 within {args.window:g} deg of neutral, step {args.step:g} deg"
+    if wrist:
+        print(f"wrist ranges free of collision for every {where}: "
+              f"q4 {wrist['q4_deg']} deg, q5 {wrist['q5_deg']} deg")
+    else:
+        print(f"no q4/q5 range is free of collision for every {where}")
+    for path in report.get("plots", []):
+        print(f"  plot {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robocue", description="Motion pipeline for a robot-based flight "
                      "simulator: JSBSim flights, motion cueing, robot motion.")
@@ -321,6 +396,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--track", type=float, metavar="MM", help="hold the carriage at MM")
     p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
     p.set_defaults(func=_cmd_robot_ik)
+
+    p = sub.add_parser("workspace", help="workspace of the cell: wrist space, head envelope",
+                       description="Compute the collision-free q4/q5 space over q2/q3, the "
+                       "largest q4/q5 rectangle free for every q2/q3, the reachable head envelope "
+                       "around the neutral pose and the neutral pose that maximises it.")
+    p.add_argument("--step", type=float, default=10.0, metavar="DEG",
+                   help="grid step of the wrist space (default 10)")
+    p.add_argument("--window", type=float, default=20.0, metavar="DEG",
+                   help="q2/q3 around neutral over which a wrist range must be free (default 20)")
+    p.add_argument("--out", metavar="DIR", help="write PNG plots into DIR")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=_cmd_workspace)
 
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "
