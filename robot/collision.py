@@ -80,6 +80,8 @@ class _MovingSet:
         self.pilot_shape = fcl.Sphere(pilot_radius + grow)
         self.links = [fcl.CollisionObject(s, fcl.Transform()) for s in self.link_shapes]
         self.cabin = fcl.CollisionObject(self.cabin_shape, fcl.Transform())
+        # The cabin at its true size, for the cabin against the grown links (one side grown).
+        self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size), fcl.Transform())
         self.pilot = fcl.CollisionObject(self.pilot_shape, fcl.Transform())
         self.manager = fcl.DynamicAABBTreeCollisionManager()
         self.manager.registerObjects([*self.links, self.cabin, self.pilot])
@@ -89,6 +91,7 @@ class _MovingSet:
         for obj, tf in zip(self.links, link_tfs, strict=True):
             obj.setTransform(tf)
         self.cabin.setTransform(cabin_tf)
+        self.cabin_core.setTransform(cabin_tf)
         self.pilot.setTransform(pilot_tf)
         self.manager.update()
 
@@ -127,7 +130,10 @@ class CollisionFilter:
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
         self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
-        self._placed: np.ndarray | None = None
+        self._joint_ids = [model.model.getJointId(f"joint_{k}") for k in range(1, 7)]
+        self._pose_q: np.ndarray | None = None
+        self._pose: tuple | None = None
+        self._placed: dict[int, np.ndarray] = {}
         self._last_safe: np.ndarray | None = None
         self.events: list[CollisionEvent] = []
 
@@ -138,16 +144,17 @@ class CollisionFilter:
     def _segments(self, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         m, d = self.model.model, self.model.data
         pin.framesForwardKinematics(m, d, q)
-        joints = [d.oMi[m.getJointId(f"joint_{k}")].translation.copy() for k in range(1, 7)]
-        base_axis = d.oMi[m.getJointId("joint_1")].rotation[:, 2]
+        ids = getattr(self, "_joint_ids", None) or [m.getJointId(f"joint_{k}") for k in range(1, 7)]
+        joints = [d.oMi[j].translation.copy() for j in ids]
+        base_axis = d.oMi[ids[0]].rotation[:, 2]
         flange = d.oMf[self.model.frame_ids["flange"]].translation.copy()
         return [(joints[0] + 0.5 * base_axis, joints[1]), (joints[1], joints[2]),
                 (joints[2], joints[3]), (joints[3], joints[4]), (joints[4], flange)]
 
-    def _place(self, q: np.ndarray) -> None:
-        q = np.asarray(q, dtype=float)
-        if self._placed is not None and np.array_equal(q, self._placed):
-            return
+    def _transforms(self, q: np.ndarray) -> tuple:
+        """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
+        if self._pose_q is not None and np.array_equal(q, self._pose_q):
+            return self._pose
         link_tfs = []
         for a, b in self._segments(q):
             rotation, middle, _ = _segment_pose(a, b)
@@ -157,14 +164,21 @@ class CollisionFilter:
         head = data.oMf[self.model.frame_ids["head"]]
         cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
         pilot_tf = fcl.Transform(np.eye(3), head.translation.copy())
-        self._exact.place(link_tfs, cabin_tf, pilot_tf)
-        for moving in self._grown.values():
-            moving.place(link_tfs, cabin_tf, pilot_tf)
-        self._placed = q.copy()
+        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)
+        return self._pose
+
+    def _place(self, q: np.ndarray, moving: _MovingSet) -> None:
+        """Places one set of moving objects at q (each set only when it is queried)."""
+        q = np.asarray(q, dtype=float)
+        placed = self._placed.get(id(moving))
+        if placed is not None and np.array_equal(q, placed):
+            return
+        moving.place(*self._transforms(q))
+        self._placed[id(moving)] = q.copy()
 
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""
-        self._place(q)
+        self._place(q, self._exact)
         data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
         self._scene.distance(self._exact.manager, data, fcl.defaultDistanceCallback)
         best = Clearance(data.result.min_distance, (self._names.get(id(data.result.o1), "?"),
@@ -182,15 +196,15 @@ class CollisionFilter:
         clearances given at construction) at configuration q."""
         if not np.isfinite(q).all():
             return False
-        self._place(q)
         grown = self._grown[extra]
+        self._place(q, grown)
         data = fcl.CollisionData(request=fcl.CollisionRequest())
         self._scene.collide(grown.manager, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             return False
         request = fcl.CollisionRequest()
-        return not any(fcl.collide(grown.cabin, link, request, fcl.CollisionResult())
-                       for link in self._exact.links[:-1])
+        return not any(fcl.collide(grown.cabin_core, link, request, fcl.CollisionResult())
+                       for link in grown.links[:-1])
 
     def reset(self, q: np.ndarray) -> None:
         """Starts from a configuration known to be safe (the neutral pose, typically)."""

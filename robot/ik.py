@@ -65,18 +65,24 @@ class HeadIK:
         self._neutral = model.cell.neutral
         weights = np.ones(model.nq)
         weights[0] = settings.track_weight
-        self._w_inv = np.diag(1.0 / weights)
+        self._w_inv = 1.0 / weights  # the diagonal of W⁻¹
+        self._eye6 = np.eye(6)
+        self._eye_n = np.eye(model.nq)
 
-    def _error(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, np.ndarray]:
+    def _error(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, pin.SE3]:
+        """The SE(3) error at q (forward kinematics only: a converged solve needs no
+        Jacobian) and the relative transform it came from."""
         m, d = self.model.model, self.model.data
-        pin.framesForwardKinematics(m, d, q)
-        current = d.oMf[self._fid]
-        error = pin.log6(current.actInv(target)).vector
-        pin.computeJointJacobians(m, d, q)
-        jac = pin.getFrameJacobian(m, d, self._fid, pin.ReferenceFrame.LOCAL)
+        pin.forwardKinematics(m, d, q)
+        relative = pin.updateFramePlacement(m, d, self._fid).actInv(target)
+        return pin.log6(relative).vector, relative
+
+    def _jacobian(self, q: np.ndarray, relative: pin.SE3) -> np.ndarray:
+        m, d = self.model.model, self.model.data
+        # computeFrameJacobian reuses the kinematics of the last _error call at this q.
+        jac = pin.computeFrameJacobian(m, d, q, self._fid, pin.ReferenceFrame.LOCAL)
         # The log's Jacobian corrects the local Jacobian for large errors.
-        jac = pin.Jlog6(current.actInv(target)) @ jac
-        return error, jac
+        return pin.Jlog6(relative) @ jac
 
     def solve(self, target: np.ndarray, q_start: np.ndarray | None = None,
               track: float | None = None) -> IKResult:
@@ -90,7 +96,7 @@ class HeadIK:
         if track is not None:
             lower[0] = upper[0] = min(max(track, lower[0]), upper[0])
             w_inv = w_inv.copy()
-            w_inv[0, 0] = 0.0  # the carriage is held: the step must not count on it
+            w_inv[0] = 0.0  # the carriage is held: the step must not count on it
         q = np.clip(np.array(self._neutral if q_start is None else q_start, dtype=float),
                     lower, upper)
         if not np.isfinite(target).all() or not np.isfinite(q).all():
@@ -98,24 +104,26 @@ class HeadIK:
             return IKResult(safe, False, math.inf, math.inf, 0)
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
         best_q, best_cost = q.copy(), math.inf
-        n = self.model.nq
         for iteration in range(1, s.max_iterations + 1):
-            error, jac = self._error(q, target_se3)
+            error, relative = self._error(q, target_se3)
             pos, rot = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
             cost = pos + rot * 0.5
             if cost < best_cost:
                 best_q, best_cost, best = q.copy(), cost, (pos, rot)
             if pos <= s.position_tolerance and rot <= s.rotation_tolerance:
                 return IKResult(q, True, pos * 1000, math.degrees(rot), iteration - 1)
+            jac = self._jacobian(q, relative)
             wrist = abs(q[5])
             damping = s.damping
             if wrist < s.wrist_zone:
                 damping += s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
-            jw = jac @ w_inv
-            gram = jw @ jac.T + damping * np.eye(6)
-            task = w_inv @ jac.T @ np.linalg.solve(gram, error)
-            pinv = w_inv @ jac.T @ np.linalg.solve(gram, jac)
-            posture = (np.eye(n) - pinv) @ (w_inv @ (s.posture_gain * (self._neutral - q)))
+            jw = jac * w_inv
+            gram = jw @ jac.T + damping * self._eye6
+            # One factorisation for the task step and the null-space projector.
+            solved = np.linalg.solve(gram, np.column_stack((error, jac)))
+            task = jw.T @ solved[:, 0]
+            pinv = jw.T @ solved[:, 1:]
+            posture = (self._eye_n - pinv) @ (w_inv * (s.posture_gain * (self._neutral - q)))
             step = task + posture
             largest = np.abs(step).max()
             if largest > s.max_step:

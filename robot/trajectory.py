@@ -173,19 +173,23 @@ class TrajectoryLimiter:
         position = np.array(inp.current_position)
         speed = np.array(inp.current_velocity)
         accel = np.array(inp.current_acceleration)
+        # One velocity window for the whole frame, computed as if each axis were already as
+        # far toward its limits as it can get within the frame (conservative).
+        travel = np.abs(speed) * self.frame + 0.5 * self.a_max * self.frame**2
+        up, _ = self._velocity_window(position + travel, speed, accel)
+        _, down = self._velocity_window(position - travel, speed, accel)
+        inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
+        inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
         for k in range(cycles):
-            up, down = self._velocity_window(position, speed, accel)
-            inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
-            inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
             try:
                 result = self._otg.update(inp, out)
             except (RuckigError, ValueError) as exc:
                 raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
             if result not in (Result.Working, Result.Finished):
                 raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
-            positions[k] = position = np.array(out.new_position)
-            velocities[k] = speed = np.array(out.new_velocity)
-            accelerations[k] = accel = np.array(out.new_acceleration)
+            positions[k] = out.new_position
+            velocities[k] = out.new_velocity
+            accelerations[k] = out.new_acceleration
             out.pass_to_input(inp)
             self._time += self.cycle
         return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)
