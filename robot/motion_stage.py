@@ -45,11 +45,18 @@ class RobotMotionStage:
     PREDICTION_CLEARANCE = 0.05
     """Extra clearance [m] the predicted end of a frame and its braking point must keep, for
     the path between the checked points."""
+    FAR_CLEARANCE = 0.5
+    """Extra clearance [m] that, when the target keeps it, spares the predictions their own
+    checks as long as no point of the robot or cabin can move further than the difference."""
+    LEVER = 4.5
+    """Upper bound [m per rad] on how far any point of the robot or cabin moves per radian of
+    any joint (the farthest cabin corner from an axis); per metre of track it is 1."""
 
     def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = 1 / 60):
         self.model = model
         self.ik = HeadIK(model)
-        self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,))
+        self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,
+                                                            self.FAR_CLEARANCE))
         self.limiter = (TrajectoryLimiter(model.cell, frame=frame) if cycle is None
                         else TrajectoryLimiter(model.cell, cycle, frame))
         self.neutral_head = model.pose(model.cell.neutral, "head")
@@ -73,6 +80,10 @@ class RobotMotionStage:
         target[:3, 3] = self.neutral_head[:3, 3] + position
         return target
 
+    def _reach(self, dq: np.ndarray) -> float:
+        """Upper bound [m] on how far any point moves for the axis change dq."""
+        return abs(float(dq[0])) + self.LEVER * float(np.abs(dq[1:]).sum())
+
     def step(self, t: float, position: np.ndarray, rotation: np.ndarray) -> MotionFrame:
         """One frame at time t [s] for a head displacement and orientation (see
         :meth:`head_target`); non-finite input holds the previous configuration."""
@@ -84,7 +95,12 @@ class RobotMotionStage:
                 f"{result.rotation_error_deg:.4f}° away")))
         self._unreached = not result.reached
         n_events = len(self.collision.events)
-        safe = self.collision.filter(result.q)
+        far = self.collision.safe(result.q, self.FAR_CLEARANCE)
+        if far:
+            safe = result.q
+            self.collision.accept(safe)
+        else:
+            safe = self.collision.filter(result.q)
         for event in self.collision.events[n_events:]:
             self.events.append(MotionEvent(t, "collision", (
                 f"t={t:.3f} s: {event.pair[0]} and {event.pair[1]} at {event.distance:.3f} m; "
@@ -95,9 +111,14 @@ class RobotMotionStage:
         # frame verified.
         snapshot = self.limiter.snapshot()
         command = self.limiter.step(safe)
+        end, stop = command.positions[-1], self.limiter.stop_point()
         extra = self.PREDICTION_CLEARANCE
-        if not (self.collision.safe(command.positions[-1], extra)
-                and self.collision.safe(self.limiter.stop_point(), extra)):
+        if far and max(self._reach(end - safe), self._reach(stop - safe)) < (
+                self.FAR_CLEARANCE - extra):
+            verified = True
+        else:
+            verified = self.collision.safe(end, extra) and self.collision.safe(stop, extra)
+        if not verified:
             self.limiter.restore(snapshot)
             command = self.limiter.hold()
             safe = command.positions[-1].copy()

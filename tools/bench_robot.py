@@ -3,7 +3,8 @@
 Drives the stage with a smooth head trajectory around neutral (surge, heave and pitch
 sinusoids), the IK warm-started frame to frame, and prints the median and p99 cost of each
 layer and of the whole frame (about four controller cycles of setpoints) against the 0.5 ms
-p99 target.
+p99 target, as wall time and as the thread's CPU time (which other processes on a shared
+machine disturb far less).
 
     .venv/bin/python tools/bench_robot.py [--frames N]
 """
@@ -41,16 +42,17 @@ def main() -> None:
             return result
 
         setattr(owner, method, timed)
-    frames = []
+    frames, cpu = [], []
     for k in range(args.frames):
         t = k / 60
         position = np.array((0.3 * math.sin(0.5 * t), 0.0, 0.15 * math.sin(0.9 * t)))
         rotation = rpy_matrix(0.0, math.radians(10) * math.sin(0.3 * t), 0.0)
-        start = clock()
+        start, start_cpu = clock(), time.thread_time()
         stage.step(t, position, rotation)
         frames.append(clock() - start)
+        cpu.append(time.thread_time() - start_cpu)
     print(f"frames              {args.frames}, events {len(stage.events)}")
-    for name, cost in (*layers.items(), ("whole frame", frames)):
+    for name, cost in (*layers.items(), ("whole frame", frames), ("whole frame, CPU", cpu)):
         us = np.array(cost) * 1e6
         print(f"{name:19} median {np.median(us):7.1f} us  p99 {np.percentile(us, 99):7.1f} us")
     print("target              whole frame p99 below 500 us")
