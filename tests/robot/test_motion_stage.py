@@ -66,12 +66,12 @@ def test_head_pushed_past_the_workspace_edge_on_every_axis(model):
 
 
 def test_recorded_cue_series(model, fly_jsbsim):
-    """The optimal filter's cues for the first 90 s of the LROP circuit (take-off and climb)
-    run through the stage with zero violations and zero collisions."""
+    """The optimal filter's cues for the whole LROP circuit run through the stage with zero
+    violations and zero collisions, every head pose reached."""
     from pipeline.algorithms import make_stage
     from pipeline.cueing_config import load_config
 
-    samples = fly_jsbsim("lrop-08r-circuit").samples[: 90 * 60]
+    samples = fly_jsbsim("lrop-08r-circuit").samples
     series = make_stage("optimal", load_config()).run(samples)
     stage = RobotMotionStage(model)
     stage.reset()
