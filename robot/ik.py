@@ -123,7 +123,10 @@ class HeadIK:
             solved = np.linalg.solve(gram, np.column_stack((error, jac)))
             task = jw.T @ solved[:, 0]
             pinv = jw.T @ solved[:, 1:]
-            posture = (self._eye_n - pinv) @ (w_inv * (s.posture_gain * (self._neutral - q)))
+            # The posture pull only while far from the target: near it, with an axis pressed
+            # against a limit, it would fight the last millimetre of the task.
+            gain = s.posture_gain if pos > 1e-3 or rot > 1e-3 else 0.0
+            posture = (self._eye_n - pinv) @ (w_inv * (gain * (self._neutral - q)))
             step = task + posture
             largest = np.abs(step).max()
             if largest > s.max_step:

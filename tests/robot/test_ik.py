@@ -98,3 +98,23 @@ def test_wrist_singularity_is_crossed_without_blowing_up(setup):
         assert np.isfinite(result.q).all() and _inside(cell, result.q)
         assert np.abs(result.q - previous).max() < 0.2
         previous = q = result.q
+
+
+def test_round_trip_over_the_cueing_region(setup):
+    """1000 head poses drawn in the cueing region around neutral (70 % of the default budget
+    on every axis at once: ±0.35/0.28/0.21 m, ±10.5/10.5/14°), each solved from neutral:
+    reached within 0.01 mm and 0.001°, inside the working limits."""
+    from robot.cell import rpy_matrix
+
+    cell, model, ik = setup
+    base = model.pose(cell.neutral)
+    budget = np.array([0.5, 0.4, 0.3, math.radians(15), math.radians(15), math.radians(20)])
+    rng = np.random.default_rng(4)
+    for _ in range(1000):
+        d = rng.uniform(-1, 1, 6) * budget * 0.7
+        target = base.copy()
+        target[:3, 3] += d[:3]
+        target[:3, :3] = rpy_matrix(*d[3:]) @ base[:3, :3]
+        result = ik.solve(target)
+        assert result.reached and _inside(cell, result.q)
+        assert result.position_error_mm < 0.01 and result.rotation_error_deg < 0.001
