@@ -65,7 +65,8 @@ class Obstacle:
 @dataclass(frozen=True, slots=True)
 class CollisionGeometry:
     """margin [m]; link_radii: capsule radii of base, upper arm, elbow, forearm, wrist [m];
-    cabin box center and size in the cabin frame [m]; pilot sphere radius [m]; obstacles."""
+    cabin box center and size in the cabin frame [m]; pilot sphere radius [m]; obstacles;
+    base_stands_on: names of the obstacles the base is not checked against (it rests on them)."""
 
     margin: float
     link_radii: tuple[float, ...]
@@ -73,6 +74,7 @@ class CollisionGeometry:
     cabin_size: tuple[float, float, float]
     pilot_radius: float
     obstacles: tuple[Obstacle, ...]
+    base_stands_on: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -212,7 +214,12 @@ def load_cell(path: Path | None = None) -> Cell:
         cabin_size=col.numbers("cabin_size_m", 3, 0.01, 10),
         pilot_radius=col.number("pilot_radius_m", 0.01, 2.0),
         obstacles=tuple(obstacles),
+        base_stands_on=tuple(col.raw("base_stands_on", [])),
     )
+    obstacle_names = {o.name for o in obstacles}
+    for carrier in geometry.base_stands_on:
+        if carrier not in obstacle_names:
+            raise col.error("base_stands_on", f"'{carrier}' is not an obstacle")
     col.finish()
     root.finish()
     return Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, geometry,

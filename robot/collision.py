@@ -83,8 +83,10 @@ class _MovingSet:
         # The cabin at its true size, for the cabin against the grown links (one side grown).
         self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size), fcl.Transform())
         self.pilot = fcl.CollisionObject(self.pilot_shape, fcl.Transform())
+        # The base is queried on its own: it is not checked against what it stands on.
+        self.base = self.links[0]
         self.manager = fcl.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects([*self.links, self.cabin, self.pilot])
+        self.manager.registerObjects([*self.links[1:], self.cabin, self.pilot])
         self.manager.setup()
 
     def place(self, link_tfs, cabin_tf, pilot_tf) -> None:
@@ -112,15 +114,20 @@ class CollisionFilter:
         self._cabin_center = np.array(geometry.cabin_center)
         self._names: dict[int, str] = {}
         self._scene = fcl.DynamicAABBTreeCollisionManager()
+        self._base_scene = fcl.DynamicAABBTreeCollisionManager()
         self._keep: list[object] = []  # shapes named here stay alive, so their ids stay valid
-        scene = []
+        scene, base_scene = [], []
         for obstacle in geometry.obstacles:
             shape = fcl.Box(*obstacle.size)
-            scene.append(fcl.CollisionObject(shape, fcl.Transform(np.eye(3),
-                                                                  np.array(obstacle.center))))
+            obj = fcl.CollisionObject(shape, fcl.Transform(np.eye(3), np.array(obstacle.center)))
+            scene.append(obj)
+            if obstacle.name not in geometry.base_stands_on:
+                base_scene.append(obj)
             self._name(shape, obstacle.name)
         self._scene.registerObjects(scene)
         self._scene.setup()
+        self._base_scene.registerObjects(base_scene)
+        self._base_scene.setup()
         lengths = [max(length, 1e-3) for _, _, length in
                    (_segment_pose(a, b) for a, b in self._segments(model.cell.neutral))]
         args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
@@ -179,10 +186,15 @@ class CollisionFilter:
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""
         self._place(q, self._exact)
-        data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
-        self._scene.distance(self._exact.manager, data, fcl.defaultDistanceCallback)
-        best = Clearance(data.result.min_distance, (self._names.get(id(data.result.o1), "?"),
-                                                     self._names.get(id(data.result.o2), "?")))
+        best = Clearance(math.inf, ("", ""))
+        for scene, moving in ((self._scene, self._exact.manager),
+                              (self._base_scene, self._exact.base)):
+            data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
+            scene.distance(moving, data, fcl.defaultDistanceCallback)
+            if data.result.min_distance < best.distance:
+                best = Clearance(data.result.min_distance,
+                                 (self._names.get(id(data.result.o1), "?"),
+                                  self._names.get(id(data.result.o2), "?")))
         # The cabin against the robot's own links (not the wrist it is mounted on).
         for link, shape in zip(self._exact.links[:-1], self._exact.link_shapes[:-1], strict=True):
             distance = fcl.distance(self._exact.cabin, link, fcl.DistanceRequest(),
@@ -200,6 +212,10 @@ class CollisionFilter:
         self._place(q, grown)
         data = fcl.CollisionData(request=fcl.CollisionRequest())
         self._scene.collide(grown.manager, data, fcl.defaultCollisionCallback)
+        if data.result.is_collision:
+            return False
+        data = fcl.CollisionData(request=fcl.CollisionRequest())
+        self._base_scene.collide(grown.base, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             return False
         request = fcl.CollisionRequest()

@@ -45,7 +45,7 @@ class RobotMotionStage:
     PREDICTION_CLEARANCE = 0.05
     """Extra clearance [m] the predicted end of a frame and its braking point must keep, for
     the path between the checked points."""
-    FAR_CLEARANCE = 0.5
+    FAR_CLEARANCE = 0.2
     """Extra clearance [m] that, when the target keeps it, spares the predictions their own
     checks as long as no point of the robot or cabin can move further than the difference."""
     LEVER = 4.5

@@ -29,9 +29,9 @@ def main() -> None:
     stage = RobotMotionStage(RobotModel(load_cell()))
     stage.reset()
     clock = time.perf_counter
-    layers = {"ik": [], "collision": [], "ruckig": []}
+    layers = {"ik": [], "collision": [], "ruckig": []}  # collision: each check, not each frame
     # Time the layers separately by wrapping them (the wrappers cost well under a microsecond).
-    for name, owner, method in (("ik", stage.ik, "solve"), ("collision", stage.collision, "filter"),
+    for name, owner, method in (("ik", stage.ik, "solve"), ("collision", stage.collision, "safe"),
                                 ("ruckig", stage.limiter, "step")):
         original = getattr(owner, method)
 
@@ -51,7 +51,8 @@ def main() -> None:
         stage.step(t, position, rotation)
         frames.append(clock() - start)
         cpu.append(time.thread_time() - start_cpu)
-    print(f"frames              {args.frames}, events {len(stage.events)}")
+    print(f"frames              {args.frames}, events {len(stage.events)}, collision checks "
+          f"{len(layers['collision']) / args.frames:.2f} a frame")
     for name, cost in (*layers.items(), ("whole frame", frames), ("whole frame, CPU", cpu)):
         us = np.array(cost) * 1e6
         print(f"{name:19} median {np.median(us):7.1f} us  p99 {np.percentile(us, 99):7.1f} us")
