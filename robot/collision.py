@@ -128,8 +128,17 @@ class CollisionFilter:
         self._scene.setup()
         self._base_scene.registerObjects(base_scene)
         self._base_scene.setup()
-        lengths = [max(length, 1e-3) for _, _, length in
-                   (_segment_pose(a, b) for a, b in self._segments(model.cell.neutral))]
+        # Each capsule is rigid in the frame of the joint that carries it: its pose there is
+        # computed once (at neutral), and each query only composes it with the joint's pose.
+        m, d = model.model, model.data
+        self._joint_ids = [m.getJointId(f"joint_{k}") for k in range(1, 7)]
+        carriers = [self._joint_ids[k] for k in (0, 1, 2, 3, 5)]
+        lengths, self._capsules = [], []
+        for (a, b), joint in zip(self._segments(model.cell.neutral), carriers, strict=True):
+            rotation, middle, length = _segment_pose(a, b)
+            lengths.append(max(length, 1e-3))
+            local = d.oMi[joint].actInv(pin.SE3(rotation, middle))
+            self._capsules.append((joint, local))
         args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
         self._exact = _MovingSet(*args, 0.0)
         for shape, name in zip(self._exact.link_shapes, _LINKS, strict=True):
@@ -137,7 +146,6 @@ class CollisionFilter:
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
         self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
-        self._joint_ids = [model.model.getJointId(f"joint_{k}") for k in range(1, 7)]
         self._pose_q: np.ndarray | None = None
         self._pose: tuple | None = None
         self._placed: dict[int, np.ndarray] = {}
@@ -151,7 +159,7 @@ class CollisionFilter:
     def _segments(self, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         m, d = self.model.model, self.model.data
         pin.framesForwardKinematics(m, d, q)
-        ids = getattr(self, "_joint_ids", None) or [m.getJointId(f"joint_{k}") for k in range(1, 7)]
+        ids = self._joint_ids
         joints = [d.oMi[j].translation.copy() for j in ids]
         base_axis = d.oMi[ids[0]].rotation[:, 2]
         flange = d.oMf[self.model.frame_ids["flange"]].translation.copy()
@@ -162,11 +170,12 @@ class CollisionFilter:
         """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
         if self._pose_q is not None and np.array_equal(q, self._pose_q):
             return self._pose
+        m, data = self.model.model, self.model.data
+        pin.framesForwardKinematics(m, data, q)
         link_tfs = []
-        for a, b in self._segments(q):
-            rotation, middle, _ = _segment_pose(a, b)
-            link_tfs.append(fcl.Transform(rotation, middle))
-        data = self.model.data
+        for joint, local in self._capsules:
+            pose = data.oMi[joint] * local
+            link_tfs.append(fcl.Transform(pose.rotation, pose.translation))
         cabin = data.oMf[self.model.frame_ids["cabin"]]
         head = data.oMf[self.model.frame_ids["head"]]
         cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
