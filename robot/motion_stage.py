@@ -10,6 +10,8 @@ limit. Events of every layer are collected here.
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +41,29 @@ class MotionFrame:
     reached: bool
 
 
+def chain_levers(model: RobotModel) -> np.ndarray:
+    """Per axis, an upper bound on how far any point of the robot, cabin or pilot moves per
+    unit of that axis: 1 per metre of track; per radian of joint i, the length of the chain
+    from joint i's origin to the flange, plus the farthest point of the cabin or pilot from the
+    flange, plus the largest capsule radius. By the triangle inequality it holds in every
+    configuration."""
+    cell = model.cell
+    geometry = cell.collision
+    links = [math.hypot(row.a, row.d) for row in cell.dh]
+    rotation, offset = cell.mount[:3, :3], cell.mount[:3, 3]
+    half, center = np.array(geometry.cabin_size) / 2, np.array(geometry.cabin_center)
+    corners = [offset + rotation @ (center + half * np.array(signs))
+               for signs in itertools.product((-1.0, 1.0), repeat=3)]
+    head = offset + rotation @ cell.head
+    cabin_reach = max(max(float(np.linalg.norm(c)) for c in corners),
+                      float(np.linalg.norm(head)) + geometry.pilot_radius)
+    radius = max(geometry.link_radii)
+    levers = np.ones(7)
+    for joint in range(6):
+        levers[joint + 1] = sum(links[joint:]) + cabin_reach + radius
+    return levers
+
+
 class RobotMotionStage:
     """Head cues to joint commands for the cell of ``model``."""
 
@@ -48,9 +73,6 @@ class RobotMotionStage:
     FAR_CLEARANCE = 0.2
     """Extra clearance [m] that, when the target keeps it, spares the predictions their own
     checks as long as no point of the robot or cabin can move further than the difference."""
-    LEVER = 4.5
-    """Upper bound [m per rad] on how far any point of the robot or cabin moves per radian of
-    any joint (the farthest cabin corner from an axis); per metre of track it is 1."""
 
     def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = 1 / 60):
         self.model = model
@@ -60,6 +82,7 @@ class RobotMotionStage:
         self.limiter = (TrajectoryLimiter(model.cell, frame=frame) if cycle is None
                         else TrajectoryLimiter(model.cell, cycle, frame))
         self.neutral_head = model.pose(model.cell.neutral, "head")
+        self.levers = chain_levers(model)
         self.events: list[MotionEvent] = []
         self._q = model.cell.neutral.copy()
         self._unreached = False
@@ -82,7 +105,7 @@ class RobotMotionStage:
 
     def _reach(self, dq: np.ndarray) -> float:
         """Upper bound [m] on how far any point moves for the axis change dq."""
-        return abs(float(dq[0])) + self.LEVER * float(np.abs(dq[1:]).sum())
+        return float(np.abs(dq) @ self.levers)
 
     def step(self, t: float, position: np.ndarray, rotation: np.ndarray) -> MotionFrame:
         """One frame at time t [s] for a head displacement and orientation (see

@@ -92,3 +92,30 @@ def test_pose_inside_an_obstacle_is_refused(model):
         frames.append(stage.step(k / 60, np.array((0.0, 0.0, depth)), np.eye(3)))
     _check(stage, frames)
     assert any(e.layer == "collision" for e in stage.events)
+
+
+def test_chain_levers_bound_every_motion(model):
+    """For random configurations and small random axis changes, no point of the cabin (its
+    corners, the head) or of the flange moves further than the lever bound says."""
+    import itertools
+
+    from robot.motion_stage import chain_levers
+
+    cell = model.cell
+    levers = chain_levers(model)
+    half = np.array(cell.collision.cabin_size) / 2
+    center = np.array(cell.collision.cabin_center)
+    local = [center + half * np.array(s) for s in itertools.product((-1.0, 1.0), repeat=3)]
+    rng = np.random.default_rng(21)
+
+    def points(q):
+        poses = model.poses(q)
+        cabin = poses["cabin"]
+        return np.array([cabin[:3, :3] @ p + cabin[:3, 3] for p in local]
+                        + [poses["head"][:3, 3], poses["flange"][:3, 3]])
+
+    for _ in range(300):
+        q = rng.uniform(cell.lower, cell.upper)
+        dq = rng.normal(0, 0.02, 7)
+        moved = np.linalg.norm(points(q + dq) - points(q), axis=1).max()
+        assert moved <= float(np.abs(dq) @ levers)
