@@ -133,11 +133,14 @@ class RobotMotionStage:
         # margin too; otherwise the axes brake toward where they are, a stop the previous
         # frame verified.
         snapshot = self.limiter.snapshot()
+        start = np.array(snapshot[0])
         command = self.limiter.step(safe)
         end, stop = command.positions[-1], self.limiter.stop_point()
         extra = self.PREDICTION_CLEARANCE
-        if far and max(self._reach(end - safe), self._reach(stop - safe)) < (
-                self.FAR_CLEARANCE - extra):
+        # Per axis, the largest distance from the checked target of anything this frame
+        # touches: where it starts, each setpoint, where braking would end.
+        deviation = np.abs(np.vstack([start, command.positions, stop]) - safe).max(axis=0)
+        if far and self._reach(deviation) < self.FAR_CLEARANCE - extra:
             verified = True
         else:
             verified = self.collision.safe(end, extra) and self.collision.safe(stop, extra)
