@@ -99,20 +99,22 @@ class TrajectoryLimiter:
         self._previous_target = q
 
     def _velocity_window(self, position: np.ndarray, velocity: np.ndarray,
-                         acceleration: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per-axis (max, min) velocity for the next cycle: what the axis can still stop from
-        before each limit. An axis still accelerating toward a limit keeps accelerating for
-        a/j while its jerk turns the acceleration round; the distance and speed it gains
-        meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is allowed."""
+                         acceleration: np.ndarray,
+                         travel: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Per-axis (max, min) velocity: what the axis can still stop from before each limit,
+        as if it were already ``travel`` closer to both. An axis still accelerating toward a
+        limit keeps accelerating for a/j while its jerk turns the acceleration round; the
+        distance and speed it gains meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is
+        allowed."""
         a, j = self.a_max, self.j_max
         # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
         # well under a micrometre (or microradian).
         floor = 1e-4
         toward_up = np.maximum(acceleration, 0.0)
         toward_down = np.maximum(-acceleration, 0.0)
-        room_up = (self.upper - position - np.maximum(velocity, 0.0) * toward_up / j
+        room_up = (self.upper - position - travel - np.maximum(velocity, 0.0) * toward_up / j
                    - toward_up**3 / (3 * j * j))
-        room_down = (position - self.lower - np.maximum(-velocity, 0.0) * toward_down / j
+        room_down = (position - travel - self.lower - np.maximum(-velocity, 0.0) * toward_down / j
                      - toward_down**3 / (3 * j * j))
         up = np.maximum(floor, np.minimum(self.v_max, braking_speed(room_up, a, j)
                                           - toward_up**2 / (2 * j)))
@@ -176,8 +178,7 @@ class TrajectoryLimiter:
         # One velocity window for the whole frame, computed as if each axis were already as
         # far toward its limits as it can get within the frame (conservative).
         travel = np.abs(speed) * self.frame + 0.5 * self.a_max * self.frame**2
-        up, _ = self._velocity_window(position + travel, speed, accel)
-        _, down = self._velocity_window(position - travel, speed, accel)
+        up, down = self._velocity_window(position, speed, accel, travel)
         inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
         inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
         for k in range(cycles):
