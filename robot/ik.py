@@ -106,7 +106,9 @@ class HeadIK:
         best_q, best_cost = q.copy(), math.inf
         for iteration in range(1, s.max_iterations + 1):
             error, relative = self._error(q, target_se3)
-            pos, rot = float(np.linalg.norm(error[:3])), float(np.linalg.norm(error[3:]))
+            e = error.tolist()
+            pos = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+            rot = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
             cost = pos + rot * 0.5
             if cost < best_cost:
                 best_q, best_cost, best = q.copy(), cost, (pos, rot)
@@ -128,10 +130,10 @@ class HeadIK:
             gain = s.posture_gain if pos > 1e-3 or rot > 1e-3 else 0.0
             posture = (self._eye_n - pinv) @ (w_inv * (gain * (self._neutral - q)))
             step = task + posture
-            largest = np.abs(step).max()
+            largest = float(np.abs(step).max())
             if largest > s.max_step:
                 step *= s.max_step / largest
-            q = np.clip(q + step, lower, upper)
+            q = np.minimum(np.maximum(q + step, lower), upper)
         pos, rot = best
         return IKResult(best_q, pos <= s.position_tolerance and rot <= s.rotation_tolerance,
                         pos * 1000, math.degrees(rot), s.max_iterations)
