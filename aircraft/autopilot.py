@@ -13,9 +13,6 @@ import math
 from aircraft.catalog import Gains
 from aircraft.sample import AircraftSample
 
-G0 = 9.80665
-"""Standard gravity [m/s²]."""
-
 
 def clamp(value: float, lo: float, hi: float) -> float:
     return lo if value < lo else hi if value > hi else value

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from aircraft.errors import UnknownAircraft
 from aircraft.toml_table import Table, load_toml
+from aircraft.units import FT
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +80,7 @@ def _load_profile(name: str, table: Table) -> AircraftProfile:
         piston=table.boolean("piston"),
         has_flaps=table.boolean("flaps"),
         retractable_gear=table.boolean("retractable_gear"),
-        gear_height=table.number("gear_height_ft", 0.0, 30.0) * 0.3048,
+        gear_height=table.number("gear_height_ft", 0.0, 30.0) * FT,
         gains=gains,
     )
     table.finish()

@@ -19,10 +19,10 @@ from typing import Iterable
 
 from aircraft.errors import RecordingError
 from aircraft.sample import NUMERIC_FIELDS, SAMPLE_FIELDS, AircraftSample, FlightPhase
+from aircraft.units import G0
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("t", "fx", "fy", "fz", "p", "q", "r", "phi", "theta", "psi")
 
-_G0 = 9.80665
 
 
 def write_csv(samples: Iterable[AircraftSample], path: Path) -> int:
@@ -113,7 +113,7 @@ def _complete(rows: list[dict[str, object]]) -> list[AircraftSample]:
             row[accel] = (b[rate] - a[rate]) / dt if dt > 0 else 0.0
     samples = []
     for row in rows:
-        row.setdefault("nz", -row["fz"] / _G0)
+        row.setdefault("nz", -row["fz"] / G0)
         row.setdefault("phase", FlightPhase.CRUISE)
         values = {name: float(row.get(name, 0.0)) for name in NUMERIC_FIELDS}
         samples.append(AircraftSample(**values, wow=bool(row.get("wow", 0.0)), phase=row["phase"]))

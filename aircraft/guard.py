@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 from aircraft.errors import FlightDiverged
 from aircraft.sample import NUMERIC_FIELDS, AircraftSample
-
-G0 = 9.80665
+from aircraft.units import G0
 
 
 @dataclass(frozen=True, slots=True)

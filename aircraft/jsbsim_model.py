@@ -26,6 +26,7 @@ from aircraft.flight_model import (
 )
 from aircraft.phase import PhaseClassifier
 from aircraft.sample import AircraftSample
+from aircraft.units import FT, KT
 
 STEPS_PER_FRAME = 2
 """JSBSim integration steps per frame: 120 Hz."""
@@ -108,12 +109,12 @@ class JSBSimFlightModel(FlightModel):
         fdm = self._fdm
         fdm[prop.IC_LAT] = math.degrees(initial.lat)
         fdm[prop.IC_LON] = math.degrees(initial.lon)
-        fdm[prop.IC_TERRAIN] = initial.terrain_msl / prop.FT
-        fdm[prop.IC_AGL] = 0.0 if initial.ground else initial.alt_agl / prop.FT
+        fdm[prop.IC_TERRAIN] = initial.terrain_msl / FT
+        fdm[prop.IC_AGL] = 0.0 if initial.ground else initial.alt_agl / FT
         fdm[prop.IC_PSI] = math.degrees(initial.heading)
         fdm[prop.IC_PHI] = 0.0
         fdm[prop.IC_GAMMA] = 0.0 if initial.ground else math.degrees(initial.climb_angle)
-        fdm[prop.IC_VC] = 0.0 if initial.ground else initial.airspeed / prop.KT
+        fdm[prop.IC_VC] = 0.0 if initial.ground else initial.airspeed / KT
         if self.profile.has_flaps:
             fdm[prop.FLAP_CMD] = initial.flaps
         if self.profile.retractable_gear:
@@ -127,7 +128,7 @@ class JSBSimFlightModel(FlightModel):
             fdm[prop.MIXTURE_CMD.format(i=i)] = 1.0
         self._trim_at(initial)
         self._t0 = fdm[prop.SIM_TIME]
-        self._phase.reset(airborne=not initial.ground, climb_rate=fdm[prop.CLIMB_RATE] * prop.FT)
+        self._phase.reset(airborne=not initial.ground, climb_rate=fdm[prop.CLIMB_RATE] * FT)
         self._trim = Controls(
             elevator=_clip(fdm[prop.ELEVATOR_CMD]),
             aileron=_clip(fdm[prop.AILERON_CMD]),
@@ -159,7 +160,7 @@ class JSBSimFlightModel(FlightModel):
                 fdm.do_trim(mode)
         except jsbsim.TrimFailureError:
             what = "on the ground" if initial.ground else (
-                f"at {initial.airspeed / prop.KT:.0f} kt, {initial.alt_agl / prop.FT:.0f} ft AGL")
+                f"at {initial.airspeed / KT:.0f} kt, {initial.alt_agl / FT:.0f} ft AGL")
             raise TrimFailure(f"{self.profile.name} cannot be trimmed {what}") from None
         except RuntimeError as exc:
             raise TrimFailure(f"{self.profile.name}: trim failed: {exc}") from None
@@ -209,7 +210,7 @@ class JSBSimFlightModel(FlightModel):
 
     def _sample(self) -> AircraftSample:
         fdm = self._fdm
-        ft = prop.FT
+        ft = FT
         wow = fdm[prop.WOW] > 0.5
         alt_agl = fdm[prop.ALT_AGL] * ft
         airspeed = fdm[prop.VC] * ft

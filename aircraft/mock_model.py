@@ -23,8 +23,7 @@ from aircraft.flight_model import (
     InitialCondition,
 )
 from aircraft.sample import AircraftSample, FlightPhase
-
-G0 = 9.80665
+from aircraft.units import G0
 
 Vector3 = tuple[float, float, float]
 

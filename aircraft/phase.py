@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 
 from aircraft.sample import FlightPhase
-
-_FT = 0.3048
+from aircraft.units import FT
 
 
 class PhaseClassifier:
@@ -38,10 +37,10 @@ class PhaseClassifier:
         self._been_airborne = True
         if alt_agl < 15.0 and self._climb < -0.3:
             return FlightPhase.LANDING
-        if alt_agl < 400 * _FT and self._climb > 0.5:
+        if alt_agl < 400 * FT and self._climb > 0.5:
             return FlightPhase.TAKEOFF
         if self._climb > 1.5:
             return FlightPhase.CLIMB
         if self._climb < -1.5:
-            return FlightPhase.APPROACH if alt_agl < 1000 * _FT else FlightPhase.DESCENT
+            return FlightPhase.APPROACH if alt_agl < 1000 * FT else FlightPhase.DESCENT
         return FlightPhase.CRUISE

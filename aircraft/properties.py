@@ -82,10 +82,6 @@ IC_VC = "ic/vc-kts"
 # position after the airspeed changes the airspeed).
 IC_PROPERTIES: tuple[str, ...] = (IC_LAT, IC_LON, IC_TERRAIN, IC_AGL, IC_PSI, IC_PHI, IC_GAMMA, IC_VC)
 
-FT = 0.3048
-"""Metres per foot."""
-KT = 1852.0 / 3600.0
-"""Metres per second per knot."""
 
 
 def engine_properties(engines: int) -> tuple[str, ...]:

@@ -15,10 +15,10 @@ from pathlib import Path
 
 from aircraft.errors import ConfigError
 from aircraft.toml_table import load_toml
+from aircraft.units import FT
 
 _WGS84_A = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
-_FT = 0.3048
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,7 +77,7 @@ def _runways() -> dict[str, Runway]:
                 ident=f"{icao}/{name}",
                 lat=math.radians(t.number("lat_deg", -90, 90)),
                 lon=math.radians(t.number("lon_deg", -180, 180)),
-                elevation=t.number("elevation_ft", -1500, 30000) * _FT,
+                elevation=t.number("elevation_ft", -1500, 30000) * FT,
                 course=math.radians(t.number("course_deg", 0, 360)),
                 length=t.number("length_m", 100, 10000),
                 width=t.number("width_m", 5, 200),

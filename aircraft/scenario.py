@@ -22,9 +22,7 @@ from aircraft.errors import AircraftError, ConfigError, UnknownScenario
 from aircraft.flight_model import InitialCondition
 from aircraft.runway import Runway, runway
 from aircraft.toml_table import Table, load_toml
-
-_FT = 0.3048
-_KT = 1852.0 / 3600.0
+from aircraft.units import FT, KT
 
 PHASE_KINDS: dict[str, type[guidance.Phase]] = {
     "takeoff": guidance.TakeoffPhase,
@@ -122,7 +120,7 @@ def _parse_waypoints(table: Table) -> tuple[guidance.Waypoint, ...]:
         points.append(guidance.Waypoint(
             x=item.number("x_m", -100000, 100000),
             y=item.number("y_m", -100000, 100000),
-            height=item.number("height_ft", -1000, 60000) * _FT,
+            height=item.number("height_ft", -1000, 60000) * FT,
         ))
         item.finish()
     if not points:
@@ -158,8 +156,8 @@ def _parse_initial(table: Table, rw: Runway) -> InitialCondition:
         initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=heading,
                                    flaps=flaps, gear_down=gear_down)
     else:
-        height = table.number("height_ft", 1, 60000) * _FT
-        airspeed = table.number("airspeed_kt", 1, 1000) * _KT
+        height = table.number("height_ft", 1, 60000) * FT
+        airspeed = table.number("airspeed_kt", 1, 1000) * KT
         climb = math.radians(table.number("climb_angle_deg", -20, 20, default=0.0))
         initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=heading,
                                    alt_agl=height, airspeed=airspeed, climb_angle=climb,

@@ -6,8 +6,7 @@ from dataclasses import dataclass
 
 from aircraft.runway import Runway
 from aircraft.sample import AircraftSample
-
-_FT = 0.3048
+from aircraft.units import FT
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +49,7 @@ class FlightSummary:
             where = "on" if runway.contains(td.x, td.y) else "OFF"
             out.append(f"touchdown        t={td.t:.1f} s, {td.x:.0f} m along {runway.ident}, "
                        f"{td.y:+.1f} m right of centre ({where} the runway), "
-                       f"sink {td.sink_rate / _FT:.1f} ft/s")
+                       f"sink {td.sink_rate / FT:.1f} ft/s")
             where = "on" if runway.contains(self.stop_x, self.stop_y) else "OFF"
             out.append(f"stop             {self.stop_x:.0f} m along, {self.stop_y:+.1f} m "
                        f"({where} the runway), {self.final_groundspeed:.2f} m/s")

@@ -21,10 +21,9 @@ import numpy as np
 from scipy.linalg import block_diag
 from scipy.signal import tf2ss
 
+from aircraft.units import G0
 from pipeline.lti import DiscreteLTI
 from pipeline.washout import Washout
-
-G0 = 9.80665
 
 
 @dataclass(frozen=True, slots=True)

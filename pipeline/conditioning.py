@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.sample import AircraftSample
+from aircraft.units import G0
 
-G0 = 9.80665
 MAX_SPECIFIC_FORCE = 15 * G0
 MAX_BODY_RATE = 10.0
 

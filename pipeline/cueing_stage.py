@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aircraft.sample import AircraftSample
+from aircraft.units import G0
 from pipeline.conditioning import CueEvent, InputConditioner
 from pipeline.head_cue import CUEING_TO_CELL, HeadCue
 from pipeline.scaling import AxisScaling
@@ -26,7 +27,6 @@ from pipeline.tilt import TiltCoordinator
 from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularModel, VestibularParams
 from pipeline.washout import PITCH_TILT, ROLL_TILT, TILT_TARGET, Washout
 
-G0 = 9.80665
 _GRAVITY = np.array((0.0, 0.0, G0))  # in the cueing frame (z down)
 _TO_CELL = CUEING_TO_CELL.diagonal().copy()
 

@@ -26,12 +26,11 @@ import control
 import numpy as np
 from scipy.linalg import block_diag
 
+from aircraft.units import G0
 from pipeline.errors import FilterDesignError
 from pipeline.lti import DiscreteLTI
 from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularParams, siso_ss
 from pipeline.washout import Washout
-
-G0 = 9.80665
 
 CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
 

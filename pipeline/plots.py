@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.units import G0
 from pipeline.cueing_stage import CueSeries
 from pipeline.vestibular import AXES
 
@@ -28,7 +29,7 @@ def plot_channels(series: CueSeries, out_dir: Path, title: str, tilt_rate_limit:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     t = series.t
-    level = np.array((0.0, 0.0, -9.80665))
+    level = np.array((0.0, 0.0, -G0))
     raw_ac = np.hstack([series.f_aircraft - level, series.omega_aircraft])
     raw_sim = np.hstack([series.f_simulator - level, series.omega_simulator])
     paths = []

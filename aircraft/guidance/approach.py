@@ -6,7 +6,8 @@ import math
 from dataclasses import dataclass
 
 from aircraft.autopilot import clamp
-from aircraft.guidance.base import DEG, FT, KT, Phase, Slew, centreline_heading
+from aircraft.guidance.base import DEG, Phase, Slew, centreline_heading
+from aircraft.units import FT, KT
 
 
 @dataclass

@@ -15,13 +15,10 @@ from aircraft.catalog import AircraftProfile
 from aircraft.flight_model import Controls, EngineFailure
 from aircraft.runway import Runway
 from aircraft.sample import AircraftSample
+from aircraft.units import KT
 
 DEG = math.pi / 180.0
 """Radians per degree."""
-KT = 1852.0 / 3600.0
-"""Metres per second per knot."""
-FT = 0.3048
-"""Metres per foot."""
 
 @dataclass
 class GuidanceContext:

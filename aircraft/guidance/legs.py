@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from aircraft.autopilot import G0, clamp, wrap_angle
-from aircraft.guidance.base import DEG, FT, KT, Phase, Slew
+from aircraft.autopilot import clamp, wrap_angle
+from aircraft.guidance.base import DEG, Phase, Slew
 from aircraft.sample import AircraftSample
+from aircraft.units import FT, G0, KT
 
 
 @dataclass(frozen=True, slots=True)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from aircraft.guidance.base import KT, Phase, ground_steering
+from aircraft.guidance.base import Phase, ground_steering
+from aircraft.units import KT
 
 
 @dataclass

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from aircraft.guidance.base import DEG, FT, KT, Phase, Slew, centreline_heading, ground_steering
+from aircraft.guidance.base import DEG, Phase, Slew, centreline_heading, ground_steering
+from aircraft.units import FT, KT
 
 
 @dataclass
