@@ -25,7 +25,7 @@ from pipeline.head_cue import CUEING_TO_CELL, HeadCue
 from pipeline.scaling import AxisScaling
 from pipeline.tilt import TiltCoordinator
 from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularModel, VestibularParams
-from pipeline.washout import PITCH_TILT, ROLL_TILT, TILT_TARGET, Washout
+from pipeline.washout import ACCELERATION, PITCH_TILT, POSITION, ROLL_TILT, TILT_TARGET, VELOCITY, Washout
 
 _GRAVITY = np.array((0.0, 0.0, G0))  # in the cueing frame (z down)
 _TO_CELL = CUEING_TO_CELL.diagonal().copy()
@@ -55,6 +55,12 @@ class CueSeries:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def raw_signals(self) -> tuple[np.ndarray, np.ndarray]:
+        """(aircraft, simulator) raw signals per channel, (N, 6): specific force less the 1 g
+        of level flight [m/s²], then body rates [rad/s] (the order of the vestibular axes)."""
+        return (np.hstack([self.f_aircraft + _GRAVITY, self.omega_aircraft]),
+                np.hstack([self.f_simulator + _GRAVITY, self.omega_simulator]))
 
     def cue(self, k: int) -> HeadCue:
         return HeadCue(*(getattr(self, name)[k] for name in HeadCue.__dataclass_fields__))
@@ -140,9 +146,9 @@ class CueingStage:
         self._rates = tuple(rates[-1].tolist())
         return CueSeries(
             t=np.array([s.t for s in samples]),
-            position=w[:, 0:3] * _TO_CELL,
-            velocity=w[:, 3:6] * _TO_CELL,
-            acceleration=w[:, 6:9] * _TO_CELL,
+            position=w[:, POSITION] * _TO_CELL,
+            velocity=w[:, VELOCITY] * _TO_CELL,
+            acceleration=w[:, ACCELERATION] * _TO_CELL,
             attitude=attitude,
             angular_velocity=rates,
             angular_acceleration=(rates - previous) / self.dt,

@@ -22,7 +22,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from aircraft.units import G0
 from pipeline.cueing_stage import CueSeries
 from pipeline.vestibular import AXES
 
@@ -89,9 +88,7 @@ def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np
 def evaluate(series: CueSeries, thresholds: np.ndarray, budget: WorkspaceBudget,
              tilt_rate_limit: float, dt: float) -> dict:
     """The JSON-ready metrics of a cue series. thresholds: the six perception thresholds."""
-    level = np.array((0.0, 0.0, -G0))
-    raw_ref = np.hstack([series.f_aircraft - level, series.omega_aircraft])
-    raw_sim = np.hstack([series.f_simulator - level, series.omega_simulator])
+    raw_ref, raw_sim = series.raw_signals()
     channels = {}
     for k, axis in enumerate(AXES):
         channels[axis] = channel_metrics(raw_ref[:, k], raw_sim[:, k], series.sensed_aircraft[:, k],

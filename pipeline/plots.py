@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from aircraft.units import G0
 from pipeline.cueing_stage import CueSeries
 from pipeline.vestibular import AXES
 
@@ -29,9 +28,7 @@ def plot_channels(series: CueSeries, out_dir: Path, title: str, tilt_rate_limit:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     t = series.t
-    level = np.array((0.0, 0.0, -G0))
-    raw_ac = np.hstack([series.f_aircraft - level, series.omega_aircraft])
-    raw_sim = np.hstack([series.f_simulator - level, series.omega_simulator])
+    raw_ac, raw_sim = series.raw_signals()
     paths = []
     for k, axis in enumerate(AXES):
         rotational = k >= 3
