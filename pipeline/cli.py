@@ -211,7 +211,7 @@ def _cmd_robot_fk(args: argparse.Namespace) -> int:
     from robot.cell import load_cell
     from robot.model import RobotModel
 
-    cell = load_cell(Path(args.cell) if args.cell else None)
+    cell = load_cell(args.cell)
     track = cell.track_neutral if args.track is None else args.track / 1000
     q = np.array([track, *(math.radians(v) for v in args.joints)])
     pose = RobotModel(cell).pose(q, args.frame)
@@ -237,7 +237,7 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
     from robot.ik import HeadIK
     from robot.model import RobotModel
 
-    cell = load_cell(Path(args.cell) if args.cell else None)
+    cell = load_cell(args.cell)
     x, y, z, roll, pitch, yaw = args.pose
     target = np.eye(4)
     target[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix()
@@ -270,7 +270,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
         wrist_space,
     )
 
-    cell = load_cell(Path(args.cell) if args.cell else None)
+    cell = load_cell(args.cell)
     model = RobotModel(cell)
     budget_cfg = load_config().budget
     budget = np.array([*budget_cfg.displacement, *budget_cfg.rotation])
