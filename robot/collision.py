@@ -192,25 +192,36 @@ class CollisionFilter:
         moving.place(*self._transforms(q))
         self._placed[id(moving)] = q.copy()
 
-    def clearance(self, q: np.ndarray) -> Clearance:
-        """The closest pair at configuration q (distance queries)."""
+    SELF_CARRIERS = (1, 2, 3, 4)
+    """Per robot link the cabin is checked against (base, upper arm, elbow, forearm), the
+    index in q of the joint that carries it: the pair's distance depends only on the axes
+    after it."""
+
+    def distances(self, q: np.ndarray) -> tuple[Clearance, list[Clearance]]:
+        """At configuration q: the closest pair between the moving objects and the scene, and
+        the cabin's distance to each robot link it is checked against (in the order of
+        :attr:`SELF_CARRIERS`). Distances [m]; FCL reports -1 for objects in contact."""
         self._place(q, self._exact)
-        best = Clearance(math.inf, ("", ""))
-        for scene, moving in ((self._scene, self._exact.manager),
+        scene = Clearance(math.inf, ("", ""))
+        for fixed, moving in ((self._scene, self._exact.manager),
                               (self._base_scene, self._exact.base)):
             data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
-            scene.distance(moving, data, fcl.defaultDistanceCallback)
-            if data.result.min_distance < best.distance:
-                best = Clearance(data.result.min_distance,
-                                 (self._names.get(id(data.result.o1), "?"),
-                                  self._names.get(id(data.result.o2), "?")))
-        # The cabin against the robot's own links (not the wrist it is mounted on).
+            fixed.distance(moving, data, fcl.defaultDistanceCallback)
+            if data.result.min_distance < scene.distance:
+                scene = Clearance(data.result.min_distance,
+                                  (self._names.get(id(data.result.o1), "?"),
+                                   self._names.get(id(data.result.o2), "?")))
+        own = []
         for link, shape in zip(self._exact.links[:-1], self._exact.link_shapes[:-1], strict=True):
             distance = fcl.distance(self._exact.cabin, link, fcl.DistanceRequest(),
                                     fcl.DistanceResult())
-            if distance < best.distance:
-                best = Clearance(distance, ("cabin", self._names[id(shape)]))
-        return best
+            own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
+        return scene, own
+
+    def clearance(self, q: np.ndarray) -> Clearance:
+        """The closest pair at configuration q (distance queries)."""
+        scene, own = self.distances(q)
+        return min((scene, *own), key=lambda c: c.distance)
 
     def safe(self, q: np.ndarray, extra: float = 0.0) -> bool:
         """True when nothing comes closer than the margin plus ``extra`` [m] (one of the

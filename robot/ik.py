@@ -19,8 +19,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dposv
 
 from robot.model import RobotModel
+
+
+def _solve_spd(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """gram⁻¹ · rhs for the damped, symmetric positive definite Gram matrix: LAPACK's
+    Cholesky solve, a quarter of numpy's general solve's cost on 6×6."""
+    _, solution, info = dposv(gram, rhs)
+    return solution if info == 0 else np.linalg.solve(gram, rhs)
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +76,7 @@ class HeadIK:
         self._w_inv = 1.0 / weights  # the diagonal of W⁻¹
         self._eye6 = np.eye(6)
         self._eye_n = np.eye(model.nq)
+        self._rhs = np.empty((6, 1 + model.nq))
 
     def _error(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, pin.SE3]:
         """The SE(3) error at q (forward kinematics only: a converged solve needs no
@@ -97,8 +106,8 @@ class HeadIK:
             lower[0] = upper[0] = min(max(track, lower[0]), upper[0])
             w_inv = w_inv.copy()
             w_inv[0] = 0.0  # the carriage is held: the step must not count on it
-        q = np.clip(np.array(self._neutral if q_start is None else q_start, dtype=float),
-                    lower, upper)
+        q = np.minimum(np.maximum(np.array(self._neutral if q_start is None else q_start,
+                                           dtype=float), lower), upper)
         if not np.isfinite(target).all() or not np.isfinite(q).all():
             safe = q if np.isfinite(q).all() else np.clip(self._neutral, lower, upper)
             return IKResult(safe, False, math.inf, math.inf, 0)
@@ -121,15 +130,18 @@ class HeadIK:
                 damping += s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
             jw = jac * w_inv
             gram = jw @ jac.T + damping * self._eye6
-            # One factorisation for the task step and the null-space projector.
-            solved = np.linalg.solve(gram, np.column_stack((error, jac)))
-            task = jw.T @ solved[:, 0]
-            pinv = jw.T @ solved[:, 1:]
             # The posture pull only while far from the target: near it, with an axis pressed
             # against a limit, it would fight the last millimetre of the task.
-            gain = s.posture_gain if pos > 1e-3 or rot > 1e-3 else 0.0
-            posture = (self._eye_n - pinv) @ (w_inv * (gain * (self._neutral - q)))
-            step = task + posture
+            if pos > 1e-3 or rot > 1e-3:
+                # One factorisation for the task step and the null-space projector.
+                rhs = self._rhs
+                rhs[:, 0], rhs[:, 1:] = error, jac
+                solved = _solve_spd(gram, rhs)
+                pinv = jw.T @ solved[:, 1:]
+                pull = w_inv * (s.posture_gain * (self._neutral - q))
+                step = jw.T @ solved[:, 0] + (self._eye_n - pinv) @ pull
+            else:
+                step = jw.T @ _solve_spd(gram, error)
             largest = float(np.abs(step).max())
             if largest > s.max_step:
                 step *= s.max_step / largest

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robot.clearance_anchor import ClearanceAnchor
 from robot.collision import CollisionFilter
 from robot.ik import HeadIK
 from robot.model import RobotModel
@@ -70,19 +71,17 @@ class RobotMotionStage:
     PREDICTION_CLEARANCE = 0.05
     """Extra clearance [m] the predicted end of a frame and its braking point must keep, for
     the path between the checked points."""
-    FAR_CLEARANCE = 0.2
-    """Extra clearance [m] that, when the target keeps it, spares the predictions their own
-    checks as long as no point of the robot or cabin can move further than the difference."""
 
     def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = 1 / 60):
         self.model = model
         self.ik = HeadIK(model)
-        self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,
-                                                            self.FAR_CLEARANCE))
+        self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,))
         self.limiter = (TrajectoryLimiter(model.cell, frame=frame) if cycle is None
                         else TrajectoryLimiter(model.cell, cycle, frame))
         self.neutral_head = model.pose(model.cell.neutral, "head")
         self.levers = chain_levers(model)
+        # Spares most frames their collision queries (see robot/clearance_anchor.py).
+        self.anchor = ClearanceAnchor(self.collision, self.levers)
         self.events: list[MotionEvent] = []
         self._q = model.cell.neutral.copy()
         self._unreached = False
@@ -93,6 +92,7 @@ class RobotMotionStage:
         self.collision.reset(self._q)
         self.limiter.reset(self._q)
         self.events.clear()
+        self.anchor.clear()
         self._unreached = False
 
     def head_target(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
@@ -102,10 +102,6 @@ class RobotMotionStage:
         target[:3, :3] = rotation @ self.neutral_head[:3, :3]
         target[:3, 3] = self.neutral_head[:3, 3] + position
         return target
-
-    def _reach(self, dq: np.ndarray) -> float:
-        """Upper bound [m] on how far any point moves for the axis change dq."""
-        return float(np.abs(dq) @ self.levers)
 
     def step(self, t: float, position: np.ndarray, rotation: np.ndarray) -> MotionFrame:
         """One frame at time t [s] for a head displacement and orientation (see
@@ -117,34 +113,35 @@ class RobotMotionStage:
                 f"t={t:.3f} s: head pose not reachable; closest {result.position_error_mm:.3f} mm, "
                 f"{result.rotation_error_deg:.4f}° away")))
         self._unreached = not result.reached
-        n_events = len(self.collision.events)
-        far = self.collision.safe(result.q, self.FAR_CLEARANCE)
-        if far:
-            safe = result.q
-            self.collision.accept(safe)
-        else:
-            safe = self.collision.filter(result.q)
-        for event in self.collision.events[n_events:]:
-            self.events.append(MotionEvent(t, "collision", (
-                f"t={t:.3f} s: {event.pair[0]} and {event.pair[1]} at {event.distance:.3f} m; "
-                f"kept {event.fraction:.2f} of the step")))
-        # The setpoints lag and may overshoot the (safe) target: the frame is accepted only if
-        # where it ends, and where the axes would come to rest braking from there, keep the
-        # margin too; otherwise the axes brake toward where they are, a stop the previous
-        # frame verified.
+        extra = self.PREDICTION_CLEARANCE
+        # The setpoints lag and may overshoot the target: a frame is accepted only if
+        # everything it touches keeps the margin with the prediction clearance to spare: where
+        # it starts, each setpoint, where the axes would come to rest braking from its end,
+        # and the target itself. Most frames are vouched for by the clearance anchor alone.
         snapshot = self.limiter.snapshot()
         start = np.array(snapshot[0])
-        command = self.limiter.step(safe)
-        end, stop = command.positions[-1], self.limiter.stop_point()
-        extra = self.PREDICTION_CLEARANCE
-        # Per axis, the largest distance from the checked target of anything this frame
-        # touches: where it starts, each setpoint, where braking would end.
-        deviation = np.abs(np.vstack([start, command.positions, stop]) - safe).max(axis=0)
-        if far and self._reach(deviation) < self.FAR_CLEARANCE - extra:
+        command = self.limiter.step(result.q)
+        stop = self.limiter.stop_point()
+        touched = np.vstack((start, command.positions, stop, result.q))
+        if self.anchor.cover(touched, extra):
+            safe = result.q
+            self.collision.accept(safe)
             verified = True
         else:
+            # Near an obstacle: the collision filter scales the step back, and the frame is
+            # planned again toward what it passes.
+            self.limiter.restore(snapshot)
+            n_events = len(self.collision.events)
+            safe = self.collision.filter(result.q)
+            for event in self.collision.events[n_events:]:
+                self.events.append(MotionEvent(t, "collision", (
+                    f"t={t:.3f} s: {event.pair[0]} and {event.pair[1]} at "
+                    f"{event.distance:.3f} m; kept {event.fraction:.2f} of the step")))
+            command = self.limiter.step(safe)
+            end, stop = command.positions[-1], self.limiter.stop_point()
             verified = self.collision.safe(end, extra) and self.collision.safe(stop, extra)
         if not verified:
+            # Otherwise the axes brake toward where they are, a stop the previous frame verified.
             self.limiter.restore(snapshot)
             command = self.limiter.hold()
             safe = command.positions[-1].copy()

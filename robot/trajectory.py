@@ -12,10 +12,11 @@ always able to come to rest before one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from ruckig import InputParameter, OutputParameter, Result, Ruckig, RuckigError, Synchronization
+from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from robot.cell import Cell
 from robot.errors import RobotError
@@ -40,14 +41,14 @@ class JointCommand:
         return len(self.positions)
 
 
-def braking_speed(distance, acceleration, jerk):
+def braking_speed(distance: float, acceleration: float, jerk: float) -> float:
     """Largest speed [units/s] from which an axis can still stop within ``distance`` with the
     given acceleration and jerk limits, starting from zero acceleration: the stopping
-    distance v²/(2a) + v·a/j must not exceed the distance. Scalars or arrays."""
+    distance v²/(2a) + v·a/j must not exceed the distance."""
     # v²/(2a) + v·a/j - d = 0  →  v = a·(-a/j + sqrt((a/j)² + 2d/a))
     ratio = acceleration / jerk
-    d = np.maximum(distance, 0.0)
-    return acceleration * (-ratio + np.sqrt(ratio * ratio + 2.0 * d / acceleration))
+    d = max(distance, 0.0)
+    return acceleration * (-ratio + math.sqrt(ratio * ratio + 2.0 * d / acceleration))
 
 
 class TrajectoryLimiter:
@@ -67,9 +68,13 @@ class TrajectoryLimiter:
         self.v_max = np.array([a.speed for a in cell.axes]) * margin
         self.a_max = np.array([a.acceleration for a in cell.axes]) * margin
         self.j_max = np.array([a.jerk for a in cell.axes]) * margin
+        # The same as plain floats, for the per-axis arithmetic of every frame.
+        self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
+        self._v_max, self._a_max, self._j_max = (self.v_max.tolist(), self.a_max.tolist(),
+                                                 self.j_max.tolist())
         self._otg = Ruckig(7, cycle)
         self._inp = InputParameter(7)
-        self._out = OutputParameter(7)
+        self._trajectory = Trajectory(7)
         self._inp.max_acceleration = self.a_max.tolist()
         self._inp.min_acceleration = (-self.a_max).tolist()
         self._inp.max_jerk = self.j_max.tolist()
@@ -98,28 +103,30 @@ class TrajectoryLimiter:
         self._time = t
         self._previous_target = q
 
-    def _velocity_window(self, position: np.ndarray, velocity: np.ndarray,
-                         acceleration: np.ndarray,
-                         travel: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def _velocity_window(self, position: list[float], velocity: list[float],
+                         acceleration: list[float],
+                         travel: list[float]) -> tuple[list[float], list[float]]:
         """Per-axis (max, min) velocity: what the axis can still stop from before each limit,
         as if it were already ``travel`` closer to both. An axis still accelerating toward a
         limit keeps accelerating for a/j while its jerk turns the acceleration round; the
         distance and speed it gains meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is
-        allowed."""
-        a, j = self.a_max, self.j_max
+        allowed. Plain floats: seven axes cost less so than as arrays."""
         # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
         # well under a micrometre (or microradian).
         floor = 1e-4
-        toward_up = np.maximum(acceleration, 0.0)
-        toward_down = np.maximum(-acceleration, 0.0)
-        room_up = (self.upper - position - travel - np.maximum(velocity, 0.0) * toward_up / j
-                   - toward_up**3 / (3 * j * j))
-        room_down = (position - travel - self.lower - np.maximum(-velocity, 0.0) * toward_down / j
-                     - toward_down**3 / (3 * j * j))
-        up = np.maximum(floor, np.minimum(self.v_max, braking_speed(room_up, a, j)
-                                          - toward_up**2 / (2 * j)))
-        down = -np.maximum(floor, np.minimum(self.v_max, braking_speed(room_down, a, j)
-                                             - toward_down**2 / (2 * j)))
+        up, down = [], []
+        for x, v, acc, gone, lo, hi, v_max, a, j in zip(
+                position, velocity, acceleration, travel, self._lower, self._upper,
+                self._v_max, self._a_max, self._j_max, strict=True):
+            toward_up, toward_down = max(acc, 0.0), max(-acc, 0.0)
+            room_up = (hi - x - gone - max(v, 0.0) * toward_up / j
+                       - toward_up**3 / (3 * j * j))
+            room_down = (x - gone - lo - max(-v, 0.0) * toward_down / j
+                         - toward_down**3 / (3 * j * j))
+            up.append(max(floor, min(v_max, braking_speed(room_up, a, j)
+                                     - toward_up**2 / (2 * j))))
+            down.append(-max(floor, min(v_max, braking_speed(room_down, a, j)
+                                        - toward_down**2 / (2 * j))))
         return up, down
 
     def snapshot(self) -> tuple:
@@ -136,13 +143,18 @@ class TrajectoryLimiter:
     def stop_point(self) -> np.ndarray:
         """Where each axis comes to rest if it brakes now (per axis, from its speed and its
         acceleration toward the direction of motion; conservative)."""
-        x, v, a = self.state
-        direction = np.sign(v)
-        pushing = np.maximum(a * direction, 0.0)
-        ramp = np.abs(v) * pushing / self.j_max + pushing**3 / (3 * self.j_max**2)
-        speed = np.abs(v) + pushing**2 / (2 * self.j_max)
-        travel = speed**2 / (2 * self.a_max) + speed * self.a_max / self.j_max + ramp
-        return np.clip(x + direction * travel, self.lower, self.upper)
+        inp = self._inp
+        stops = []
+        for x, v, acc, lo, hi, a, j in zip(inp.current_position, inp.current_velocity,
+                                           inp.current_acceleration, self._lower, self._upper,
+                                           self._a_max, self._j_max, strict=True):
+            direction = 1.0 if v > 0 else -1.0 if v < 0 else 0.0
+            pushing = max(acc * direction, 0.0)
+            ramp = abs(v) * pushing / j + pushing**3 / (3 * j * j)
+            speed = abs(v) + pushing**2 / (2 * j)
+            travel = speed * speed / (2 * a) + speed * a / j + ramp
+            stops.append(min(max(x + direction * travel, lo), hi))
+        return np.array(stops)
 
     def hold(self) -> JointCommand:
         """Setpoints that bring every axis to rest at the current position (overshooting at
@@ -157,40 +169,41 @@ class TrajectoryLimiter:
         target = np.asarray(target, dtype=float)
         if not np.isfinite(target).all():
             target = self._previous_target
-        target = np.clip(target, self.lower, self.upper)
+        target = np.minimum(np.maximum(target, self.lower), self.upper)
         # Feed-forward the target's own motion, stopping it where it meets a limit.
         velocity = (target - self._previous_target) / self.frame
-        velocity = np.clip(velocity, -self.v_max, self.v_max)
         at_limit = (target <= self.lower) | (target >= self.upper)
         velocity[at_limit] = 0.0
         self._previous_target = target
-        inp, out = self._inp, self._out
+        inp = self._inp
         inp.target_position = target.tolist()
-        inp.target_velocity = velocity.tolist()
+        # One velocity window for the whole frame, computed as if each axis were already as
+        # far toward its limits as it can get within the frame (conservative).
+        frame = self.frame
+        travel = [abs(v) * frame + 0.5 * a * frame * frame
+                  for v, a in zip(inp.current_velocity, self._a_max, strict=True)]
+        up, down = self._velocity_window(inp.current_position, inp.current_velocity,
+                                         inp.current_acceleration, travel)
+        inp.max_velocity, inp.min_velocity = up, down
+        inp.target_velocity = [min(max(v, lo * 0.9), hi * 0.9)
+                               for v, lo, hi in zip(velocity.tolist(), down, up, strict=True)]
         start = self._time
         cycles = max(1, int(round(self.frame / self.cycle)))
         positions = np.empty((cycles, 7))
         velocities = np.empty((cycles, 7))
         accelerations = np.empty((cycles, 7))
-        position = np.array(inp.current_position)
-        speed = np.array(inp.current_velocity)
-        accel = np.array(inp.current_acceleration)
-        # One velocity window for the whole frame, computed as if each axis were already as
-        # far toward its limits as it can get within the frame (conservative).
-        travel = np.abs(speed) * self.frame + 0.5 * self.a_max * self.frame**2
-        up, down = self._velocity_window(position, speed, accel, travel)
-        inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
-        inp.target_velocity = np.clip(velocity, down * 0.9, up * 0.9).tolist()
+        # One profile a frame, sampled on the controller grid: the same setpoints as updating
+        # Ruckig every cycle toward an unchanged target, for a quarter of the work.
+        try:
+            result = self._otg.calculate(inp, self._trajectory)
+        except (RuckigError, ValueError) as exc:
+            raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
+        if result not in (Result.Working, Result.Finished):
+            raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
+        at_time = self._trajectory.at_time
         for k in range(cycles):
-            try:
-                result = self._otg.update(inp, out)
-            except (RuckigError, ValueError) as exc:
-                raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
-            if result not in (Result.Working, Result.Finished):
-                raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
-            positions[k] = out.new_position
-            velocities[k] = out.new_velocity
-            accelerations[k] = out.new_acceleration
-            out.pass_to_input(inp)
-            self._time += self.cycle
+            p, v, a = at_time((k + 1) * self.cycle)
+            positions[k], velocities[k], accelerations[k] = p, v, a
+        inp.current_position, inp.current_velocity, inp.current_acceleration = p, v, a
+        self._time += cycles * self.cycle
         return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)

@@ -29,9 +29,12 @@ def main() -> None:
     stage = RobotMotionStage(RobotModel(load_cell()))
     stage.reset()
     clock = time.perf_counter
-    layers = {"ik": [], "collision": [], "ruckig": []}  # collision: each check, not each frame
+    # Each call, not each frame: collision queries and clearance-anchor measurements happen
+    # on some frames only.
+    layers = {"ik": [], "collision": [], "anchor": [], "ruckig": []}
     # Time the layers separately by wrapping them (the wrappers cost well under a microsecond).
     for name, owner, method in (("ik", stage.ik, "solve"), ("collision", stage.collision, "safe"),
+                                ("anchor", stage.anchor, "measure"),
                                 ("ruckig", stage.limiter, "step")):
         original = getattr(owner, method)
 
@@ -51,11 +54,21 @@ def main() -> None:
         stage.step(t, position, rotation)
         frames.append(clock() - start)
         cpu.append(time.thread_time() - start_cpu)
-    print(f"frames              {args.frames}, events {len(stage.events)}, collision checks "
-          f"{len(layers['collision']) / args.frames:.2f} a frame")
+    print(f"frames              {args.frames}, events {len(stage.events)}, a frame: collision "
+          f"queries {len(layers['collision']) / args.frames:.3f}, anchor measurements "
+          f"{len(layers['anchor']) / args.frames:.3f}")
     for name, cost in (*layers.items(), ("whole frame", frames), ("whole frame, CPU", cpu)):
+        if not cost:
+            print(f"{name:19} not called")
+            continue
         us = np.array(cost) * 1e6
-        print(f"{name:19} median {np.median(us):7.1f} us  p99 {np.percentile(us, 99):7.1f} us")
+        print(f"{name:19} median {np.median(us):7.1f} us  p99 {np.percentile(us, 99):7.1f} us  "
+              f"max {us.max():7.1f} us")
+    # The host's own noise: the p99 of each stretch of 1000 frames (same work in each).
+    blocks = [np.percentile(b, 99) for b in np.array_split(np.array(frames) * 1e6,
+                                                            max(1, args.frames // 1000))]
+    print(f"whole frame p99 per 1000 frames: best {min(blocks):.1f} us, median "
+          f"{np.median(blocks):.1f} us, worst {max(blocks):.1f} us")
     print("target              whole frame p99 below 500 us")
 
 

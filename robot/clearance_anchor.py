@@ -1,0 +1,76 @@
+"""A configuration whose clearances were measured, certifying the configurations near it.
+
+The robot motion stage needs every configuration it passes on, and every point the
+setpoints of a frame reach, to keep the safety margin. A collision query per point costs
+tens of microseconds; a smooth motion moves the robot by a centimetre or two a frame. So the
+stage measures the distances once at an anchor configuration and bounds how much any later
+configuration can have eaten into them:
+
+- against the scene, no point of the robot, cabin or pilot moves further than
+  Σ |Δq_i| · lever_i (the chain levers, an upper bound valid in every configuration);
+- between the cabin and a robot link, only the axes after the joint that carries the link
+  change their relative pose, so only those terms count.
+
+A configuration is certified when, for every pair, the distance at the anchor less that
+bound still leaves the margin plus the clearance asked for. Only when the motion has used up
+the room is a new anchor measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot.collision import CollisionFilter
+
+
+class ClearanceAnchor:
+    """Certifies configurations near a measured one for ``collision``'s cell; levers: per
+    axis, the chain lever [m per m of track, m per rad of joint]."""
+
+    TOLERANCE = 1e-3
+    """Taken off every measured distance [m], for FCL's distance accuracy."""
+
+    def __init__(self, collision: CollisionFilter, levers: np.ndarray):
+        self.collision = collision
+        axes = np.arange(len(levers))
+        # Row 0: the scene pairs (every axis counts); then one row per cabin-link pair.
+        self._levers = np.array([levers, *(np.where(axes > carrier, levers, 0.0)
+                                           for carrier in CollisionFilter.SELF_CARRIERS)])
+        self.q: np.ndarray | None = None
+        self._room = np.zeros(len(self._levers))
+        self.measurements = 0
+
+    def clear(self) -> None:
+        """Forgets the anchor (after a reset, or when the cell changed)."""
+        self.q = None
+
+    def measure(self, q: np.ndarray) -> None:
+        """Makes q the anchor: one distance query per pair."""
+        scene, own = self.collision.distances(q)
+        distances = np.array([scene.distance, *(c.distance for c in own)])
+        self._room = distances - self.collision.margin - self.TOLERANCE
+        self.q = np.array(q, dtype=float)
+        self.measurements += 1
+
+    def deviation(self, *configurations: np.ndarray) -> np.ndarray:
+        """Per axis, the largest distance of the given configurations from the anchor's."""
+        return np.abs(np.vstack(configurations) - self.q).max(axis=0)
+
+    def cover(self, configurations: np.ndarray, extra: float = 0.0) -> bool:
+        """True when every configuration in the per-axis box around ``configurations`` (n×7)
+        keeps the margin plus ``extra`` [m]: with the current anchor if it can vouch for them,
+        else with a new anchor measured at the box's centre (where the bound is tightest)."""
+        lower, upper = configurations.min(axis=0), configurations.max(axis=0)
+        if self.q is not None:
+            deviation = np.maximum(upper - self.q, self.q - lower)
+            if self.certifies(deviation, extra):
+                return True
+        self.measure((lower + upper) / 2)
+        return self.certifies((upper - lower) / 2, extra)
+
+    def certifies(self, deviation: np.ndarray, extra: float = 0.0) -> bool:
+        """True when every configuration whose axes are within ``deviation`` (per axis,
+        absolute) of the anchor's keeps the margin plus ``extra`` [m] from everything."""
+        if self.q is None:
+            return False
+        return bool((self._levers @ deviation < self._room - extra).all())
