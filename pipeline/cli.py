@@ -410,6 +410,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=_cmd_workspace)
 
+    from robot.link_commands import add_commands
+
+    add_commands(sub, _positive_seconds)
+
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "
                        "documented in the README.")

@@ -13,3 +13,12 @@ class CellConfigError(RobotError):
 
 class UnreachablePose(RobotError):
     """No configuration inside the working limits reaches the requested pose."""
+
+
+class LinkConfigError(RobotError):
+    """The link configuration (Zenoh, EGM, bridge, mock controller) is malformed or out of
+    range (names the file, key and line)."""
+
+
+class MessageError(RobotError):
+    """A message from the network could not be decoded or carries values out of range."""

@@ -81,7 +81,9 @@ class TrajectoryLimiter:
         # Each axis follows its own target as fast as it can: tracking needs no common
         # arrival time, and per-axis profiles always exist.
         self._inp.synchronization = Synchronization.No
-        self._time = 0.0
+        self._time = 0.0  # of the last setpoint [s]
+        self._origin = 0.0  # of the reset [s]
+        self._frames = 0  # frames planned since the reset
         self._previous_target: np.ndarray | None = None
 
     @property
@@ -100,7 +102,8 @@ class TrajectoryLimiter:
         self._inp.target_position = q.tolist()
         self._inp.target_velocity = [0.0] * 7
         self._inp.target_acceleration = [0.0] * 7
-        self._time = t
+        self._time = self._origin = t
+        self._frames = 0
         self._previous_target = q
 
     def _velocity_window(self, position: list[float], velocity: list[float],
@@ -133,12 +136,13 @@ class TrajectoryLimiter:
         """The limiter's state, to :meth:`restore` if a planned frame is refused."""
         inp = self._inp
         return (list(inp.current_position), list(inp.current_velocity),
-                list(inp.current_acceleration), self._time, self._previous_target.copy())
+                list(inp.current_acceleration), self._time, self._frames,
+                self._previous_target.copy())
 
     def restore(self, snapshot: tuple) -> None:
         inp = self._inp
         (inp.current_position, inp.current_velocity, inp.current_acceleration, self._time,
-         self._previous_target) = snapshot
+         self._frames, self._previous_target) = snapshot
 
     def stop_point(self) -> np.ndarray:
         """Where each axis comes to rest if it brakes now (per axis, from its speed and its
@@ -188,7 +192,11 @@ class TrajectoryLimiter:
         inp.target_velocity = [min(max(v, lo * 0.9), hi * 0.9)
                                for v, lo, hi in zip(velocity.tolist(), down, up, strict=True)]
         start = self._time
-        cycles = max(1, int(round(self.frame / self.cycle)))
+        # The setpoints due by the end of this frame: 4 or 5 a 60 Hz frame on a 4 ms grid, so
+        # that the grid keeps pace with the frames (250 setpoints a second, not 240).
+        self._frames += 1
+        frame_end = self._origin + self._frames * self.frame
+        cycles = max(1, int((frame_end - self._time) / self.cycle + 1e-9))
         positions = np.empty((cycles, 7))
         velocities = np.empty((cycles, 7))
         accelerations = np.empty((cycles, 7))
@@ -205,5 +213,5 @@ class TrajectoryLimiter:
             p, v, a = at_time((k + 1) * self.cycle)
             positions[k], velocities[k], accelerations[k] = p, v, a
         inp.current_position, inp.current_velocity, inp.current_acceleration = p, v, a
-        self._time += cycles * self.cycle
+        self._time = start + cycles * self.cycle
         return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)

@@ -53,9 +53,14 @@ def test_no_violation_when_targets_go_past_every_limit(cell):
 
 def test_setpoints_cover_the_frame_on_the_controller_grid(cell):
     commands, _, _, _ = _run(cell, [cell.neutral] * 10)
-    assert all(len(c) == 4 and c.cycle == CONTROLLER_CYCLE for c in commands)
+    assert all(len(c) in (4, 5) and c.cycle == CONTROLLER_CYCLE for c in commands)
+    # The grid keeps pace with the frames: 250 setpoints a second at 60 frames a second.
+    total = sum(len(c) for c in commands)
+    assert abs(total * CONTROLLER_CYCLE - len(commands) / 60) <= CONTROLLER_CYCLE
     starts = [c.t for c in commands]
-    assert np.diff(starts) == pytest.approx([4 * CONTROLLER_CYCLE] * 9)
+    # Each command starts one cycle after the last setpoint of the one before.
+    ends = [c.t + (len(c) - 1) * c.cycle for c in commands]
+    assert np.array(starts[1:]) == pytest.approx(np.array(ends[:-1]) + CONTROLLER_CYCLE)
 
 
 def test_follows_a_slow_target(cell):

@@ -1,0 +1,253 @@
+"""The EGM bridge: joint commands from Zenoh in, EGM to the robot controller out.
+
+The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the controller
+sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
+arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
+Only datagrams from the configured controller address are served; malformed or foreign ones
+are dropped and counted. Every reference passes the limit guard of the player.
+
+It publishes the controller's feedback (``joints/state``) after each reply and its status
+(``bridge/status``: state, counters, reply latency from the kernel's receipt of the datagram
+to the reply leaving) a few times a second.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import socket
+import struct
+import threading
+import time
+
+import numpy as np
+import zenoh
+
+from robot.cell import Cell
+from robot.egm import ROBOT, TRACK, ControllerMessage, parse_robot, sensor_bytes
+from robot.errors import MessageError, RobotError
+from robot.latency import LatencyHistogram
+from robot.link_config import LinkConfig
+from robot.link_messages import BridgeStatus, JointState, Stamper, decode_joint_command
+from robot.reference_player import ReferencePlayer
+from robot.zenoh_session import Keys, open_session
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
+_TIMESPEC = struct.Struct("@qq")
+
+
+def _udp_server(address: str, port: int) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((address, port))
+    except OSError as exc:
+        sock.close()
+        raise RobotError(f"cannot listen for EGM on {address}:{port}: {exc.strerror}") from None
+    sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+    sock.setblocking(False)
+    return sock
+
+
+class EgmBridge:
+    """Serves one controller for ``cell`` as ``config`` says. :meth:`start` opens the sockets
+    and the Zenoh session and starts serving on a thread of its own; :meth:`close` stops."""
+
+    def __init__(self, config: LinkConfig, cell: Cell):
+        self.config = config
+        self.cell = cell
+        self.keys = Keys.of(config)
+        self.player = ReferencePlayer(cell, config.bridge, config.egm.cycle)
+        self.latency = LatencyHistogram()
+        self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
+                       "dropped_malformed": 0, "commands_refused": 0}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._sockets: dict[str, socket.socket] = {}
+        self._seq = {ROBOT: 0, TRACK: 0}
+        self._feedback = np.full(7, math.nan)
+        self._reference: np.ndarray | None = None
+        self._reference_speed = np.zeros(7)
+        self._session: zenoh.Session | None = None
+        self._publishers: dict[str, object] = {}
+        self._subscriber = None
+        self._stampers = {"state": Stamper(), "status": Stamper()}
+        self._last_state: ControllerMessage | None = None
+        self._t0 = time.monotonic()
+
+    # -- life cycle -----------------------------------------------------------------------
+
+    def start(self) -> None:
+        egm = self.config.egm
+        try:
+            self._sockets[ROBOT] = _udp_server(egm.bridge_address, egm.bridge_port)
+            if egm.track == "own":
+                self._sockets[TRACK] = _udp_server(egm.bridge_address, egm.track_port)
+            self._session = open_session(self.config, listen=True)
+        except Exception:
+            self.close()
+            raise
+        session = self._session
+        drop = zenoh.CongestionControl.DROP
+        self._publishers = {
+            "state": session.declare_publisher(self.keys.joint_state, congestion_control=drop,
+                                               express=True),
+            "status": session.declare_publisher(self.keys.bridge_status, congestion_control=drop),
+        }
+        self._subscriber = session.declare_subscriber(self.keys.joint_command, self._on_command)
+        self._thread = threading.Thread(target=self._serve, name="egm-bridge", daemon=True)
+        self._thread.start()
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        for sock in self._sockets.values():
+            sock.close()
+        self._sockets.clear()
+        if self._session is not None:
+            for entity in (self._subscriber, *self._publishers.values()):
+                if entity is not None:
+                    entity.undeclare()
+            self._session.close()
+            self._session = None
+
+    # -- Zenoh side -----------------------------------------------------------------------
+
+    def _on_command(self, sample: zenoh.Sample) -> None:
+        try:
+            received = decode_joint_command(sample.payload.to_bytes())
+        except MessageError as exc:
+            with self._lock:
+                self.counts["commands_refused"] += 1
+                self.player.events.append(f"refused a joint command: {exc}")
+            return
+        with self._lock:
+            self.player.add(received, time.monotonic())
+
+    # -- EGM side -------------------------------------------------------------------------
+
+    def _serve(self) -> None:
+        period = 1.0 / self.config.bridge.status_hz
+        next_status = time.monotonic()
+        by_socket = {sock: channel for channel, sock in self._sockets.items()}
+        while not self._stop.is_set():
+            readable, _, _ = select.select(list(by_socket), [], [], 0.02)
+            for sock in readable:
+                self._drain(sock, by_socket[sock])
+            now = time.monotonic()
+            if now >= next_status:
+                self._publish_status()
+                next_status = now + period
+
+    def _drain(self, sock: socket.socket, channel: str) -> None:
+        while True:
+            try:
+                data, ancillary, _, address = sock.recvmsg(65535, 64)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            received_ns = None
+            for level, kind, payload in ancillary:
+                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
+                    seconds, nanoseconds = _TIMESPEC.unpack_from(payload)
+                    received_ns = seconds * 1_000_000_000 + nanoseconds
+            self._handle(sock, channel, data, address, received_ns or time.time_ns())
+
+    def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
+                received_ns: int) -> None:
+        if address[0] != self.config.egm.controller_address:
+            self.counts["dropped_foreign"] += 1
+            return
+        try:
+            message = parse_robot(data)
+        except MessageError:
+            self.counts["dropped_malformed"] += 1
+            return
+        self.counts["controller_messages"] += 1
+        if message.joints is not None and channel == ROBOT:
+            self._feedback[1:] = message.joints
+        if message.track is not None:
+            self._feedback[0] = message.track
+        if channel == ROBOT:
+            if np.isfinite(self._feedback).all():
+                with self._lock:
+                    reference = self.player.next(time.monotonic(), self._feedback)
+                positions, speeds = reference.positions, reference.velocities
+                self._reference, self._reference_speed = positions, speeds
+            else:
+                # The track's own channel has not reported yet: hold what the robot reports.
+                positions = self._feedback.copy()
+                positions[0] = 0.0 if math.isnan(positions[0]) else positions[0]
+                speeds = np.zeros(7)
+        else:
+            if self._reference is None:
+                positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
+            else:
+                positions, speeds = self._reference, self._reference_speed
+        self._seq[channel] += 1
+        reply = sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
+                             self.config.egm.track)
+        try:
+            sock.sendto(reply, address)
+        except OSError:
+            return
+        self.counts["replies"] += 1
+        self.latency.add((time.time_ns() - received_ns) * 1e-9)
+        if channel == ROBOT:
+            self._last_state = message
+            self._publish_state(message)
+
+    def _clock_ms(self) -> int:
+        return int((time.monotonic() - self._t0) * 1000)
+
+    # -- publications ---------------------------------------------------------------------
+
+    def _publish_state(self, message: ControllerMessage) -> None:
+        state = self._stampers["state"].stamp(JointState())
+        state.controller_time = message.time or 0.0
+        state.positions.extend(np.nan_to_num(self._feedback).tolist())
+        if message.planned_joints is not None:
+            planned = np.concatenate(([message.planned_track or self._feedback[0]],
+                                      message.planned_joints))
+            state.planned.extend(np.nan_to_num(planned).tolist())
+        state.motors_on = message.motors_on
+        state.mci_state = message.mci_state
+        state.rapid_state = message.rapid_state
+        self._publishers["state"].put(state.SerializeToString())
+
+    def status(self) -> BridgeStatus:
+        """The bridge's status now (also what it publishes)."""
+        status = BridgeStatus()
+        with self._lock:
+            player = self.player
+            status.state = player.state
+            status.commands = player.counts["commands"]
+            status.limit_stops = player.counts["limit_stops"]
+            status.watchdog_stops = player.counts["watchdog_stops"]
+            status.underruns = player.counts["underruns"]
+            age = time.monotonic() - player.last_arrival
+            status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
+            status.events.extend(player.events)
+            for key, value in self.counts.items():
+                setattr(status, key, value)
+        status.reply_p50_us, status.reply_p99_us, status.reply_max_us = (
+            v * 1e6 for v in self.latency.summary())
+        return status
+
+    def _publish_status(self) -> None:
+        status = self._stampers["status"].stamp(self.status())
+        self._publishers["status"].put(status.SerializeToString())
+
+
+def run_bridge(config: LinkConfig, cell: Cell, stop: threading.Event) -> EgmBridge:
+    """Runs a bridge until ``stop`` is set; returns it (closed) for its final counters."""
+    bridge = EgmBridge(config, cell)
+    bridge.start()
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        bridge.close()
+    return bridge

@@ -1,0 +1,55 @@
+"""The bridge's own limit check on every outgoing reference, independent of the stages before
+it (safety layer 6 of ARCHITECTURE.md).
+
+A reference (seven SI axes, position and speed) passes only if it is finite, inside the
+cell's working limits, within the speed limits, no further from the previous reference than
+full speed allows in one cycle, no more of a speed change than full acceleration allows,
+and slow enough near a limit to brake to rest before it. ``tolerance`` widens every limit
+by a small factor for rounding and the playback-rate trim.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robot.cell import Cell
+
+
+class LimitGuard:
+    def __init__(self, cell: Cell, cycle: float, tolerance: float = 1.02):
+        self.cycle = cycle
+        self.lower, self.upper = cell.lower, cell.upper
+        self.v_max = np.array([a.speed for a in cell.axes]) * tolerance
+        self.a_max = np.array([a.acceleration for a in cell.axes])
+        self.j_max = np.array([a.jerk for a in cell.axes])
+        self.step_max = self.v_max * cycle
+        self.dv_max = self.a_max * tolerance * cycle
+        self._tolerance = tolerance
+
+    def _braking(self, room: np.ndarray) -> np.ndarray:
+        """Per axis, the largest speed that can still stop within ``room`` (zero acceleration
+        at the start; see robot.trajectory.braking_speed)."""
+        a, j = self.a_max, self.j_max
+        ratio = a / j
+        return a * (-ratio + np.sqrt(ratio * ratio + 2.0 * np.maximum(room, 0.0) / a))
+
+    def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
+              previous_velocity: np.ndarray) -> str | None:
+        """None when the reference may be sent, else why not (one line, naming the axis)."""
+        p, v = position, velocity
+        if not (np.isfinite(p).all() and np.isfinite(v).all()):
+            return "non-finite reference"
+        problems = (
+            ((p < self.lower) | (p > self.upper), "position outside the working limits"),
+            (np.abs(v) > self.v_max, "speed above the limit"),
+            (np.abs(p - previous_position) > self.step_max, "step larger than full speed allows"),
+            (np.abs(v - previous_velocity) > self.dv_max, "speed change above the acceleration limit"),
+            ((v > self._braking(self.upper - p) * self._tolerance + 1e-6)
+             | (-v > self._braking(p - self.lower) * self._tolerance + 1e-6),
+             "too fast to stop before the limit"),
+        )
+        for bad, message in problems:
+            if bad.any():
+                axis = int(np.argmax(bad))
+                return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'}): {message}"
+        return None

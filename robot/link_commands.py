@@ -1,0 +1,109 @@
+"""The link's commands: ``robocue bridge``, ``robocue mock-robot``, ``robocue publish-joints``.
+
+Each runs until interrupted (SIGINT or SIGTERM: a clean stop, exit 0), prints one line when it
+is serving (what the hardware-in-the-loop harness waits for) and, at the end, its counters as
+one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import threading
+
+from google.protobuf.json_format import MessageToDict
+
+from robot.cell import load_cell
+from robot.link_config import load_link
+
+
+def _stop_on_signals() -> threading.Event:
+    stop = threading.Event()
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda *_: stop.set())
+    return stop
+
+
+def cmd_bridge(args: argparse.Namespace) -> int:
+    from robot.bridge import EgmBridge
+
+    config, cell = load_link(args.config), load_cell(args.cell)
+    stop = _stop_on_signals()
+    bridge = EgmBridge(config, cell)
+    bridge.start()
+    egm = config.egm
+    print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
+          + (f" and {egm.track_port} (track)" if egm.track == "own" else "")
+          + f", commands on {bridge.keys.joint_command}", flush=True)
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        status = bridge.status()
+        bridge.close()
+    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
+    return 0
+
+
+def cmd_mock_robot(args: argparse.Namespace) -> int:
+    from robot.mock_controller import MockController
+
+    config, cell = load_link(args.config), load_cell(args.cell)
+    stop = _stop_on_signals()
+    mock = MockController(config, cell)
+    mock.start()
+    print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
+          f"every {config.mock.cycle * 1000:.3f} ms", flush=True)
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        status = mock.status()
+        mock.close()
+    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
+    return 0
+
+
+def cmd_publish_joints(args: argparse.Namespace) -> int:
+    from robot.command_publisher import publish_synthetic
+
+    config, cell = load_link(args.config), load_cell(args.cell)
+    stop = _stop_on_signals()
+    print(f"publish-joints: synthetic motion on {config.prefix}/{config.cell}/joints/command",
+          flush=True)
+    frames = publish_synthetic(config, cell, stop, args.seconds, args.amplitude)
+    print(json.dumps({"frames": frames}), flush=True)
+    return 0
+
+
+def add_commands(sub, positive_seconds) -> None:
+    """Registers the link's commands on the ``robocue`` parser."""
+    common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
+              "--cell": dict(metavar="FILE", help="cell description (default: the shipped cell)")}
+
+    p = sub.add_parser("bridge", help="serve the robot controller over EGM from Zenoh joint commands",
+                       description="The EGM bridge: subscribes to joint commands on Zenoh and "
+                       "answers the controller's EGM messages over UDP, with a watchdog, its own "
+                       "limit check and status on Zenoh. Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.set_defaults(func=cmd_bridge)
+
+    p = sub.add_parser("mock-robot", help="a mock IRC5 controller speaking EGM",
+                       description="Stand in for the robot controller: send EgmRobot every "
+                       "cycle, follow the references with a servo model, supervise them like the "
+                       "controller, publish statistics on Zenoh. Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.set_defaults(func=cmd_mock_robot)
+
+    p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
+                       description="Publish joint commands for a synthetic head motion through "
+                       "the robot motion stage at 60 Hz in real time (bring-up and soak tests).")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--amplitude", type=float, default=1.0, metavar="A",
+                   help="scale of the motion (default 1)")
+    p.set_defaults(func=cmd_publish_joints)

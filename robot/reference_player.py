@@ -1,0 +1,257 @@
+"""The bridge's reference generator: joint-command setpoints in, one reference per controller
+cycle out, never waiting on the network.
+
+Setpoints arrive over Zenoh a frame at a time, stamped on their own trajectory clock. The
+player keeps them in a buffer and plays them back ``lead`` seconds behind the newest one,
+interpolating (cubic Hermite on position and speed) at the controller's own cycle, which may
+differ from the command grid (4.032 ms against 4 ms); a slow trim of the playback rate
+(at most ±0.5 %) keeps the lead where it should be as the clocks drift.
+
+States:
+
+- waiting: no command yet; the reference holds the position the controller reported.
+- resuming: a stream (new, or back after a stop) is joined by a jerk-limited Ruckig motion
+  from where the reference is to the moving setpoint; following once it has caught up.
+- following: the reference is the stream.
+- stopping: commands are stale (older than the watchdog), the buffer ran dry, or a
+  reference failed the limit guard: a jerk-limited stop to rest.
+- holding: at rest, until fresh commands arrive.
+
+Every reference passes :class:`robot.limit_guard.LimitGuard` before it is returned; one that
+would not is replaced by the start of a stop from the last good one.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
+
+from robot.cell import Cell
+from robot.limit_guard import LimitGuard
+from robot.link_config import BridgeSettings
+from robot.link_messages import ReceivedCommand
+
+WAITING, RESUMING, FOLLOWING, STOPPING, HOLDING = (
+    "waiting", "resuming", "following", "stopping", "holding")
+
+RATE_TRIM = 0.005
+"""Largest playback-rate correction (fraction)."""
+RATE_GAIN = 0.2
+"""Playback-rate correction per second of lead error [1/s]."""
+CAUGHT_UP = (1e-5, 1e-4)
+"""A resuming reference has caught up with the stream within this position [m, rad] and
+speed [m/s, rad/s] on every axis."""
+
+
+@dataclass(frozen=True, slots=True)
+class Reference:
+    """One controller cycle's reference: positions and velocities of the seven axes (SI) and
+    the player's state."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    state: str
+
+
+class ReferencePlayer:
+    """Plays joint commands for ``cell`` at the controller ``cycle`` [s]."""
+
+    def __init__(self, cell: Cell, settings: BridgeSettings, cycle: float):
+        self.settings = settings
+        self.cycle = cycle
+        self.guard = LimitGuard(cell, cycle, settings.speed_tolerance)
+        self.state = WAITING
+        self._stream: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
+        self._source: str | None = None
+        self._last_arrival = -math.inf
+        self._tau = 0.0
+        self.rate = 1.0
+        self._position: np.ndarray | None = None
+        self._velocity = np.zeros(7)
+        self._acceleration = np.zeros(7)
+        self.events: collections.deque[str] = collections.deque(maxlen=20)
+        self.counts = collections.Counter()
+        self._otg = Ruckig(7, cycle)
+        self._inp = InputParameter(7)
+        self._out = OutputParameter(7)
+        self._inp.max_velocity = [a.speed for a in cell.axes]
+        self._inp.max_acceleration = [a.acceleration for a in cell.axes]
+        self._inp.max_jerk = [a.jerk for a in cell.axes]
+        self._inp.synchronization = Synchronization.No
+
+    # -- input (from the Zenoh thread; the bridge holds a lock around both calls) ---------
+
+    def add(self, received: ReceivedCommand, now: float) -> None:
+        """Takes the setpoints of a joint command that arrived at ``now`` [s, monotonic]."""
+        command = received.command
+        newest = self._stream[-1][0] if self._stream else None
+        gap = 2.5 * max(command.cycle, self.cycle)
+        if (received.source != self._source or newest is None
+                or command.t < newest - 1e-9 - len(command) * command.cycle
+                or command.t > newest + gap):
+            # Another publisher, a restart, or a jump in its clock: a new stream, joined
+            # smoothly from wherever the reference is.
+            if self._source is not None and received.source != self._source:
+                self._event(f"new command stream from {received.source or '?'}")
+            self._stream.clear()
+            self._source = received.source
+            newest = None
+            if self.state in (FOLLOWING, RESUMING):
+                self.state = RESUMING
+                self._tau = math.nan  # set when the new stream has its lead
+        for k in range(len(command)):
+            t = command.t + k * command.cycle
+            if newest is None or t > newest + 1e-9:
+                self._stream.append((t, command.positions[k].copy(), command.velocities[k].copy()))
+                newest = t
+        self._last_arrival = now
+        self.counts["commands"] += 1
+
+    # -- output (the EGM thread, once per controller cycle) ---------------------------------
+
+    def next(self, now: float, feedback: np.ndarray | None) -> Reference:
+        """The reference for the controller cycle that started at ``now`` [s, monotonic];
+        ``feedback`` (seven SI axes) is where the controller says the robot is, used before
+        the first command."""
+        if self._position is None:
+            if feedback is None:
+                raise ValueError("the first reference needs the controller's feedback")
+            self._position = np.array(feedback, dtype=float)
+        fresh = now - self._last_arrival <= self.settings.watchdog
+        if self.state in (FOLLOWING, RESUMING) and not fresh:
+            self._start_stop("watchdog: commands are "
+                             f"{(now - self._last_arrival) * 1000:.0f} ms old", "watchdog_stops")
+        if self.state in (WAITING, HOLDING, STOPPING) and fresh and self._ready():
+            self._start_resume()
+        if self.state == RESUMING and math.isnan(self._tau) and self._ready():
+            self._tau = self._stream[-1][0] - self.settings.lead
+        position, velocity = self._advance()
+        problem = self.guard.check(position, velocity, self._position, self._velocity)
+        if problem is not None:
+            self._start_stop(f"limit guard: {problem}", "limit_stops")
+            position, velocity = self._advance()
+            position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
+        self._acceleration = (velocity - self._velocity) / self.cycle
+        self._position, self._velocity = position, velocity
+        return Reference(position, velocity, self.state)
+
+    @property
+    def lead(self) -> float:
+        """How far [s] the newest setpoint is ahead of playback (0 without a stream)."""
+        if not self._stream or self.state not in (FOLLOWING, RESUMING) or math.isnan(self._tau):
+            return 0.0
+        return self._stream[-1][0] - self._tau
+
+    @property
+    def last_arrival(self) -> float:
+        """When [s, monotonic] the last joint command arrived (-inf before the first)."""
+        return self._last_arrival
+
+    def _event(self, message: str) -> None:
+        self.events.append(message)
+
+    def _ready(self) -> bool:
+        return bool(self._stream) and self._stream[-1][0] - self._stream[0][0] >= self.settings.lead
+
+    def _start_resume(self) -> None:
+        self.state = RESUMING
+        self._tau = self._stream[-1][0] - self.settings.lead
+        self.rate = 1.0
+        self._event("resuming: joining the command stream")
+
+    def _start_stop(self, why: str, counter: str) -> None:
+        if self.state in (STOPPING, HOLDING):
+            return
+        self.state = STOPPING
+        self.counts[counter] += 1
+        self._event(f"stopping: {why}")
+        if counter == "underruns" or counter == "watchdog_stops":
+            self._stream.clear()
+
+    def _sample(self, tau: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The stream at trajectory time tau (cubic Hermite), None if tau is past its end."""
+        stream = self._stream
+        while len(stream) >= 2 and stream[1][0] <= tau:
+            stream.popleft()
+        if not stream or tau > stream[-1][0] + 1e-9:
+            return None
+        t0, p0, v0 = stream[0]
+        if len(stream) == 1 or tau <= t0:
+            return p0.copy(), v0.copy()
+        t1, p1, v1 = stream[1]
+        h = t1 - t0
+        s = (tau - t0) / h
+        s2, s3 = s * s, s * s * s
+        position = ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * v0
+                    + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * v1)
+        velocity = ((6 * s2 - 6 * s) * p0 / h + (3 * s2 - 4 * s + 1) * v0
+                    + (-6 * s2 + 6 * s) * p1 / h + (3 * s2 - 2 * s) * v1)
+        return position, velocity
+
+    def _ruckig(self, target: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
+        """One cycle of a jerk-limited motion from the current reference: toward ``target``
+        (position, velocity), or to rest when None."""
+        inp, out = self._inp, self._out
+        inp.current_position = self._position.tolist()
+        inp.current_velocity = self._velocity.tolist()
+        inp.current_acceleration = self._acceleration.tolist()
+        if target is None:
+            inp.control_interface = ControlInterface.Velocity
+            inp.target_velocity = [0.0] * 7
+            inp.target_acceleration = [0.0] * 7
+        else:
+            inp.control_interface = ControlInterface.Position
+            inp.target_position = target[0].tolist()
+            limit = np.array(inp.max_velocity) * 0.95
+            inp.target_velocity = np.clip(target[1], -limit, limit).tolist()
+            inp.target_acceleration = [0.0] * 7
+        try:
+            result = self._otg.update(inp, out)
+        except (RuntimeError, ValueError):
+            result = Result.Error
+        if result not in (Result.Working, Result.Finished):
+            # No profile (should not happen inside the limits): brake at full deceleration.
+            self.counts["ruckig_errors"] += 1
+            step = np.minimum(np.abs(self._velocity), self.guard.a_max * self.cycle)
+            velocity = self._velocity - np.sign(self._velocity) * step
+            return self._position + velocity * self.cycle, velocity
+        return np.array(out.new_position), np.array(out.new_velocity)
+
+    def _advance(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity of this cycle in the current state."""
+        if self.state in (FOLLOWING, RESUMING) and not math.isnan(self._tau):
+            self._tau += self.cycle * self.rate
+            target = self._sample(self._tau)
+            if target is None:
+                self._start_stop("the setpoint buffer ran dry", "underruns")
+            else:
+                lead = self._stream[-1][0] - self._tau
+                if lead > self.settings.max_lead:
+                    self._event(f"the stream is {lead * 1000:.0f} ms ahead: joining it again")
+                    self.counts["resyncs"] += 1
+                    self._start_resume()
+                    return self._advance()
+                error = lead - self.settings.lead
+                self.rate = 1.0 + max(-RATE_TRIM, min(RATE_TRIM, RATE_GAIN * error))
+                if self.state == FOLLOWING:
+                    return target[0], target[1] * self.rate
+                position, velocity = self._ruckig((target[0], target[1] * self.rate))
+                if (np.abs(position - target[0]).max() < CAUGHT_UP[0]
+                        and np.abs(velocity - target[1] * self.rate).max() < CAUGHT_UP[1]):
+                    self.state = FOLLOWING
+                    self._event("following the command stream")
+                return position, velocity
+        if self.state == RESUMING:  # waiting for the new stream's lead: keep decelerating
+            return self._ruckig(None)
+        if self.state == STOPPING:
+            position, velocity = self._ruckig(None)
+            if np.abs(velocity).max() < 1e-6 and np.abs(self._acceleration).max() < 1e-3:
+                self.state = HOLDING
+                self._event("at rest: holding")
+                return position, np.zeros(7)
+            return position, velocity
+        return self._position.copy(), np.zeros(7)
