@@ -24,7 +24,7 @@ import numpy as np
 import zenoh
 
 from robot.cell import Cell
-from robot.egm import ROBOT, TRACK, ControllerMessage, parse_robot, sensor_bytes
+from robot.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
 from robot.errors import MessageError, RobotError
 from robot.latency import LatencyHistogram
 from robot.link_config import LinkConfig
@@ -34,6 +34,9 @@ from robot.zenoh_session import Keys, open_session
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
+SESSION_GAP = 2500
+"""A jump in the controller's sequence number beyond this (10 s of cycles), or back, is a
+new controller session."""
 
 
 def _udp_server(address: str, port: int) -> socket.socket:
@@ -68,6 +71,8 @@ class EgmBridge:
         self._feedback = np.full(7, math.nan)
         self._reference: np.ndarray | None = None
         self._reference_speed = np.zeros(7)
+        self._prepared: dict[str, bytes] = {}
+        self._controller_seq: dict[str, int] = {}
         self._session: zenoh.Session | None = None
         self._publishers: dict[str, object] = {}
         self._subscriber = None
@@ -157,47 +162,84 @@ class EgmBridge:
 
     def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
                 received_ns: int) -> None:
+        """Answers one datagram. The reply was prepared when the previous one was answered, so
+        the answer costs a decode and a send; the bookkeeping and the next reply follow."""
         if address[0] != self.config.egm.controller_address:
             self.counts["dropped_foreign"] += 1
             return
         try:
-            message = parse_robot(data)
+            decoded = decode_robot(data)
         except MessageError:
             self.counts["dropped_malformed"] += 1
             return
         self.counts["controller_messages"] += 1
-        if message.joints is not None and channel == ROBOT:
-            self._feedback[1:] = message.joints
-        if message.track is not None:
-            self._feedback[0] = message.track
-        if channel == ROBOT:
-            if np.isfinite(self._feedback).all():
-                with self._lock:
-                    reference = self.player.next(time.monotonic(), self._feedback)
-                positions, speeds = reference.positions, reference.velocities
-                self._reference, self._reference_speed = positions, speeds
-            else:
-                # The track's own channel has not reported yet: hold what the robot reports.
-                positions = self._feedback.copy()
-                positions[0] = 0.0 if math.isnan(positions[0]) else positions[0]
-                speeds = np.zeros(7)
-        else:
-            if self._reference is None:
-                positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
-            else:
-                positions, speeds = self._reference, self._reference_speed
-        self._seq[channel] += 1
-        reply = sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
-                             self.config.egm.track)
+        seqno, previous = decoded.header.seqno, self._controller_seq.get(channel)
+        self._controller_seq[channel] = seqno
+        if previous is not None and not 0 < seqno - previous < SESSION_GAP:
+            # The controller's numbering started again (a restart, or a new EGM session after
+            # a long silence): start from where it says the robot is.
+            self._prepared.clear()
+            self._reference = None
+            self._feedback[:] = math.nan
+            with self._lock:
+                self.player.restart()
+        reply = self._prepared.pop(channel, None)
+        message = None
+        if reply is None:
+            # The first message of this channel: the reply is built from its own feedback.
+            try:
+                message = robot_values(decoded)
+            except MessageError:
+                self.counts["dropped_malformed"] += 1
+                return
+            self._take_feedback(message, channel)
+            if channel == ROBOT:
+                self._advance()
+            reply = self._prepare(channel)
         try:
             sock.sendto(reply, address)
         except OSError:
             return
         self.counts["replies"] += 1
         self.latency.add((time.time_ns() - received_ns) * 1e-9)
+        if message is None:
+            try:
+                message = robot_values(decoded)
+            except MessageError:
+                self.counts["dropped_malformed"] += 1
+            else:
+                self._take_feedback(message, channel)
         if channel == ROBOT:
-            self._last_state = message
-            self._publish_state(message)
+            self._advance()
+            if message is not None:
+                self._publish_state(message)
+        self._prepared[channel] = self._prepare(channel)
+
+    def _take_feedback(self, message: ControllerMessage, channel: str) -> None:
+        if message.joints is not None and channel == ROBOT:
+            self._feedback[1:] = message.joints
+        if message.track is not None:
+            self._feedback[0] = message.track
+
+    def _advance(self) -> None:
+        """The reference for the controller's next cycle (expected one cycle from now)."""
+        if np.isfinite(self._feedback).all():
+            with self._lock:
+                reference = self.player.next(time.monotonic() + self.config.egm.cycle,
+                                             self._feedback)
+            self._reference, self._reference_speed = reference.positions, reference.velocities
+
+    def _prepare(self, channel: str) -> bytes:
+        """The next reply of ``channel``: the current reference, or, before there is one (the
+        first message, or the track's channel not heard from yet), the reported position at
+        rest."""
+        if self._reference is None:
+            positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
+        else:
+            positions, speeds = self._reference, self._reference_speed
+        self._seq[channel] += 1
+        return sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
+                            self.config.egm.track)
 
     def _clock_ms(self) -> int:
         return int((time.monotonic() - self._t0) * 1000)

@@ -77,17 +77,29 @@ def _finite(values, what: str) -> np.ndarray:
     return array
 
 
-def parse_robot(data: bytes) -> ControllerMessage:
-    """An ``EgmRobot`` datagram; anything else (not protobuf, another message type, missing
-    header, joints that are not six, non-finite values) raises :class:`MessageError`."""
+def decode_robot(data: bytes) -> egm_pb2.EgmRobot:
+    """The protobuf ``EgmRobot`` of a datagram, checked only for what identifies one (it
+    decodes, and its header says MSGTYPE_DATA): enough to answer it."""
     message = egm_pb2.EgmRobot()
     try:
         message.ParseFromString(data)
     except (DecodeError, RuntimeError, ValueError) as exc:
         raise MessageError(f"EgmRobot: cannot decode: {exc}") from None
-    header = message.header
-    if not message.HasField("header") or header.mtype != egm_pb2.EgmHeader.MSGTYPE_DATA:
+    if not message.HasField("header") or message.header.mtype != egm_pb2.EgmHeader.MSGTYPE_DATA:
         raise MessageError("EgmRobot: no header of type MSGTYPE_DATA")
+    return message
+
+
+def parse_robot(data: bytes) -> ControllerMessage:
+    """An ``EgmRobot`` datagram; anything else (not protobuf, another message type, missing
+    header, joints that are not six, non-finite values) raises :class:`MessageError`."""
+    return robot_values(decode_robot(data))
+
+
+def robot_values(message: egm_pb2.EgmRobot) -> ControllerMessage:
+    """The SI values of a decoded ``EgmRobot`` (raises :class:`MessageError` on joints that
+    are not six or non-finite values)."""
+    header = message.header
 
     def axes(container, field: str):
         joints = track = None

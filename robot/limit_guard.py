@@ -26,17 +26,40 @@ class LimitGuard:
         self.dv_max = self.a_max * tolerance * cycle
         self._tolerance = tolerance
 
-    def _braking(self, room: np.ndarray) -> np.ndarray:
+    def braking(self, room: np.ndarray) -> np.ndarray:
         """Per axis, the largest speed that can still stop within ``room`` (zero acceleration
         at the start; see robot.trajectory.braking_speed)."""
         a, j = self.a_max, self.j_max
         ratio = a / j
         return a * (-ratio + np.sqrt(ratio * ratio + 2.0 * np.maximum(room, 0.0) / a))
 
+    def stopping_distance(self, speed: np.ndarray, along: np.ndarray) -> np.ndarray:
+        """Per axis, the distance [m, rad] a jerk-limited stop covers from ``speed`` (≥ 0)
+        with ``along`` the acceleration in the direction of motion (> 0 speeding up, < 0
+        already braking), at the cell's acceleration and jerk."""
+        a, j = self.a_max, self.j_max
+        pushing = np.maximum(along, 0.0)
+        # Speeding up: the acceleration turns round first (v·p/j + p³/3j², +p²/2j of speed).
+        v = speed + pushing**2 / (2 * j)
+        ramp = speed * pushing / j + pushing**3 / (3 * j * j)
+        from_rest_acceleration = v * v / (2 * a) + v * a / (2 * j) + ramp
+        # Already braking at d: the deceleration only has to grow from d to a.
+        d = np.minimum(np.maximum(-along, 0.0), a)
+        t1 = (a - d) / j
+        v1 = speed - d * t1 - 0.5 * j * t1 * t1
+        v2 = a * a / (2 * j)
+        braking = (speed * t1 - 0.5 * d * t1 * t1 - j * t1**3 / 6
+                   + (v1 * v1 - v2 * v2) / (2 * a) + a**3 / (6 * j * j))
+        # Below v2 the braking formula no longer applies; the other bound still holds.
+        use_braking = (along < 0) & (v1 >= v2)
+        return np.where(use_braking, np.minimum(braking, from_rest_acceleration),
+                        from_rest_acceleration)
+
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:
         """None when the reference may be sent, else why not (one line, naming the axis)."""
         p, v = position, velocity
+        acceleration = (v - previous_velocity) / self.cycle
         if not (np.isfinite(p).all() and np.isfinite(v).all()):
             return "non-finite reference"
         problems = (
@@ -44,8 +67,8 @@ class LimitGuard:
             (np.abs(v) > self.v_max, "speed above the limit"),
             (np.abs(p - previous_position) > self.step_max, "step larger than full speed allows"),
             (np.abs(v - previous_velocity) > self.dv_max, "speed change above the acceleration limit"),
-            ((v > self._braking(self.upper - p) * self._tolerance + 1e-6)
-             | (-v > self._braking(p - self.lower) * self._tolerance + 1e-6),
+            (self.stopping_distance(np.abs(v), acceleration * np.sign(v))
+             > np.where(v >= 0, self.upper - p, p - self.lower) + 1e-6,
              "too fast to stop before the limit"),
         )
         for bad, message in problems:

@@ -34,6 +34,7 @@ from robot.cell import Cell
 from robot.limit_guard import LimitGuard
 from robot.link_config import BridgeSettings
 from robot.link_messages import ReceivedCommand
+from robot.trajectory import velocity_window
 
 WAITING, RESUMING, FOLLOWING, STOPPING, HOLDING = (
     "waiting", "resuming", "following", "stopping", "holding")
@@ -42,6 +43,12 @@ RATE_TRIM = 0.005
 """Largest playback-rate correction (fraction)."""
 RATE_GAIN = 0.2
 """Playback-rate correction per second of lead error [1/s]."""
+LOOK_AHEAD = 0.1
+"""A resuming reference's speed window is drawn as if each axis were already this far [s]
+ahead toward its limits: the window shrinks as an axis nears a limit, and Ruckig, not
+seeing it coming, needs the warning."""
+RESUME_SPEED = 0.5
+"""Fraction of each axis's speed a resuming reference may use to join the stream."""
 CAUGHT_UP = (1e-5, 1e-4)
 """A resuming reference has caught up with the stream within this position [m, rad] and
 speed [m/s, rad/s] on every axis."""
@@ -78,7 +85,8 @@ class ReferencePlayer:
         self._otg = Ruckig(7, cycle)
         self._inp = InputParameter(7)
         self._out = OutputParameter(7)
-        self._inp.max_velocity = [a.speed for a in cell.axes]
+        self._v_max = np.array([a.speed for a in cell.axes])
+        self._inp.max_velocity = self._v_max.tolist()
         self._inp.max_acceleration = [a.acceleration for a in cell.axes]
         self._inp.max_jerk = [a.jerk for a in cell.axes]
         self._inp.synchronization = Synchronization.No
@@ -125,7 +133,8 @@ class ReferencePlayer:
         if self.state in (FOLLOWING, RESUMING) and not fresh:
             self._start_stop("watchdog: commands are "
                              f"{(now - self._last_arrival) * 1000:.0f} ms old", "watchdog_stops")
-        if self.state in (WAITING, HOLDING, STOPPING) and fresh and self._ready():
+        # A stop runs to rest before a stream is joined again.
+        if self.state in (WAITING, HOLDING) and fresh and self._ready():
             self._start_resume()
         if self.state == RESUMING and math.isnan(self._tau) and self._ready():
             self._tau = self._stream[-1][0] - self.settings.lead
@@ -138,6 +147,15 @@ class ReferencePlayer:
         self._acceleration = (velocity - self._velocity) / self.cycle
         self._position, self._velocity = position, velocity
         return Reference(position, velocity, self.state)
+
+    def restart(self) -> None:
+        """The controller restarted: the next reference starts from its feedback, at rest,
+        and a fresh stream is joined from there."""
+        self._position = None
+        self._velocity = np.zeros(7)
+        self._acceleration = np.zeros(7)
+        self.state = WAITING
+        self._event("controller restarted: starting from its feedback")
 
     @property
     def lead(self) -> float:
@@ -204,10 +222,24 @@ class ReferencePlayer:
             inp.target_velocity = [0.0] * 7
             inp.target_acceleration = [0.0] * 7
         else:
+            # Joining a stream: at most RESUME_SPEED of each axis's speed, and never faster
+            # toward a limit than the axis can still brake from (Ruckig itself knows no
+            # position limits).
+            guard = self.guard
+            ahead = LOOK_AHEAD
+            travel = (np.abs(self._velocity) * ahead + 0.5 * guard.a_max * ahead**2).tolist()
+            up, down = velocity_window(
+                self._position.tolist(), self._velocity.tolist(), self._acceleration.tolist(),
+                travel, guard.lower.tolist(), guard.upper.tolist(),
+                (self._v_max * RESUME_SPEED).tolist(), (guard.a_max * 0.8).tolist(),
+                (guard.j_max * 0.8).tolist())
+            # Ruckig overshoots a shrinking speed limit a little (its jerk is limited too):
+            # the window is drawn with a fifth of the acceleration and jerk to spare.
+            up, down = np.array(up), np.array(down)
             inp.control_interface = ControlInterface.Position
+            inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
             inp.target_position = target[0].tolist()
-            limit = np.array(inp.max_velocity) * 0.95
-            inp.target_velocity = np.clip(target[1], -limit, limit).tolist()
+            inp.target_velocity = np.clip(target[1], down * 0.95, up * 0.95).tolist()
             inp.target_acceleration = [0.0] * 7
         try:
             result = self._otg.update(inp, out)

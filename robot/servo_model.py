@@ -11,9 +11,11 @@ Per axis, every controller cycle:
 
 Supervision, like the controller's: a reference beyond a working limit, a speed reference
 above the axis's, a jump between references larger than full speed allows over the cycles
-since the last one (times ``max_step_cycles``), or a commanded speed or acceleration beyond
-the robot's (times the tolerance), is a motion fault: the motors go off and the axes stop
-where they are. Without a new reference the last one is held.
+since the last one (times ``max_step_cycles``), references whose speed changes faster than
+the axis can accelerate, a commanded speed beyond the axis's (times the tolerance), or a
+position deviation beyond supervision, is a motion fault: the motors go off and the axes
+stop where they are. Within the tolerance the drives saturate. Without a new reference the
+last one is held.
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ import numpy as np
 from robot.cell import Cell
 from robot.link_config import MockSettings
 
+MAX_DEVIATION = 0.1
+"""Supervision trips when the position lags the filtered reference by more than this many
+seconds of full speed (the controller's position-deviation supervision)."""
 _NAMES = ("track", "joint 1", "joint 2", "joint 3", "joint 4", "joint 5", "joint 6")
 
 
@@ -101,20 +106,27 @@ class ServoModel:
         self._delay.append((self.reference, self.speed_reference))
         reference, speed = self._delay.popleft()
         a = self._alpha
+        previous_speed = self._filtered_speed
         self._filtered = self._filtered + a * (reference - self._filtered)
         self._filtered_speed = self._filtered_speed + a * (speed - self._filtered_speed)
-        command = self.settings.position_gain * (self._filtered - self.position) + self._filtered_speed
         tolerance = self.settings.speed_tolerance
-        change = command - self.velocity
+        demanded = np.abs(self._filtered_speed - previous_speed) / self.cycle
+        if (demanded > self.a_max * tolerance).any():
+            axis = int(np.argmax(demanded / self.a_max))
+            return self._trip(f"{_NAMES[axis]}: the references ask for more acceleration than "
+                              "the axis has")
+        command = self.settings.position_gain * (self._filtered - self.position) + self._filtered_speed
         if (np.abs(command) > self.v_max * tolerance).any():
             axis = int(np.argmax(np.abs(command) / self.v_max))
             return self._trip(f"{_NAMES[axis]}: speed above the axis's maximum")
-        if (np.abs(change) > self.a_max * tolerance * self.cycle).any():
-            axis = int(np.argmax(np.abs(change) / self.a_max))
-            return self._trip(f"{_NAMES[axis]}: acceleration above the axis's maximum")
-        # Inside the tolerance the drives saturate rather than trip.
+        deviation = np.abs(self._filtered - self.position)
+        if (deviation > self.v_max * MAX_DEVIATION).any():
+            axis = int(np.argmax(deviation / self.v_max))
+            return self._trip(f"{_NAMES[axis]}: position deviation beyond supervision")
+        # The drives saturate at the axis's speed and acceleration.
         step = self.a_max * self.cycle
-        command = np.clip(self.velocity + np.clip(change, -step, step), -self.v_max, self.v_max)
+        command = np.clip(self.velocity + np.clip(command - self.velocity, -step, step),
+                          -self.v_max, self.v_max)
         self.velocity = command
         self.position = self.position + command * self.cycle
         self.max_tracking_error = max(self.max_tracking_error,

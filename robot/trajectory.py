@@ -51,6 +51,30 @@ def braking_speed(distance: float, acceleration: float, jerk: float) -> float:
     return acceleration * (-ratio + math.sqrt(ratio * ratio + 2.0 * d / acceleration))
 
 
+def velocity_window(position, velocity, acceleration, travel, lower, upper, v_max, a_max,
+                    j_max) -> tuple[list[float], list[float]]:
+    """Per-axis (max, min) velocity: what each axis can still stop from before each limit,
+    as if it were already ``travel`` closer to both. An axis still accelerating toward a
+    limit keeps accelerating for a/j while its jerk turns the acceleration round; the
+    distance and speed it gains meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is
+    allowed. Sequences of plain floats, one per axis: seven axes cost less so than as
+    arrays."""
+    # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
+    # well under a micrometre (or microradian).
+    floor = 1e-4
+    up, down = [], []
+    for x, v, acc, gone, lo, hi, v_top, a, j in zip(position, velocity, acceleration, travel,
+                                                     lower, upper, v_max, a_max, j_max,
+                                                     strict=True):
+        toward_up, toward_down = max(acc, 0.0), max(-acc, 0.0)
+        room_up = hi - x - gone - max(v, 0.0) * toward_up / j - toward_up**3 / (3 * j * j)
+        room_down = x - gone - lo - max(-v, 0.0) * toward_down / j - toward_down**3 / (3 * j * j)
+        up.append(max(floor, min(v_top, braking_speed(room_up, a, j) - toward_up**2 / (2 * j))))
+        down.append(-max(floor, min(v_top, braking_speed(room_down, a, j)
+                                    - toward_down**2 / (2 * j))))
+    return up, down
+
+
 class TrajectoryLimiter:
     """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
 
@@ -109,28 +133,8 @@ class TrajectoryLimiter:
     def _velocity_window(self, position: list[float], velocity: list[float],
                          acceleration: list[float],
                          travel: list[float]) -> tuple[list[float], list[float]]:
-        """Per-axis (max, min) velocity: what the axis can still stop from before each limit,
-        as if it were already ``travel`` closer to both. An axis still accelerating toward a
-        limit keeps accelerating for a/j while its jerk turns the acceleration round; the
-        distance and speed it gains meanwhile (v·a/j + a³/3j², a²/2j) are taken off what is
-        allowed. Plain floats: seven axes cost less so than as arrays."""
-        # A small floor keeps Ruckig's profiles finite at a limit; from it an axis stops in
-        # well under a micrometre (or microradian).
-        floor = 1e-4
-        up, down = [], []
-        for x, v, acc, gone, lo, hi, v_max, a, j in zip(
-                position, velocity, acceleration, travel, self._lower, self._upper,
-                self._v_max, self._a_max, self._j_max, strict=True):
-            toward_up, toward_down = max(acc, 0.0), max(-acc, 0.0)
-            room_up = (hi - x - gone - max(v, 0.0) * toward_up / j
-                       - toward_up**3 / (3 * j * j))
-            room_down = (x - gone - lo - max(-v, 0.0) * toward_down / j
-                         - toward_down**3 / (3 * j * j))
-            up.append(max(floor, min(v_max, braking_speed(room_up, a, j)
-                                     - toward_up**2 / (2 * j))))
-            down.append(-max(floor, min(v_max, braking_speed(room_down, a, j)
-                                        - toward_down**2 / (2 * j))))
-        return up, down
+        return velocity_window(position, velocity, acceleration, travel, self._lower,
+                               self._upper, self._v_max, self._a_max, self._j_max)
 
     def snapshot(self) -> tuple:
         """The limiter's state, to :meth:`restore` if a planned frame is refused."""
