@@ -37,6 +37,9 @@ _TIMESPEC = struct.Struct("@qq")
 SESSION_GAP = 2500
 """A jump in the controller's sequence number beyond this (10 s of cycles), or back, is a
 new controller session."""
+STALE_RUN = 25
+"""This many messages in a row numbered below one already answered (100 ms) mean the
+controller's numbering started again."""
 
 
 def _udp_server(address: str, port: int) -> socket.socket:
@@ -62,7 +65,7 @@ class EgmBridge:
         self.player = ReferencePlayer(cell, config.bridge, config.egm.cycle)
         self.latency = LatencyHistogram()
         self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
-                       "dropped_malformed": 0, "commands_refused": 0}
+                       "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0}
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -73,6 +76,7 @@ class EgmBridge:
         self._reference_speed = np.zeros(7)
         self._prepared: dict[str, bytes] = {}
         self._controller_seq: dict[str, int] = {}
+        self._stale_run = 0
         self._session: zenoh.Session | None = None
         self._publishers: dict[str, object] = {}
         self._subscriber = None
@@ -174,6 +178,15 @@ class EgmBridge:
             return
         self.counts["controller_messages"] += 1
         seqno, previous = decoded.header.seqno, self._controller_seq.get(channel)
+        if previous is not None and 0 <= previous - seqno < SESSION_GAP:
+            self._stale_run += 1
+            if self._stale_run <= STALE_RUN:
+                # A duplicate or an overtaken message: answered already, and answering it
+                # again would play a cycle twice.
+                self.counts["dropped_stale"] += 1
+                return
+            previous = -SESSION_GAP  # old numbers for this long: a controller that restarted
+        self._stale_run = 0
         self._controller_seq[channel] = seqno
         if previous is not None and not 0 < seqno - previous < SESSION_GAP:
             # The controller's numbering started again (a restart, or a new EGM session after

@@ -68,7 +68,7 @@ cycle_s = {mock_cycle}
 
 [bridge]
 watchdog_s = {watchdog}
-lead_s = 0.024
+lead_s = 0.05
 max_lead_s = 0.25
 status_hz = 10.0
 speed_tolerance = 1.02

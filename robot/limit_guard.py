@@ -55,11 +55,18 @@ class LimitGuard:
         return np.where(use_braking, np.minimum(braking, from_rest_acceleration),
                         from_rest_acceleration)
 
+    def stoppable(self, position: np.ndarray, velocity: np.ndarray,
+                  previous_velocity: np.ndarray) -> np.ndarray:
+        """Per axis, whether it can still come to rest before the limit it moves toward."""
+        acceleration = (velocity - previous_velocity) / self.cycle
+        distance = self.stopping_distance(np.abs(velocity), acceleration * np.sign(velocity))
+        room = np.where(velocity >= 0, self.upper - position, position - self.lower)
+        return distance <= room + 1e-6
+
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:
         """None when the reference may be sent, else why not (one line, naming the axis)."""
         p, v = position, velocity
-        acceleration = (v - previous_velocity) / self.cycle
         if not (np.isfinite(p).all() and np.isfinite(v).all()):
             return "non-finite reference"
         problems = (
@@ -67,9 +74,7 @@ class LimitGuard:
             (np.abs(v) > self.v_max, "speed above the limit"),
             (np.abs(p - previous_position) > self.step_max, "step larger than full speed allows"),
             (np.abs(v - previous_velocity) > self.dv_max, "speed change above the acceleration limit"),
-            (self.stopping_distance(np.abs(v), acceleration * np.sign(v))
-             > np.where(v >= 0, self.upper - p, p - self.lower) + 1e-6,
-             "too fast to stop before the limit"),
+            (~self.stoppable(p, v, previous_velocity), "too fast to stop before the limit"),
         )
         for bad, message in problems:
             if bad.any():

@@ -63,6 +63,7 @@ class MockController:
         self._t0 = time.monotonic()
         self._last_reply = time.monotonic()
         self._pending: dict[str, object] = {}
+        self._accepted_seq: dict[str, int] = {}
 
     # -- life cycle -----------------------------------------------------------------------
 
@@ -204,6 +205,12 @@ class MockController:
                     except MessageError:
                         self.stats["malformed_replies"] += 1
                         continue
+                    last = self._accepted_seq.get(channel)
+                    if last is not None and 0 <= last - reply.seq < 1000:
+                        # Older than one already taken (reordered or duplicated): stale.
+                        self.stats["late_replies"] += 1
+                        continue
+                    self._accepted_seq[channel] = reply.seq
                     with self._lock:
                         if channel in self._pending and self._pending[channel] is None:
                             self._pending[channel] = reply

@@ -49,7 +49,9 @@ ahead toward its limits: the window shrinks as an axis nears a limit, and Ruckig
 seeing it coming, needs the warning."""
 RESUME_SPEED = 0.5
 """Fraction of each axis's speed a resuming reference may use to join the stream."""
-CAUGHT_UP = (1e-5, 1e-4)
+LEAD_SMOOTHING = 0.5
+"""Time constant [s] of the average lead the rate trim follows."""
+CAUGHT_UP = (5e-5, 1e-3)
 """A resuming reference has caught up with the stream within this position [m, rad] and
 speed [m/s, rad/s] on every axis."""
 
@@ -77,6 +79,7 @@ class ReferencePlayer:
         self._last_arrival = -math.inf
         self._tau = 0.0
         self.rate = 1.0
+        self._smoothed_lead = settings.lead
         self._position: np.ndarray | None = None
         self._velocity = np.zeros(7)
         self._acceleration = np.zeros(7)
@@ -179,6 +182,7 @@ class ReferencePlayer:
         self.state = RESUMING
         self._tau = self._stream[-1][0] - self.settings.lead
         self.rate = 1.0
+        self._smoothed_lead = self.settings.lead
         self._event("resuming: joining the command stream")
 
     def _start_stop(self, why: str, counter: str) -> None:
@@ -267,11 +271,19 @@ class ReferencePlayer:
                     self.counts["resyncs"] += 1
                     self._start_resume()
                     return self._advance()
-                error = lead - self.settings.lead
+                # The lead jumps by a frame with every command; the trim follows its average.
+                self._smoothed_lead += (lead - self._smoothed_lead) * min(1.0, self.cycle / LEAD_SMOOTHING)
+                error = self._smoothed_lead - self.settings.lead
                 self.rate = 1.0 + max(-RATE_TRIM, min(RATE_TRIM, RATE_GAIN * error))
                 if self.state == FOLLOWING:
                     return target[0], target[1] * self.rate
                 position, velocity = self._ruckig((target[0], target[1] * self.rate))
+                late = ~self.guard.stoppable(position, velocity, self._velocity)
+                if late.any():
+                    # An axis that would no longer stop before its limit brakes instead.
+                    braked = self._ruckig(None)
+                    position = np.where(late, braked[0], position)
+                    velocity = np.where(late, braked[1], velocity)
                 if (np.abs(position - target[0]).max() < CAUGHT_UP[0]
                         and np.abs(velocity - target[1] * self.rate).max() < CAUGHT_UP[1]):
                     self.state = FOLLOWING

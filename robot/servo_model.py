@@ -83,6 +83,8 @@ class ServoModel:
             (np.abs(speed) > self.v_max * tolerance, "speed reference above the axis's maximum"),
             (jump > self.v_max * self.cycle * cycles * self.settings.max_step_cycles,
              "jump in the reference"),
+            (np.abs(speed - self.speed_reference) > self.a_max * tolerance * self.cycle * cycles,
+             "the references ask for more acceleration than the axis has"),
         )
         for bad, message in checks:
             if bad.any():
@@ -106,15 +108,9 @@ class ServoModel:
         self._delay.append((self.reference, self.speed_reference))
         reference, speed = self._delay.popleft()
         a = self._alpha
-        previous_speed = self._filtered_speed
         self._filtered = self._filtered + a * (reference - self._filtered)
         self._filtered_speed = self._filtered_speed + a * (speed - self._filtered_speed)
         tolerance = self.settings.speed_tolerance
-        demanded = np.abs(self._filtered_speed - previous_speed) / self.cycle
-        if (demanded > self.a_max * tolerance).any():
-            axis = int(np.argmax(demanded / self.a_max))
-            return self._trip(f"{_NAMES[axis]}: the references ask for more acceleration than "
-                              "the axis has")
         command = self.settings.position_gain * (self._filtered - self.position) + self._filtered_speed
         if (np.abs(command) > self.v_max * tolerance).any():
             axis = int(np.argmax(np.abs(command) / self.v_max))

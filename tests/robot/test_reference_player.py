@@ -1,0 +1,126 @@
+"""The bridge's reference player: follows a stream, stops on stale commands and comes back
+smoothly, never lets a reference past the limit guard."""
+
+import math
+
+import numpy as np
+import pytest
+
+from robot.cell import load_cell
+from robot.command_publisher import synthetic_head
+from robot.link_config import load_link
+from robot.link_messages import ReceivedCommand
+from robot.model import RobotModel
+from robot.motion_stage import RobotMotionStage
+from robot.reference_player import FOLLOWING, HOLDING, ReferencePlayer
+from robot.servo_model import ServoModel
+from robot.trajectory import JointCommand
+
+
+@pytest.fixture(scope="module")
+def cell():
+    return load_cell()
+
+
+@pytest.fixture(scope="module")
+def commands(cell):
+    stage = RobotMotionStage(RobotModel(cell))
+    stage.reset()
+    return [stage.step(k / 60, *synthetic_head(k / 60)).command for k in range(480)]
+
+
+def _play(cell, commands, seconds, cycle=0.004, gaps=(), drop=None, source="a"):
+    """Drives a player with ``commands`` arriving at 60 Hz (none during ``gaps``), one
+    reference per controller cycle; returns the references and the player."""
+    player = ReferencePlayer(cell, load_link().bridge, cycle)
+    positions, velocities, states = [], [], []
+    sent = 0
+    for n in range(int(seconds / cycle)):
+        now = n * cycle
+        while sent < len(commands) and sent / 60 <= now:
+            if not any(a <= sent / 60 < b for a, b in gaps):
+                player.add(ReceivedCommand(commands[sent], sent, 0, source), now)
+            sent += 1
+        reference = player.next(now, cell.neutral)
+        positions.append(reference.positions)
+        velocities.append(reference.velocities)
+        states.append(reference.state)
+    return np.array(positions), np.array(velocities), states, player
+
+
+def _assert_within_limits(cell, positions, velocities, cycle=0.004):
+    v_max = np.array([a.speed for a in cell.axes])
+    a_max = np.array([a.acceleration for a in cell.axes])
+    assert np.all(positions >= cell.lower) and np.all(positions <= cell.upper)
+    assert np.all(np.abs(velocities) <= v_max * 1.02)
+    assert np.all(np.abs(np.diff(velocities, axis=0)) / cycle <= a_max * 1.02)
+
+
+def test_follows_the_stream_with_its_lead(cell, commands):
+    positions, velocities, states, player = _play(cell, commands, 6.0)
+    assert states[-1] == FOLLOWING and player.counts["limit_stops"] == 0
+    _assert_within_limits(cell, positions, velocities)
+    # Played 50 ms behind the newest setpoint: the reference at 5 s is the stream near 4.95 s.
+    flat = np.vstack([c.positions for c in commands])
+    times = np.concatenate([c.t + np.arange(len(c)) * c.cycle for c in commands])
+    k = int(5.0 / 0.004)
+    nearest = flat[np.argmin(np.abs(times - (5.0 - 0.05 - 0.004)))]
+    assert np.abs(positions[k] - nearest).max() < 0.01
+
+
+def test_stale_commands_stop_the_robot_and_fresh_ones_resume_it(cell, commands):
+    positions, velocities, states, player = _play(cell, commands, 8.0, gaps=[(3.0, 4.5)])
+    _assert_within_limits(cell, positions, velocities)
+    assert player.counts["underruns"] + player.counts["watchdog_stops"] == 1
+    stopped = [n for n, s in enumerate(states) if s == HOLDING]
+    assert stopped and (stopped[0] * 0.004 - 3.0) < 1.0  # at rest within a second
+    assert np.abs(velocities[stopped[0]:stopped[-1]]).max() < 1e-6  # held at rest
+    assert states[-1] in ("resuming", FOLLOWING)
+    assert np.abs(velocities[-1]).max() > 1e-3  # moving again
+
+
+def test_a_controller_on_4_032_ms_keeps_the_lead(cell, commands):
+    positions, velocities, states, player = _play(cell, commands, 7.0, cycle=0.004032)
+    assert states[-1] == FOLLOWING and player.counts["underruns"] == 0
+    assert player.counts["resyncs"] == 0
+    assert abs(player.lead - 0.05) < 0.02
+    _assert_within_limits(cell, positions, velocities, cycle=0.004032)
+
+
+def test_a_command_beyond_a_limit_never_becomes_a_reference(cell, commands):
+    bad = commands[:200]
+    beyond = bad[-1].positions.copy()
+    beyond[:, 2] = cell.upper[2] + 0.2  # joint 2 far past its limit
+    bad = [*bad, JointCommand(bad[-1].t + len(bad[-1]) * 0.004, 0.004, beyond,
+                              np.zeros_like(beyond), np.zeros_like(beyond))]
+    positions, velocities, states, player = _play(cell, bad, 4.0)
+    assert player.counts["limit_stops"] >= 1
+    _assert_within_limits(cell, positions, velocities)
+
+
+def test_five_percent_loss_does_not_fault_the_servo(cell, commands):
+    """Replies lost on the way to the controller: it keeps the last reference."""
+    settings = load_link().mock
+    servo = ServoModel(cell, settings)
+    positions, velocities, _, _ = _play(cell, commands, 8.0)
+    rng = np.random.default_rng(5)
+    for p, v in zip(positions, velocities, strict=True):
+        if rng.random() >= 0.05:
+            assert servo.set_reference(p, v) is None
+        assert servo.step() is None
+    assert servo.fault is None and servo.max_tracking_error < 0.01
+
+
+def test_the_servo_faults_on_a_jump_and_beyond_a_limit(cell):
+    settings = load_link().mock
+    servo = ServoModel(cell, settings)
+    jump = cell.neutral.copy()
+    jump[1] += 0.2
+    assert "jump" in servo.set_reference(jump, np.zeros(7))
+    servo = ServoModel(cell, settings)
+    beyond = cell.neutral.copy()
+    beyond[0] = cell.upper[0] + 0.001
+    assert "limit" in servo.set_reference(beyond, np.zeros(7))
+    assert servo.fault and servo.step() is None  # stays down until reset
+    servo.reset(cell.neutral)
+    assert servo.fault is None and math.isfinite(servo.position[0])
