@@ -62,7 +62,12 @@ class EgmBridge:
         self.config = config
         self.cell = cell
         self.keys = Keys.of(config)
-        self.player = ReferencePlayer(cell, config.bridge, config.egm.cycle)
+        # One player per channel: each advances once per message of its own channel, so a
+        # track on its own channel gets every cycle's reference exactly once too.
+        self.players = {ROBOT: ReferencePlayer(cell, config.bridge, config.egm.cycle)}
+        if config.egm.track == "own":
+            self.players[TRACK] = ReferencePlayer(cell, config.bridge, config.egm.cycle)
+        self.player = self.players[ROBOT]
         self.latency = LatencyHistogram()
         self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
                        "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0}
@@ -72,8 +77,7 @@ class EgmBridge:
         self._sockets: dict[str, socket.socket] = {}
         self._seq = {ROBOT: 0, TRACK: 0}
         self._feedback = np.full(7, math.nan)
-        self._reference: np.ndarray | None = None
-        self._reference_speed = np.zeros(7)
+        self._references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._prepared: dict[str, bytes] = {}
         self._controller_seq: dict[str, int] = {}
         self._stale_run = 0
@@ -132,7 +136,9 @@ class EgmBridge:
                 self.player.events.append(f"refused a joint command: {exc}")
             return
         with self._lock:
-            self.player.add(received, time.monotonic())
+            now = time.monotonic()
+            for player in self.players.values():
+                player.add(received, now)
 
     # -- EGM side -------------------------------------------------------------------------
 
@@ -192,10 +198,11 @@ class EgmBridge:
             # The controller's numbering started again (a restart, or a new EGM session after
             # a long silence): start from where it says the robot is.
             self._prepared.clear()
-            self._reference = None
+            self._references.clear()
             self._feedback[:] = math.nan
             with self._lock:
-                self.player.restart()
+                for player in self.players.values():
+                    player.restart()
         reply = self._prepared.pop(channel, None)
         message = None
         if reply is None:
@@ -206,8 +213,8 @@ class EgmBridge:
                 self.counts["dropped_malformed"] += 1
                 return
             self._take_feedback(message, channel)
-            if channel == ROBOT:
-                self._advance()
+            if channel in self.players:
+                self._advance(channel)
             reply = self._prepare(channel)
         try:
             sock.sendto(reply, address)
@@ -222,10 +229,10 @@ class EgmBridge:
                 self.counts["dropped_malformed"] += 1
             else:
                 self._take_feedback(message, channel)
-        if channel == ROBOT:
-            self._advance()
-            if message is not None:
-                self._publish_state(message)
+        if channel in self.players:
+            self._advance(channel)
+        if channel == ROBOT and message is not None:
+            self._publish_state(message)
         self._prepared[channel] = self._prepare(channel)
 
     def _take_feedback(self, message: ControllerMessage, channel: str) -> None:
@@ -234,22 +241,24 @@ class EgmBridge:
         if message.track is not None:
             self._feedback[0] = message.track
 
-    def _advance(self) -> None:
-        """The reference for the controller's next cycle (expected one cycle from now)."""
+    def _advance(self, channel: str) -> None:
+        """The reference of ``channel`` for the controller's next cycle (expected one cycle
+        from now); none until every axis has reported where it is."""
         if np.isfinite(self._feedback).all():
             with self._lock:
-                reference = self.player.next(time.monotonic() + self.config.egm.cycle,
-                                             self._feedback)
-            self._reference, self._reference_speed = reference.positions, reference.velocities
+                reference = self.players[channel].next(time.monotonic() + self.config.egm.cycle,
+                                                       self._feedback)
+            self._references[channel] = (reference.positions, reference.velocities)
 
     def _prepare(self, channel: str) -> bytes:
         """The next reply of ``channel``: the current reference, or, before there is one (the
         first message, or the track's channel not heard from yet), the reported position at
         rest."""
-        if self._reference is None:
+        reference = self._references.get(channel)
+        if reference is None:
             positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
         else:
-            positions, speeds = self._reference, self._reference_speed
+            positions, speeds = reference
         self._seq[channel] += 1
         return sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
                             self.config.egm.track)
@@ -279,9 +288,8 @@ class EgmBridge:
             player = self.player
             status.state = player.state
             status.commands = player.counts["commands"]
-            status.limit_stops = player.counts["limit_stops"]
-            status.watchdog_stops = player.counts["watchdog_stops"]
-            status.underruns = player.counts["underruns"]
+            for key in ("limit_stops", "watchdog_stops", "underruns"):
+                setattr(status, key, sum(p.counts[key] for p in self.players.values()))
             age = time.monotonic() - player.last_arrival
             status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
             status.events.extend(player.events)

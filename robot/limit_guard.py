@@ -33,35 +33,51 @@ class LimitGuard:
         ratio = a / j
         return a * (-ratio + np.sqrt(ratio * ratio + 2.0 * np.maximum(room, 0.0) / a))
 
-    def stopping_distance(self, speed: np.ndarray, along: np.ndarray) -> np.ndarray:
-        """Per axis, the distance [m, rad] a jerk-limited stop covers from ``speed`` (≥ 0)
-        with ``along`` the acceleration in the direction of motion (> 0 speeding up, < 0
-        already braking), at the cell's acceleration and jerk."""
+    def _braking_distance(self, speed: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Distance of a time-optimal jerk-limited stop from ``speed`` (≥ 0) while already
+        decelerating at ``d`` (0 ≤ d ≤ a)."""
         a, j = self.a_max, self.j_max
-        pushing = np.maximum(along, 0.0)
-        # Speeding up: the acceleration turns round first (v·p/j + p³/3j², +p²/2j of speed).
-        v = speed + pushing**2 / (2 * j)
-        ramp = speed * pushing / j + pushing**3 / (3 * j * j)
-        from_rest_acceleration = v * v / (2 * a) + v * a / (2 * j) + ramp
-        # Already braking at d: the deceleration only has to grow from d to a.
-        d = np.minimum(np.maximum(-along, 0.0), a)
+        # Fast: the deceleration grows from d to a, stays there, then eases off to zero.
         t1 = (a - d) / j
         v1 = speed - d * t1 - 0.5 * j * t1 * t1
         v2 = a * a / (2 * j)
-        braking = (speed * t1 - 0.5 * d * t1 * t1 - j * t1**3 / 6
-                   + (v1 * v1 - v2 * v2) / (2 * a) + a**3 / (6 * j * j))
-        # Below v2 the braking formula no longer applies; the other bound still holds.
-        use_braking = (along < 0) & (v1 >= v2)
-        return np.where(use_braking, np.minimum(braking, from_rest_acceleration),
-                        from_rest_acceleration)
+        full = (speed * t1 - 0.5 * d * t1 * t1 - j * t1**3 / 6
+                + (v1 * v1 - v2 * v2) / (2 * a) + a**3 / (6 * j * j))
+        # Slow: it peaks at a_p < a (a_p² = (2jv + d²)/2), easing off as the speed reaches
+        # zero; if even easing off at once brings the speed to zero first (a_p < d), the
+        # axis stops on the way down.
+        peak = np.sqrt((2 * j * speed + d * d) / 2)
+        ta = np.maximum(peak - d, 0.0) / j
+        va = speed - d * ta - 0.5 * j * ta * ta
+        tb = peak / j
+        eased = (speed * ta - 0.5 * d * ta * ta - j * ta**3 / 6
+                 + va * tb - 0.5 * peak * tb * tb + j * tb**3 / 6)
+        t0 = (d - np.sqrt(np.maximum(d * d - 2 * j * speed, 0.0))) / j
+        easing = speed * t0 - 0.5 * d * t0 * t0 + j * t0**3 / 6
+        return np.where(v1 >= v2, full, np.where(peak >= d, eased, easing))
+
+    def stopping_distance(self, speed: np.ndarray, along: np.ndarray) -> np.ndarray:
+        """Per axis, the furthest [m, rad] a time-optimal jerk-limited stop goes from
+        ``speed`` (≥ 0) with ``along`` the acceleration in the direction of motion (> 0
+        speeding up, < 0 already braking), at the cell's acceleration and jerk."""
+        j = self.j_max
+        pushing = np.maximum(along, 0.0)
+        # Speeding up: the acceleration is first brought to zero (p/j seconds), gaining
+        # v·p/j + p³/3j² of distance and p²/2j of speed; the stop goes on from there.
+        ramp = speed * pushing / j + pushing**3 / (3 * j * j)
+        faster = speed + pushing**2 / (2 * j)
+        braking = np.minimum(np.maximum(-along, 0.0), self.a_max)
+        return np.where(along > 0, ramp + self._braking_distance(faster, np.zeros_like(speed)),
+                        self._braking_distance(speed, braking))
 
     def stoppable(self, position: np.ndarray, velocity: np.ndarray,
-                  previous_velocity: np.ndarray) -> np.ndarray:
-        """Per axis, whether it can still come to rest before the limit it moves toward."""
+                  previous_velocity: np.ndarray, spare: float = 0.0) -> np.ndarray:
+        """Per axis, whether it can still come to rest before the limit it moves toward, with
+        ``spare`` [m or rad] left over. The acceleration is the mean over the last cycle."""
         acceleration = (velocity - previous_velocity) / self.cycle
         distance = self.stopping_distance(np.abs(velocity), acceleration * np.sign(velocity))
         room = np.where(velocity >= 0, self.upper - position, position - self.lower)
-        return distance <= room + 1e-6
+        return distance + spare <= room + 1e-6
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:

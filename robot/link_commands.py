@@ -8,14 +8,25 @@ one JSON line.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import signal
+import sys
 import threading
 
 from google.protobuf.json_format import MessageToDict
 
 from robot.cell import load_cell
 from robot.link_config import load_link
+
+
+def _realtime_process() -> None:
+    """Settings for a process that must answer within a cycle: the GIL handed over within
+    0.2 ms rather than 5 (a Zenoh callback thread must not hold the EGM thread up), and
+    what exists at start-up kept out of the garbage collector's sweeps."""
+    sys.setswitchinterval(0.0002)
+    gc.collect()
+    gc.freeze()
 
 
 def _stop_on_signals() -> threading.Event:
@@ -31,6 +42,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     config, cell = load_link(args.config), load_cell(args.cell)
     stop = _stop_on_signals()
     bridge = EgmBridge(config, cell)
+    _realtime_process()
     bridge.start()
     egm = config.egm
     print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
@@ -52,6 +64,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
     config, cell = load_link(args.config), load_cell(args.cell)
     stop = _stop_on_signals()
     mock = MockController(config, cell)
+    _realtime_process()
     mock.start()
     print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
           f"every {config.mock.cycle * 1000:.3f} ms", flush=True)

@@ -64,6 +64,7 @@ class MockController:
         self._last_reply = time.monotonic()
         self._pending: dict[str, object] = {}
         self._accepted_seq: dict[str, int] = {}
+        self._applied_seq: dict[str, int] = {}
 
     # -- life cycle -----------------------------------------------------------------------
 
@@ -185,12 +186,14 @@ class MockController:
         self.stats["cycles"] += 1
 
     def _collect_until(self, deadline: float) -> None:
+        """Takes the replies that arrive before ``deadline``; at the deadline, whatever is
+        waiting in the sockets counts too (this process may have been the late one)."""
         sockets = {sock: channel for channel, sock in self._sockets.items()}
         while True:
             remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            readable, _, _ = select.select(list(sockets), [], [], max(remaining, 0.0))
+            if not readable and remaining <= 0:
                 return
-            readable, _, _ = select.select(list(sockets), [], [], remaining)
             for sock in readable:
                 channel = sockets[sock]
                 while True:
@@ -233,12 +236,21 @@ class MockController:
         if running and got:
             position = self.servo.reference.copy()
             speed = self.servo.speed_reference.copy()
-            for reply in got:
+            steps = 1
+            for channel, reply in replies.items():
+                if reply is None:
+                    continue
                 if reply.joints is not None:
                     position[1:], speed[1:] = reply.joints, reply.joint_speeds
                 if reply.track is not None:
                     position[0], speed[0] = reply.track, reply.track_speed
-            fault = self.servo.set_reference(position, speed)
+                # How many of the sensor's cycles this reference moved on from the last one
+                # taken (it numbers its replies one by one): lost or late replies make it more.
+                last = self._applied_seq.get(channel)
+                if last is not None and 0 < reply.seq - last < 1000:
+                    steps = max(steps, reply.seq - last)
+                self._applied_seq[channel] = reply.seq
+            fault = self.servo.set_reference(position, speed, steps)
             if fault:
                 self._fault(fault)
         if running and time.monotonic() - self._last_reply > self.settings.comm_timeout:

@@ -49,6 +49,10 @@ ahead toward its limits: the window shrinks as an axis nears a limit, and Ruckig
 seeing it coming, needs the warning."""
 RESUME_SPEED = 0.5
 """Fraction of each axis's speed a resuming reference may use to join the stream."""
+BRAKE_SPARE = 0.002
+"""A joining axis brakes while it still has this much room [m, rad] beyond its stopping
+distance: the limit guard estimates acceleration from the last cycle's mean, a little off
+the true one."""
 LEAD_SMOOTHING = 0.5
 """Time constant [s] of the average lead the rate trim follows."""
 CAUGHT_UP = (5e-5, 1e-3)
@@ -278,7 +282,7 @@ class ReferencePlayer:
                 if self.state == FOLLOWING:
                     return target[0], target[1] * self.rate
                 position, velocity = self._ruckig((target[0], target[1] * self.rate))
-                late = ~self.guard.stoppable(position, velocity, self._velocity)
+                late = ~self.guard.stoppable(position, velocity, self._velocity, BRAKE_SPARE)
                 if late.any():
                     # An axis that would no longer stop before its limit brakes instead.
                     braked = self._ruckig(None)

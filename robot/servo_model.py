@@ -69,12 +69,14 @@ class ServoModel:
         self.reference = self.position.copy()
         self.speed_reference = np.zeros(7)
 
-    def set_reference(self, position: np.ndarray, speed: np.ndarray) -> str | None:
-        """Takes a new reference; returns the fault it causes (None if it is acceptable)."""
+    def set_reference(self, position: np.ndarray, speed: np.ndarray, steps: int = 1) -> str | None:
+        """Takes a new reference, ``steps`` of the sensor's cycles after the last one (more
+        than one when replies were lost or came late); returns the fault it causes (None if
+        it is acceptable)."""
         if self.fault is not None:
             return self.fault
         tolerance = self.settings.speed_tolerance
-        cycles = self._cycles_since_reference + 1
+        cycles = max(self._cycles_since_reference + 1, steps)
         jump = np.abs(position - self.reference)
         self.max_jump = max(self.max_jump, float((jump / cycles).max()))
         checks = (

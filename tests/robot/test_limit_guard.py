@@ -1,0 +1,56 @@
+"""The bridge's limit guard: its stopping distance is what a jerk-limited stop really
+covers (Ruckig as the reference), and it refuses what it should."""
+
+import numpy as np
+import pytest
+from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
+
+from robot.cell import load_cell
+from robot.limit_guard import LimitGuard
+
+
+@pytest.fixture(scope="module")
+def guard():
+    return LimitGuard(load_cell(), 0.004)
+
+
+def _furthest(v0, a0, a, j):
+    otg, inp, out = Ruckig(1, 0.0005), InputParameter(1), OutputParameter(1)
+    inp.control_interface = ControlInterface.Velocity
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [v0], [a0]
+    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [10.0], [a], [j]
+    furthest = 0.0
+    while otg.update(inp, out) == Result.Working:
+        out.pass_to_input(inp)
+        furthest = max(furthest, out.new_position[0])
+    return max(furthest, out.new_position[0])
+
+
+def test_stopping_distance_is_that_of_a_jerk_limited_stop(guard):
+    rng = np.random.default_rng(2)
+    a, j = guard.a_max[0], guard.j_max[0]
+    for _ in range(300):
+        v0, a0 = rng.uniform(0.0, 1.5), rng.uniform(-a, a)
+        expected = _furthest(v0, a0, a, j)
+        got = guard.stopping_distance(np.full(7, v0), np.full(7, a0))[0]
+        assert got == pytest.approx(expected, abs=2e-5), (v0, a0)
+
+
+def test_refuses_what_breaks_a_limit(guard):
+    cell = load_cell()
+    q, zero = cell.neutral.copy(), np.zeros(7)
+    assert guard.check(q, zero, q, zero) is None
+    beyond = q.copy()
+    beyond[2] = cell.upper[2] + 1e-3
+    assert "working limits" in guard.check(beyond, zero, beyond, zero)
+    fast = zero.copy()
+    fast[1] = guard.v_max[1] * 1.01
+    assert "speed above" in guard.check(q, fast, q - fast * 0.004, fast)
+    assert "step" in guard.check(q + 0.05, zero, q, zero)
+    near = q.copy()
+    near[0] = cell.upper[0] - 0.01
+    toward = zero.copy()
+    toward[0] = 0.5  # 10 mm from the end of the track at 0.5 m/s: cannot stop in time
+    assert "stop before the limit" in guard.check(near, toward, near - toward * 0.004, toward)
+    assert "non-finite" in guard.check(q * np.nan, zero, q, zero)
