@@ -129,6 +129,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: '{text}'") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive: '{text}'")
+    return value
+
+
 def _positive_seconds(text: str) -> float:
     try:
         value = float(text)
@@ -162,7 +172,14 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     label, samples = _load_cue_input(source)
     if len(samples) < 2:
         raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
-    stage = make_stage(args.algo, config)
+    filters = None
+    if args.filter:
+        from pipeline.filter_set import load_filter_set
+
+        filters = load_filter_set(Path(args.filter))
+    elif args.algo == "ga":
+        raise CueInputError("--algo ga needs --filter FILTER.toml (written by robocue tune)")
+    stage = make_stage(args.algo, config, filters=filters)
     series = stage.run(samples)
     dt = float(np.median(np.diff(series.t))) if len(series) > 1 else 1 / 60
     metrics = evaluate(series, config.vestibular.thresholds, config.budget,
@@ -202,6 +219,60 @@ def _cmd_cue(args: argparse.Namespace) -> int:
         print(f"  events               {len(series.events)} (first: {series.events[0].message})")
     for path in plots:
         print(f"  plot                 {path}")
+    return 0
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from pipeline.cueing_config import load_config
+    from pipeline.filter_set import FilterSet, load_filter_set
+    from pipeline.optimal import OptimalWashout
+    from pipeline.tuning import settling_time, tune, tuning_input
+    from pipeline.tuning_config import load_tuning
+
+    config = load_config(Path(args.cueing) if args.cueing else None)
+    tuning = load_tuning(Path(args.config) if args.config else None)
+    overrides = {k: v for k, v in (("generations", args.generations), ("seed", args.seed))
+                 if v is not None}
+    if overrides:
+        from dataclasses import replace
+
+        tuning = replace(tuning, ga=replace(tuning.ga, **overrides))
+    base = (load_filter_set(Path(args.filter)) if args.filter
+            else FilterSet.from_optimal(OptimalWashout(config.optimal)))
+    minimum = settling_time(base)
+    inputs = [tuning_input(label, samples, config, minimum)
+              for label, samples in (_load_cue_input(Path(p)) for p in args.inputs)]
+    holdout = None
+    if args.holdout:
+        label, samples = _load_cue_input(Path(args.holdout))
+        holdout = tuning_input(label, samples, config, minimum)
+    bar = ProgressBar(tuning.ga.generations, "tuning")
+
+    def progress(generation: int, best: float, mean: float) -> None:
+        bar.update(generation, f"gen {generation} best {best:.4f} mean {mean:.4f}")
+
+    try:
+        outcome = tune(inputs, base, config, tuning, progress)
+    finally:
+        bar.close()
+    result = outcome.result
+    out = Path(args.out)
+    out.write_text(outcome.filters.to_toml(
+        f"robocue tune: GA-tuned optimal washout, {result.generations} generations, seed "
+        f"{tuning.ga.seed}\ninputs: {', '.join(i.name for i in inputs)}\nobjective "
+        f"{result.objective:.6g} (LQR {outcome.start_objective:.6g})"))
+    print(f"tuned on {len(inputs)} input(s) in {outcome.seconds:.1f} s: {result.generations} "
+          f"generations of {tuning.ga.population}, {outcome.filters.genes} genes")
+    print(f"  objective {result.objective:.5f} (LQR filter {outcome.start_objective:.5f}, "
+          f"{(1 - result.objective / outcome.start_objective) * 100:.1f} % lower)")
+    for name, before, after in outcome.per_input:
+        print(f"  {name:32.32} LQR {before:.5f}  tuned {after:.5f}")
+    print(f"  filter file          {out}")
+    if args.report:
+        from pipeline.tuning_report import write_report
+
+        for path in write_report(Path(args.report), inputs, holdout, base, outcome.filters, config):
+            print(f"  report               {path}")
     return 0
 
 
@@ -365,14 +436,31 @@ def build_parser() -> argparse.ArgumentParser:
                        "run) or a CSV in the documented layout; write the cue series as CSV and "
                        "the metrics as JSON.")
     p.add_argument("input", metavar="INPUT", help="run database (.db) or aircraft CSV (.csv)")
-    p.add_argument("--algo", choices=("classical", "optimal"), default="optimal",
-                   help="cueing algorithm (default: optimal)")
+    p.add_argument("--algo", choices=("classical", "optimal", "ga"), default="optimal",
+                   help="cueing algorithm (default: optimal; ga needs --filter)")
+    p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
     p.add_argument("--config", metavar="FILE", help="cueing configuration overriding the defaults")
     p.add_argument("--out", metavar="OUT.csv",
                    help="cue series (default: INPUT-ALGO-cues.csv; metrics beside it as .metrics.json)")
     p.add_argument("--plot", metavar="DIR", help="write one PNG figure per channel into DIR")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=_cmd_cue)
+
+    p = sub.add_parser("tune", help="tune the optimal washout with the genetic algorithm",
+                       description="Tune the LQR optimal washout's transfer functions with the "
+                       "thesis's genetic algorithm on one or more recordings (run databases or "
+                       "aircraft CSVs) and write the filter file that 'robocue cue --algo ga "
+                       "--filter' runs.")
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="run database (.db) or aircraft CSV")
+    p.add_argument("--out", required=True, metavar="FILTER.toml", help="filter file to write")
+    p.add_argument("--generations", type=_positive_int, metavar="N", help="generation limit")
+    p.add_argument("--seed", type=int, metavar="S", help="random seed (same seed, same result)")
+    p.add_argument("--config", metavar="FILE", help="tuning configuration (GA and objective weights)")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration (scaling, LQR weights)")
+    p.add_argument("--filter", metavar="FILTER.toml", help="start from this filter file, not the LQR design")
+    p.add_argument("--holdout", metavar="INPUT", help="an input kept out of the tuning, for the report")
+    p.add_argument("--report", metavar="DIR", help="write the comparison figures and tables into DIR")
+    p.set_defaults(func=_cmd_tune)
 
     robot = sub.add_parser("robot", help="robot kinematics for people and scripts",
                            description="Forward and inverse kinematics of the cell's robot.")

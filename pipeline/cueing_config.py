@@ -66,6 +66,18 @@ def _merge(base: dict, override: dict, where: str, file: str) -> dict:
     return merged
 
 
+def merge_user_file(default: Path, path: Path | None) -> tuple[dict, list[str], str]:
+    """A shipped TOML file overridden by the user's (any subset of its keys): the merged
+    data, the lines and the name of the file errors should point to."""
+    data, lines = _read(default)
+    file = str(default)
+    if path is not None:
+        user, lines = _read(Path(path))
+        file = str(path)
+        data = _merge(data, user, "", file)
+    return data, lines, file
+
+
 def _scaling(t: Table) -> AxisScaling:
     axes = []
     for name in AXIS_NAMES:
@@ -136,12 +148,7 @@ def _optimal(t: Table, vestibular: VestibularParams) -> OptimalParams:
 
 def load_config(path: Path | None = None) -> CueingConfig:
     """The defaults, overridden by the file at ``path`` when given."""
-    data, lines = _read(DEFAULT_FILE)
-    file = str(DEFAULT_FILE)
-    if path is not None:
-        user, lines = _read(Path(path))
-        file = str(path)
-        data = _merge(data, user, "", file)
+    data, lines, file = merge_user_file(DEFAULT_FILE, path)
     root = Table(data, file, "", lines, error=CueingConfigError)
     scaling = _scaling(root.table("scaling"))
     cond = root.table("conditioning")

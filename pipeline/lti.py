@@ -43,7 +43,11 @@ class DiscreteLTI:
     def steady_state(self, u: np.ndarray) -> np.ndarray:
         """The state that a constant input u holds still: (I - A) x = B u."""
         n = self.a.shape[0]
-        return np.linalg.solve(np.eye(n) - self.a, self.b @ u)
+        try:
+            return np.linalg.solve(np.eye(n) - self.a, self.b @ u)
+        except np.linalg.LinAlgError:
+            # A pure integrator: the smallest state that holds still.
+            return np.linalg.lstsq(np.eye(n) - self.a, self.b @ u, rcond=None)[0]
 
     def reset(self, u0: np.ndarray | None = None) -> None:
         """Starts at rest, or in the steady state of the constant input ``u0``."""

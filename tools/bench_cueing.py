@@ -21,6 +21,8 @@ from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
 from pipeline.algorithms import ALGORITHMS, make_stage
 from pipeline.cueing_config import load_config
+from pipeline.filter_set import FilterSet
+from pipeline.optimal import OptimalWashout
 
 
 def main() -> None:
@@ -32,8 +34,10 @@ def main() -> None:
     config = load_config()
     print(f"input               {args.scenario}: {len(samples)} frames "
           f"({samples[-1].t:.1f} s simulated)")
+    # The ga washout runs a filter file; the LQR design's own transfer functions stand in.
+    filters = FilterSet.from_optimal(OptimalWashout(config.optimal))
     for algo in ALGORITHMS:
-        stage = make_stage(algo, config)
+        stage = make_stage(algo, config, filters=filters)
         stage.reset(samples[0])
         costs = np.empty(len(samples))
         clock = time.perf_counter
@@ -45,7 +49,7 @@ def main() -> None:
         walls = []
         for _ in range(args.repeats):
             start = clock()
-            make_stage(algo, config).run(samples)
+            make_stage(algo, config, filters=filters).run(samples)
             walls.append(clock() - start)
         batch = statistics.median(walls)
         print(f"{algo:10} streaming  median {np.median(costs):6.1f} us  p99 "
