@@ -225,6 +225,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
 def _cmd_tune(args: argparse.Namespace) -> int:
     from pipeline.cueing_config import load_config
     from pipeline.filter_set import FilterSet, load_filter_set
+    from pipeline.ga_objective import INFEASIBLE
     from pipeline.optimal import OptimalWashout
     from pipeline.tuning import settling_time, tune, tuning_input
     from pipeline.tuning_config import load_tuning
@@ -263,10 +264,13 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         f"{result.objective:.6g} (LQR {outcome.start_objective:.6g})"))
     print(f"tuned on {len(inputs)} input(s) in {outcome.seconds:.1f} s: {result.generations} "
           f"generations of {tuning.ga.population}, {outcome.filters.genes} genes")
-    print(f"  objective {result.objective:.5f} (LQR filter {outcome.start_objective:.5f}, "
-          f"{(1 - result.objective / outcome.start_objective) * 100:.1f} % lower)")
+    def shown(value: float) -> str:
+        return f"{value:.5f}" if value < INFEASIBLE else "outside the limits"
+
+    print(f"  objective {shown(result.objective)} (LQR filter {shown(outcome.start_objective)}; "
+          "the tuned filter may not reach further than the LQR filter)")
     for name, before, after in outcome.per_input:
-        print(f"  {name:32.32} LQR {before:.5f}  tuned {after:.5f}")
+        print(f"  {name:32.32} LQR {shown(before)}  tuned {shown(after)}")
     print(f"  filter file          {out}")
     if args.report:
         from pipeline.tuning_report import write_report

@@ -14,7 +14,8 @@ design's model). Then, per channel:
   workspace budget.
 
 Integrals by Simpson's rule, divided by the duration (so inputs of any length compare). A
-candidate whose displacement or angle leaves the workspace budget scores INFEASIBLE plus
+candidate whose displacement or angle leaves the workspace budget (or, when tuning, whose
+displacement reaches further than the starting filter's) scores INFEASIBLE plus
 how far it leaves it (in units of the budget), so it ranks behind every candidate inside the
 budget but the GA can still climb back into it (the LQR filter itself leaves the budget on
 some inputs); a candidate with an unstable W_ij scores +inf.
@@ -44,8 +45,8 @@ from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 
 @dataclass(frozen=True, slots=True)
 class ObjectiveWeights:
-    sensation_force: float = 1.0
-    sensation_rate: float = 1.0
+    sensation_force: float = 5.0
+    sensation_rate: float = 5.0
     correlation_force: float = 1.0
     correlation_rate: float = 1.0
     variation: float = 0.01
@@ -207,6 +208,9 @@ class PopulationObjective:
         self.budget = budget or WorkspaceBudget()
         self.vestibular = vestibular
         self.tilt_rate_limit = tilt_rate_limit
+        self.displacement_cap = np.array(self.budget.displacement, dtype=float)
+        """Per axis, the largest displacement [m] a feasible candidate may reach: the budget,
+        or less (see :meth:`cap_displacement`)."""
         # Deviations from the first sample: every filter starts at rest (its steady state
         # for the starting input is the same for every candidate, a0′ = b0′ = 1).
         self.u = np.asarray(u, dtype=float) - np.asarray(u, dtype=float)[0]
@@ -264,6 +268,17 @@ class PopulationObjective:
             outputs[(channel, i, j)] = _filter_batch(sos, x)
         return self.score(outputs, feasible, self._sense)
 
+    def cap_displacement(self, margin: float = 0.01) -> None:
+        """No feasible candidate may reach further on any axis than the starting filter set
+        (all genes 1) does, less ``margin`` (so that a tuned filter's head displacement does
+        not grow; the margin covers the difference of discretisations with the cueing
+        stage). Axes the start does not use keep the budget."""
+        self.evaluate(np.ones((1, self.genes)))
+        start = self.last_peaks[:, 0]
+        budget = np.array(self.budget.displacement, dtype=float)
+        self.displacement_cap = np.where(start > 1e-6, np.minimum(budget, start * (1 - margin)),
+                                         budget)
+
     def _tilt(self, target: np.ndarray) -> np.ndarray:
         """The tilt coordinator on a batch of tilt targets (P, N): rate limited, from zero."""
         return rate_limit_batch(np.ascontiguousarray(target), self.tilt_rate_limit * self.dt)
@@ -276,6 +291,7 @@ class PopulationObjective:
         budget = self.budget
         total = np.zeros(len(feasible))
         excess = np.zeros(len(feasible))  # how far outside the budget, in budget units
+        self.last_peaks = np.zeros((3, len(feasible)))
         for channel in CHANNELS:
             if channel in ("surge-pitch", "sway-roll"):
                 # The rotational column's rate is the attitude's; the specific-force
@@ -315,7 +331,9 @@ class PopulationObjective:
                 total += (w.displacement * self._integrate((displacement / limit) ** 2)
                           + w.velocity * self._integrate(velocity**2)
                           + w.acceleration * self._integrate(accel**2))
-                excess += np.maximum(np.abs(displacement).max(axis=-1) / limit - 1.0, 0.0)
+                peak = np.abs(displacement).max(axis=-1)
+                self.last_peaks[tr_axis] = peak
+                excess += np.maximum(peak / self.displacement_cap[tr_axis] - 1.0, 0.0)
             if angle is not None:
                 total += (w.angle * self._integrate((angle / angle_limit) ** 2)
                           + w.angular_rate * self._integrate(rate**2))

@@ -39,11 +39,13 @@ class GAParams:
 @dataclass
 class GAResult:
     """best: the best genes; objective: theirs; history: per generation (best, mean of the
-    feasible) objective, generation 0 being the initial population."""
+    feasible) objective, generation 0 being the initial population; final: the last
+    population with its objectives, best first."""
 
     best: np.ndarray
     objective: float
     history: list[tuple[float, float]] = field(default_factory=list)
+    final: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def generations(self) -> int:
@@ -114,4 +116,6 @@ def run_ga(evaluate: Callable[[np.ndarray], np.ndarray], genes: int, params: GAP
         result.history.append((result.objective, _mean_feasible(objective, feasible_below)))
         if progress:
             progress(generation, *result.history[-1])
+    order = np.argsort(objective, kind="stable")
+    result.final = (population[order], objective[order])
     return result

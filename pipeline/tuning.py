@@ -82,8 +82,17 @@ _OBJECTIVES: list[PopulationObjective] = []
 """The objectives a worker process evaluates (inherited from the parent when it forks)."""
 
 
+def combine(objectives: np.ndarray) -> np.ndarray:
+    """One objective per candidate from its objectives on each input (inputs × P): their
+    mean, or, if it leaves the budget on any input, INFEASIBLE plus the sum of how far."""
+    objectives = np.atleast_2d(objectives)
+    outside = objectives >= INFEASIBLE
+    excess = np.where(outside, objectives - INFEASIBLE, 0.0).sum(axis=0)
+    return np.where(outside.any(axis=0), INFEASIBLE + excess, objectives.mean(axis=0))
+
+
 def _evaluate(population: np.ndarray) -> np.ndarray:
-    return np.mean([o.evaluate(population) for o in _OBJECTIVES], axis=0)
+    return combine(np.array([o.evaluate(population) for o in _OBJECTIVES]))
 
 
 class PopulationEvaluator:
@@ -137,7 +146,9 @@ def tune(inputs: list[TuningInput], base: FilterSet, config: CueingConfig, tunin
                   for item in inputs]
 
     ones = np.ones((1, base.genes))
-    start = float(np.mean([o.evaluate(ones)[0] for o in objectives]))  # compiles the kernels
+    for objective in objectives:
+        objective.cap_displacement()  # the tuned filter must not reach further than the start
+    start = float(combine(np.array([o.evaluate(ones) for o in objectives]))[0])
     if not math.isfinite(start):
         raise FilterDesignError("the starting filter set cannot be evaluated on these inputs")
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
@@ -148,6 +159,45 @@ def tune(inputs: list[TuningInput], base: FilterSet, config: CueingConfig, tunin
     if result.objective >= INFEASIBLE:
         raise FilterDesignError(f"no candidate in {result.generations} generations kept inside "
                                 "the workspace budget on every input")
-    per_input = [(item.name, float(o.evaluate(ones)[0]), float(o.evaluate(result.best[None])[0]))
+    # The objective models the cueing stage linearly; the candidates are checked, best
+    # first, with the cueing stage itself: a tuned filter may not lower the mean sensed
+    # correlation nor lengthen the peak head displacement on any tuning input.
+    reference = [_summary(item, None, config) for item in inputs]
+    population, scores = result.final
+    for genes, score in zip(population[:VERIFIED], scores[:VERIFIED], strict=True):
+        if score >= INFEASIBLE:
+            break
+        filters = base.with_genes(genes)
+        if all(_keeps(_summary(item, filters, config), lqr)
+               for item, lqr in zip(inputs, reference, strict=True)):
+            break
+    else:
+        genes = None
+    if genes is None or score >= INFEASIBLE:
+        raise FilterDesignError(f"none of the {VERIFIED} best candidates kept the LQR filter's "
+                                "correlation and head displacement on every input in the "
+                                "cueing stage (more generations, or other weights, may)")
+    result.best, result.objective = genes.copy(), float(score)
+    per_input = [(item.name, float(o.evaluate(ones)[0]), float(o.evaluate(genes[None])[0]))
                  for item, o in zip(inputs, objectives, strict=True)]
-    return TuningOutcome(result, base.with_genes(result.best), start, seconds, per_input)
+    return TuningOutcome(result, base.with_genes(genes), start, seconds, per_input)
+
+
+VERIFIED = 10
+"""How many of the final population's best candidates are checked in the cueing stage."""
+
+
+def _summary(item: TuningInput, filters: FilterSet | None, config: CueingConfig) -> dict:
+    from pipeline.algorithms import make_stage
+    from pipeline.metrics import evaluate
+    from pipeline.tuning_report import summary
+
+    stage = make_stage("optimal" if filters is None else "ga", config, item.dt, filters=filters)
+    series = stage.run(item.samples)
+    return summary(evaluate(series, config.vestibular.thresholds, config.budget,
+                            config.tilt_rate_limit, item.dt))
+
+
+def _keeps(tuned: dict, lqr: dict) -> bool:
+    return (tuned["mean_perceived_correlation"] >= lqr["mean_perceived_correlation"]
+            and tuned["peak_displacement_m"] <= lqr["peak_displacement_m"])
