@@ -69,7 +69,10 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
         cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving again")
         time.sleep(2)
         cell.wait_for(_no_fault, 2, "no fault")
-        assert cell.bridge_status.watchdog_stops + cell.bridge_status.underruns == 1
+        # At least the stop for the kill (a new publisher's first frames may come unevenly
+        # and cost another, as safely).
+        assert cell.bridge_status.watchdog_stops + cell.bridge_status.underruns >= 1
+        assert cell.bridge_status.limit_stops == 0
     # Watchdog (0.1 s) plus a jerk-limited stop from the cue's speeds, and status at 10 Hz.
     assert stopped_after < 1.5
 
