@@ -1,0 +1,57 @@
+"""The link configuration: the shipped one loads; a malformed one names the key."""
+
+import pytest
+
+from robot.errors import LinkConfigError
+from robot.link_config import DEFAULT_LINK, load_link
+from robot.link_messages import MessageError, Stamper, decode, decode_joint_command, encode_joint_command
+from robot.proto import link_pb2
+
+
+def test_the_shipped_configuration_loads():
+    config = load_link()
+    assert config.egm.cycle == 0.004 and config.bridge.watchdog == 0.1
+    assert config.zenoh.listen and config.zenoh.connect
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ('track = "same"', 'track = "sideways"', "egm.track"),
+    ("watchdog_s = 0.1", "watchdog_s = -1", "bridge.watchdog_s"),
+    ('controller_address = "127.0.0.1"', 'controller_address = "robot"', "egm.controller_address"),
+    ('cell = "irb7600"', 'cell = "irb 7600"', "link.cell"),
+    ("lead_s = 0.05", "lead_s = 0.05\nspeling = 1", "bridge.speling"),
+    ('config = ""', 'config = "missing.json5"', "zenoh.config"),
+])
+def test_a_malformed_configuration_names_the_key(tmp_path, old, new, key):
+    text = DEFAULT_LINK.read_text()
+    assert old in text
+    path = tmp_path / "link.toml"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(LinkConfigError, match=key.replace(".", r"\.")) as info:
+        load_link(path)
+    assert "\n" not in str(info.value)
+
+
+def test_joint_commands_refuse_what_they_cannot_trust():
+    import numpy as np
+
+    from robot.trajectory import JointCommand
+
+    stamper = Stamper()
+    good = JointCommand(1.0, 0.004, np.zeros((4, 7)), np.zeros((4, 7)), np.zeros((4, 7)))
+    received = decode_joint_command(encode_joint_command(good, stamper, "me"))
+    assert received.seq == 1 and received.source == "me" and received.command.positions.shape == (4, 7)
+    bad = good.positions.copy()
+    bad[2, 3] = np.nan
+    with pytest.raises(MessageError, match="non-finite"):
+        decode_joint_command(encode_joint_command(JointCommand(1.0, 0.004, bad, bad * 0, bad * 0),
+                                                  stamper, "me"))
+    message = link_pb2.JointCommand(schema=2, axes=7, cycle=0.004)
+    with pytest.raises(MessageError, match="schema"):
+        decode_joint_command(message.SerializeToString())
+    message = link_pb2.JointCommand(schema=1, axes=7, cycle=0.004, positions=[0.0] * 10,
+                                    velocities=[0.0] * 10)
+    with pytest.raises(MessageError, match="whole setpoints"):
+        decode_joint_command(message.SerializeToString())
+    with pytest.raises(MessageError):
+        decode(link_pb2.BridgeStatus, b"\xff\xff\xff")
