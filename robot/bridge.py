@@ -29,6 +29,7 @@ from robot.errors import MessageError, RobotError
 from robot.latency import LatencyHistogram
 from robot.link_config import LinkConfig
 from robot.link_messages import BridgeStatus, JointState, Stamper, decode_joint_command
+from robot.realtime import request_realtime
 from robot.reference_player import ReferencePlayer
 from robot.zenoh_session import Keys, open_session
 
@@ -143,6 +144,7 @@ class EgmBridge:
     # -- EGM side -------------------------------------------------------------------------
 
     def _serve(self) -> None:
+        request_realtime(self.config.bridge.realtime_priority, "bridge")
         period = 1.0 / self.config.bridge.status_hz
         next_status = time.monotonic()
         by_socket = {sock: channel for channel, sock in self._sockets.items()}

@@ -48,7 +48,7 @@ class HilSettings:
 
 
 def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int, track: str,
-              mock_cycle: float, watchdog: float) -> str:
+              mock_cycle: float, watchdog: float, priority: int = 50) -> str:
     return f"""[link]
 prefix = "robocue"
 cell = "{cell}"
@@ -72,6 +72,7 @@ lead_s = 0.05
 max_lead_s = 0.25
 status_hz = 10.0
 speed_tolerance = 1.02
+realtime_priority = {priority}
 
 [mock]
 cycle_s = {mock_cycle}
@@ -82,6 +83,7 @@ comm_timeout_s = 1.0
 speed_tolerance = 1.05
 max_step_cycles = 3.0
 status_hz = 10.0
+realtime_priority = {priority}
 """
 
 

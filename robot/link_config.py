@@ -47,20 +47,23 @@ class EgmSettings:
 class BridgeSettings:
     """watchdog [s]: commands older than this bring the robot to rest; lead [s]: setpoints
     held ahead of playback (absorbs Zenoh jitter); max_lead [s]: a stream further ahead is
-    trimmed; status_hz; speed_tolerance: factor on each cell limit in the bridge's own check."""
+    trimmed; status_hz; speed_tolerance: factor on each cell limit in the bridge's own check;
+    realtime_priority: SCHED_FIFO priority of the EGM thread (0: ordinary scheduling)."""
 
     watchdog: float
     lead: float
     max_lead: float
     status_hz: float
     speed_tolerance: float
+    realtime_priority: int = 0
 
 
 @dataclass(frozen=True, slots=True)
 class MockSettings:
     """The mock IRC5: cycle [s], position gain [1/s], reference filter bandwidth [Hz], extra
     delay [cycles], communication timeout [s], supervision tolerance (factor on the cell's
-    speed and acceleration), jump threshold [cycles at full speed], status rate [Hz]."""
+    speed and acceleration), jump threshold [cycles at full speed], status rate [Hz],
+    SCHED_FIFO priority of the cycle thread (0: ordinary)."""
 
     cycle: float
     position_gain: float
@@ -70,6 +73,7 @@ class MockSettings:
     speed_tolerance: float
     max_step_cycles: float
     status_hz: float
+    realtime_priority: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,7 +140,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
     b = root.table("bridge")
     bridge = BridgeSettings(b.number("watchdog_s", 0.01, 10.0), b.number("lead_s", 0.0, 1.0),
                             b.number("max_lead_s", 0.02, 10.0), b.number("status_hz", 0.1, 100.0),
-                            b.number("speed_tolerance", 1.0, 1.5))
+                            b.number("speed_tolerance", 1.0, 1.5),
+                            b.integer("realtime_priority", 0, 99, default=0))
     if bridge.max_lead <= bridge.lead:
         raise b.error("max_lead_s", "must be larger than lead_s")
     b.finish()
@@ -145,7 +150,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
     mock = MockSettings(m.number("cycle_s", 0.001, 0.1), m.number("position_gain", 0.0, 20.0),
                         m.number("filter_hz", 0.5, 1000.0), m.integer("delay_cycles", 0, 50),
                         m.number("comm_timeout_s", 0.01, 60.0), m.number("speed_tolerance", 1.0, 2.0),
-                        m.number("max_step_cycles", 1.0, 100.0), m.number("status_hz", 0.1, 100.0))
+                        m.number("max_step_cycles", 1.0, 100.0), m.number("status_hz", 0.1, 100.0),
+                        m.integer("realtime_priority", 0, 99, default=0))
     m.finish()
     root.finish()
     return LinkConfig(prefix, cell, zenoh, egm, bridge, mock, str(path))

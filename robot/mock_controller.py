@@ -28,6 +28,7 @@ from robot.egm import ROBOT, TRACK, parse_sensor, robot_bytes
 from robot.errors import MessageError, RobotError
 from robot.link_config import LinkConfig
 from robot.link_messages import ControllerStatus, MockControl, Stamper, decode
+from robot.realtime import request_realtime
 from robot.servo_model import ServoModel
 from robot.zenoh_session import Keys, open_session
 
@@ -147,6 +148,7 @@ class MockController:
     # -- the controller cycle -------------------------------------------------------------
 
     def _run(self) -> None:
+        request_realtime(self.settings.realtime_priority, "mock-robot")
         cycle = self.settings.cycle
         deadline = time.monotonic()
         next_status = deadline
