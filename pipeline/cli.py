@@ -222,6 +222,54 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pipeline.cueing_config import load_config
+    from pipeline.run import run
+    from pipeline.run_report import write_run_report
+    from robot.cell import load_cell
+
+    config = load_config(Path(args.config) if args.config else None)
+    filters = None
+    if args.filter:
+        from pipeline.filter_set import load_filter_set
+
+        filters = load_filter_set(Path(args.filter))
+    elif args.algo == "ga":
+        from pipeline.errors import CueInputError
+
+        raise CueInputError("--algo ga needs --filter FILTER.toml (written by robocue tune)")
+    cell = load_cell(args.cell)
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.db")
+    bar = ProgressBar(scenario.nominal_duration, "run")
+    try:
+        outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
+                      lambda t: bar.update(t, f"t = {t:.0f} s"))
+    finally:
+        bar.close()
+    report = write_run_report(Path(args.report) if args.report else out.with_suffix(".html"),
+                              outcome, cell)
+    s = outcome.summary
+    latency = s["stage_latency"]
+    print(f"{s['scenario']}: {s['frames']} frames ({s['duration_s']:.1f} s) through the whole chain "
+          f"-> {out} (run {s['run_id']})")
+    print("  sensed correlation   " + ", ".join(f"{a} {c['perceived_correlation']:.2f}"
+                                               for a, c in s["fidelity"].items()))
+    print(f"  total sensed error   {s['total_perceived_rms_error']:.3f} (threshold units)")
+    print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s["workspace"]["peak_displacement_m"])
+          + " m; inside budget " + ("yes" if s["workspace"]["inside_budget"] else "NO"))
+    print(f"  closest to a limit   axis {s['closest_to_a_limit']['axis']} at "
+          f"{s['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range; "
+          f"limit violations {s['limit_violations']}")
+    print(f"  closest to obstacle  {s['closest_to_an_obstacle_m']:.3f} m")
+    print(f"  controller           {s['controller']['faults']} faults, "
+          f"{s['controller']['missed_replies']} cycles without a reply of {s['controller']['cycles']}")
+    print("  cost per frame p99   " + ", ".join(f"{name} {v['p99_us']:.0f} us"
+                                               for name, v in latency.items()))
+    print(f"  report               {report}")
+    return 0 if s["controller"]["faults"] == 0 and s["limit_violations"] == 0 else EXIT_RUN_FAILED
+
+
 def _cmd_tune(args: argparse.Namespace) -> int:
     from pipeline.cueing_config import load_config
     from pipeline.filter_set import FilterSet, load_filter_set
@@ -449,6 +497,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="DIR", help="write one PNG figure per channel into DIR")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.set_defaults(func=_cmd_cue)
+
+    p = sub.add_parser("run", help="fly a scenario through the whole chain to the mock controller",
+                       description="Fly a scenario with JSBSim through cueing, robot motion, "
+                       "Zenoh, the EGM bridge and the mock controller (both started as their own "
+                       "processes on loopback); record everything in a run database, print a "
+                       "summary and write an HTML report. Offline (the default) the controller "
+                       "runs on simulated time in lockstep; --realtime holds 60 Hz and 4 ms.")
+    p.add_argument("scenario", help="shipped scenario name or a .toml file")
+    p.add_argument("--algo", choices=("classical", "optimal", "ga"), default="optimal")
+    p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
+    p.add_argument("--realtime", action="store_true", help="60 Hz and the controller's 4 ms clock")
+    p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
+    p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
+    p.add_argument("--config", metavar="FILE", help="cueing configuration")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("tune", help="tune the optimal washout with the genetic algorithm",
                        description="Tune the LQR optimal washout's transfer functions with the "

@@ -38,6 +38,8 @@ _TIMESPEC = struct.Struct("@qq")
 SESSION_GAP = 2500
 """A jump in the controller's sequence number beyond this (10 s of cycles), or back, is a
 new controller session."""
+LOCKSTEP_WAIT = 0.5
+"""Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
 STALE_RUN = 25
 """This many messages in a row numbered below one already answered (100 ms) mean the
 controller's numbering started again."""
@@ -65,14 +67,16 @@ class EgmBridge:
         self.keys = Keys.of(config)
         # One player per channel: each advances once per message of its own channel, so a
         # track on its own channel gets every cycle's reference exactly once too.
-        self.players = {ROBOT: ReferencePlayer(cell, config.bridge, config.egm.cycle)}
+        lockstep = config.egm.lockstep
+        self.players = {ROBOT: ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep)}
         if config.egm.track == "own":
-            self.players[TRACK] = ReferencePlayer(cell, config.bridge, config.egm.cycle)
+            self.players[TRACK] = ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep)
         self.player = self.players[ROBOT]
         self.latency = LatencyHistogram()
         self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
                        "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0}
         self._lock = threading.Lock()
+        self._arrived = threading.Condition(self._lock)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._sockets: dict[str, socket.socket] = {}
@@ -140,6 +144,7 @@ class EgmBridge:
             now = time.monotonic()
             for player in self.players.values():
                 player.add(received, now)
+            self._arrived.notify_all()
 
     # -- EGM side -------------------------------------------------------------------------
 
@@ -207,6 +212,13 @@ class EgmBridge:
                     player.restart()
         reply = self._prepared.pop(channel, None)
         message = None
+        if self.config.egm.lockstep and channel in self.players:
+            # Simulated time: this cycle is answered once the commands cover it (or, after
+            # LOCKSTEP_WAIT, as the player would answer a dry buffer: with a stop).
+            player = self.players[channel]
+            with self._arrived:
+                self._arrived.wait_for(player.covers_next, timeout=LOCKSTEP_WAIT)
+            reply = None
         if reply is None:
             # The first message of this channel: the reply is built from its own feedback.
             try:
@@ -231,10 +243,12 @@ class EgmBridge:
                 self.counts["dropped_malformed"] += 1
             else:
                 self._take_feedback(message, channel)
-        if channel in self.players:
-            self._advance(channel)
         if channel == ROBOT and message is not None:
             self._publish_state(message)
+        if self.config.egm.lockstep:
+            return
+        if channel in self.players:
+            self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
 
     def _take_feedback(self, message: ControllerMessage, channel: str) -> None:
@@ -245,7 +259,8 @@ class EgmBridge:
 
     def _advance(self, channel: str) -> None:
         """The reference of ``channel`` for the controller's next cycle (expected one cycle
-        from now); none until every axis has reported where it is."""
+        from now); none until every axis has reported where it is. In lockstep the
+        reference is made for the cycle being answered."""
         if np.isfinite(self._feedback).all():
             with self._lock:
                 reference = self.players[channel].next(time.monotonic() + self.config.egm.cycle,

@@ -44,11 +44,13 @@ class HilSettings:
     mock_cycle: float = 0.004
     watchdog: float = 0.1
     impairment: Impairment | None = None
+    lockstep: bool = False
     cell_name: str = field(default_factory=lambda: f"hil{os.getpid()}")
 
 
 def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int, track: str,
-              mock_cycle: float, watchdog: float, priority: int = 50) -> str:
+              mock_cycle: float, watchdog: float, priority: int = 50,
+              lockstep: bool = False) -> str:
     return f"""[link]
 prefix = "robocue"
 cell = "{cell}"
@@ -65,6 +67,7 @@ controller_address = "127.0.0.1"
 track = "{track}"
 track_port = {track_port}
 cycle_s = {mock_cycle}
+lockstep = {"true" if lockstep else "false"}
 
 [bridge]
 watchdog_s = {watchdog}
@@ -138,7 +141,7 @@ class HilCell:
         self.bridge_config = self.directory / "bridge.toml"
         self.bridge_config.write_text(link_toml(settings.cell_name, zenoh_port, bridge_port,
                                                 track_port, settings.track, settings.mock_cycle,
-                                                settings.watchdog))
+                                                settings.watchdog, lockstep=settings.lockstep))
         self.controller_config = self.bridge_config
         self._proxies: list[UdpImpairment] = []
         if settings.impairment is not None:
@@ -152,7 +155,7 @@ class HilCell:
             self.controller_config.write_text(link_toml(
                 settings.cell_name, zenoh_port, ports[bridge_port],
                 ports.get(track_port, track_port), settings.track, settings.mock_cycle,
-                settings.watchdog))
+                settings.watchdog, lockstep=settings.lockstep))
         self.config = load_link(self.bridge_config)
         self.keys = Keys.of(self.config)
         self.bridge: _Process | None = None
@@ -162,6 +165,7 @@ class HilCell:
         self.controller_status: ControllerStatus | None = None
         self._session: zenoh.Session | None = None
         self._subscribers: list = []
+        self._watchers: list = []
         self._control = None
         self._stamper = Stamper()
 
@@ -226,6 +230,15 @@ class HilCell:
         except Exception:
             pass
 
+    @property
+    def session(self) -> zenoh.Session:
+        """The harness's own Zenoh session (connected to the bridge)."""
+        return self._session
+
+    def watch(self, key: str, callback) -> None:
+        """Subscribes ``callback(sample)`` to ``key`` for the life of the harness."""
+        self._watchers.append(self._session.declare_subscriber(key, callback))
+
     def wait_for(self, predicate, timeout: float, what: str) -> None:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -244,10 +257,10 @@ class HilCell:
         for process in (self.publisher, self.controller, self.bridge):
             if process is not None:
                 process.stop()
-        for entity in (*self._subscribers, self._control):
+        for entity in (*self._subscribers, *self._watchers, self._control):
             if entity is not None:
                 entity.undeclare()
-        self._subscribers, self._control = [], None
+        self._subscribers, self._watchers, self._control = [], [], None
         if self._session is not None:
             self._session.close()
             self._session = None

@@ -33,7 +33,9 @@ class ZenohSettings:
 class EgmSettings:
     """The EGM channel(s): the bridge's UDP address and port(s), the one controller address
     EGM is accepted from, whether the track rides in the robot channel ("same") or has its
-    own ("own"), and the controller cycle [s]."""
+    own ("own"), and the controller cycle [s]. lockstep: simulated time for offline runs (the
+    mock controller asks for the next cycle when the last was answered, the bridge answers
+    when the commands cover it), instead of the controller's wall-clock cycle."""
 
     bridge_address: str
     bridge_port: int
@@ -41,6 +43,7 @@ class EgmSettings:
     track: str
     track_port: int
     cycle: float
+    lockstep: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,7 +135,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
     e = root.table("egm")
     egm = EgmSettings(_address(e, "bridge_address"), e.integer("bridge_port", 1, 65535),
                       _address(e, "controller_address"), e.string("track", ("same", "own")),
-                      e.integer("track_port", 1, 65535), e.number("cycle_s", 0.001, 0.1))
+                      e.integer("track_port", 1, 65535), e.number("cycle_s", 0.001, 0.1),
+                      e.boolean("lockstep", default=False))
     if egm.track == "own" and egm.track_port == egm.bridge_port:
         raise e.error("track_port", "must differ from bridge_port when the track has its own channel")
     e.finish()

@@ -153,15 +153,21 @@ class MockController:
         deadline = time.monotonic()
         next_status = deadline
         status_period = 1.0 / self.settings.status_hz
+        lockstep = self.config.egm.lockstep
         while not self._stop.is_set():
             with self._lock:
                 self._send_all()
             deadline += cycle
-            self._collect_until(deadline)
+            if lockstep:
+                # Simulated time: the next cycle starts as soon as this one is answered.
+                self._collect_until(time.monotonic() + self.settings.comm_timeout, until_answered=True)
+                deadline = time.monotonic()
+            else:
+                self._collect_until(deadline)
             with self._lock:
                 self._end_cycle()
             now = time.monotonic()
-            if now > deadline + cycle:
+            if not lockstep and now > deadline + cycle:
                 # Behind by more than a cycle (the host stalled): start again from now.
                 self.stats["overruns"] += 1
                 deadline = now
@@ -173,8 +179,11 @@ class MockController:
         self._pending = {}
         if self.rapid_state != "running" and self.mci_state != "error":
             return  # EGM stopped: the controller streams nothing until RAPID starts again
-        tm = int((time.monotonic() - self._t0) * 1000)
-        clock = time.monotonic() - self._t0
+        if self.config.egm.lockstep:
+            clock = self.stats["cycles"] * self.settings.cycle  # simulated time
+        else:
+            clock = time.monotonic() - self._t0
+        tm = int(clock * 1000)
         for channel, sock in self._sockets.items():
             self._seq[channel] += 1
             data = robot_bytes(self._seq[channel], tm, self.servo.position, self.servo.planned,
@@ -187,11 +196,15 @@ class MockController:
             self._pending[channel] = None
         self.stats["cycles"] += 1
 
-    def _collect_until(self, deadline: float) -> None:
+    def _collect_until(self, deadline: float, until_answered: bool = False) -> None:
         """Takes the replies that arrive before ``deadline``; at the deadline, whatever is
-        waiting in the sockets counts too (this process may have been the late one)."""
+        waiting in the sockets counts too (this process may have been the late one). With
+        ``until_answered`` it returns as soon as every channel of this cycle has a reply."""
         sockets = {sock: channel for channel, sock in self._sockets.items()}
         while True:
+            if until_answered and self._pending and all(
+                    reply is not None for reply in self._pending.values()):
+                return
             remaining = deadline - time.monotonic()
             readable, _, _ = select.select(list(sockets), [], [], max(remaining, 0.0))
             if not readable and remaining <= 0:

@@ -73,8 +73,10 @@ class Reference:
 class ReferencePlayer:
     """Plays joint commands for ``cell`` at the controller ``cycle`` [s]."""
 
-    def __init__(self, cell: Cell, settings: BridgeSettings, cycle: float):
+    def __init__(self, cell: Cell, settings: BridgeSettings, cycle: float, lockstep: bool = False):
         self.settings = settings
+        self.lockstep = lockstep
+        """Simulated time: no watchdog on the wall clock, no playback-rate trim, no lead."""
         self.cycle = cycle
         self.guard = LimitGuard(cell, cycle, settings.speed_tolerance)
         self.state = WAITING
@@ -136,7 +138,7 @@ class ReferencePlayer:
             if feedback is None:
                 raise ValueError("the first reference needs the controller's feedback")
             self._position = np.array(feedback, dtype=float)
-        fresh = now - self._last_arrival <= self.settings.watchdog
+        fresh = self.lockstep or now - self._last_arrival <= self.settings.watchdog
         if self.state in (FOLLOWING, RESUMING) and not fresh:
             self._start_stop("watchdog: commands are "
                              f"{(now - self._last_arrival) * 1000:.0f} ms old", "watchdog_stops")
@@ -144,7 +146,8 @@ class ReferencePlayer:
         if self.state in (WAITING, HOLDING) and fresh and self._ready():
             self._start_resume()
         if self.state == RESUMING and math.isnan(self._tau) and self._ready():
-            self._tau = self._stream[-1][0] - self.settings.lead
+            self._tau = (self._stream[0][0] - self.cycle if self.lockstep
+                         else self._stream[-1][0] - self.settings.lead)
         position, velocity = self._advance()
         problem = self.guard.check(position, velocity, self._position, self._velocity)
         if problem is not None:
@@ -180,11 +183,24 @@ class ReferencePlayer:
         self.events.append(message)
 
     def _ready(self) -> bool:
-        return bool(self._stream) and self._stream[-1][0] - self._stream[0][0] >= self.settings.lead
+        lead = 0.0 if self.lockstep else self.settings.lead
+        return bool(self._stream) and self._stream[-1][0] - self._stream[0][0] >= lead
+
+    def covers_next(self) -> bool:
+        """Whether the next cycle can be answered from what is here (lockstep: answer now):
+        following, when the commands reach it; stopping or at rest, always (the player
+        makes the motion itself); waiting, once a first command is here."""
+        if self.state in (FOLLOWING, RESUMING) and not math.isnan(self._tau):
+            return bool(self._stream) and self._stream[-1][0] >= self._tau + self.cycle - 1e-9
+        if self.state in (STOPPING, HOLDING):
+            return True
+        return bool(self._stream)
 
     def _start_resume(self) -> None:
         self.state = RESUMING
-        self._tau = self._stream[-1][0] - self.settings.lead
+        # Lockstep plays every setpoint from the first; real time joins ``lead`` behind.
+        self._tau = (self._stream[0][0] - self.cycle if self.lockstep
+                     else self._stream[-1][0] - self.settings.lead)
         self.rate = 1.0
         self._smoothed_lead = self.settings.lead
         self._event("resuming: joining the command stream")
@@ -270,6 +286,8 @@ class ReferencePlayer:
                 self._start_stop("the setpoint buffer ran dry", "underruns")
             else:
                 lead = self._stream[-1][0] - self._tau
+                if self.lockstep:
+                    lead = self.settings.lead  # simulated time: played at the commands' pace
                 if lead > self.settings.max_lead:
                     self._event(f"the stream is {lead * 1000:.0f} ms ahead: joining it again")
                     self.counts["resyncs"] += 1

@@ -1,0 +1,166 @@
+"""``robocue run``: a scenario through the whole chain, recorded, summarised and reported.
+
+JSBSim → cueing → robot motion (in this process, :mod:`pipeline.chain`) → Zenoh → the EGM
+bridge → the mock controller (each its own process, on loopback, with embedded defaults).
+Offline (the default) the bridge and the mock controller run in lockstep, on simulated time:
+the controller asks for its next cycle when the last was answered and the bridge answers
+when the commands cover it, so an offline run is as fast as the loop allows and its result
+does not depend on the host's load. ``realtime`` paces the flight at 60 Hz and the controller
+on its own 4 ms clock, as on the real cell.
+
+Everything goes into the run database (aircraft samples and events, cues, joint commands,
+controller feedback, stage costs); the summary and the HTML report are made from it.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from aircraft.flight import fly
+from aircraft.jsbsim_model import JSBSimFlightModel
+from aircraft.recording import RunRecorder
+from aircraft.scenario import load_scenario
+from pipeline.algorithms import make_stage
+from pipeline.chain import STAGES, MotionChain
+from pipeline.cueing_config import CueingConfig
+from pipeline.errors import PipelineError
+from pipeline.filter_set import FilterSet
+from pipeline.metrics import evaluate
+from pipeline.run_recording import MotionRecorder
+from robot.cell import Cell
+from robot.hil import HilCell, HilSettings
+from robot.link_messages import JointState, Stamper, decode, encode_joint_command
+from robot.model import RobotModel
+from robot.motion_stage import RobotMotionStage
+
+DRAIN_TIMEOUT = 120.0
+"""Longest the run waits [s] for the controller to play the last commands."""
+
+
+class RunError(PipelineError):
+    """A run that started but could not finish (a process died, the controller faulted)."""
+
+
+@dataclass
+class RunOutcome:
+    run_id: int
+    database: Path
+    summary: dict
+    frames: list = field(default_factory=list, repr=False)
+    series: object = field(default=None, repr=False)
+    feedback: np.ndarray | None = field(default=None, repr=False)
+
+
+def _percentiles(values: np.ndarray) -> dict:
+    us = np.asarray(values) * 1e6
+    return {"p50_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
+            "max_us": float(us.max())}
+
+
+def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
+        filters: FilterSet | None = None, realtime: bool = False, progress=None) -> RunOutcome:
+    """Flies ``scenario_name`` through the whole chain into the run database ``out``."""
+    scenario = load_scenario(scenario_name)
+    model = RobotModel(cell)
+    feedback_rows: list[tuple] = []
+    with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
+            HilCell(Path(directory), HilSettings(lockstep=not realtime)) as link, \
+            RunRecorder(out) as recorder:
+        # Offline, no command may be lost (the controller waits for them); live, a late one
+        # is worth less than the next frame.
+        import zenoh
+
+        congestion = zenoh.CongestionControl.DROP if realtime else zenoh.CongestionControl.BLOCK
+        publisher = link.session.declare_publisher(link.keys.joint_command, express=True,
+                                                   congestion_control=congestion)
+        stamper, source = Stamper(), f"run-{time.time_ns()}"
+        motion = MotionRecorder(out, -1)  # run id set once the flight has begun
+
+        def on_state(sample) -> None:
+            try:
+                state = decode(JointState, sample.payload.to_bytes())
+            except Exception:
+                return
+            feedback_rows.append((state.controller_time, list(state.positions), state.motors_on,
+                                  state.mci_state))
+
+        link.watch(link.keys.joint_state, on_state)
+        chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model),
+                            lambda command: publisher.put(encode_joint_command(command, stamper,
+                                                                               source)))
+        frames = []
+        clock = time.perf_counter
+        mark = [clock()]
+
+        def on_frame(sample, _phase) -> None:
+            if motion.run_id < 0:
+                motion.run_id = recorder.run_id
+            cost = clock() - mark[0]
+            frame = chain.step(sample, cost)
+            frames.append(frame)
+            motion.frame(frame)
+            if progress is not None:
+                progress(sample.t)
+            if link.bridge.popen.poll() is not None or link.controller.popen.poll() is not None:
+                raise RunError("the bridge or the mock controller stopped during the run")
+            mark[0] = clock()
+
+        try:
+            result = fly(scenario, JSBSimFlightModel, recorder=recorder, realtime=realtime,
+                         on_frame=on_frame)
+            # The controller plays the last commands, then the bridge brings it to rest.
+            link.wait_for(lambda c: c.bridge_status.state == "holding"
+                          and c.bridge_status.commands >= len(frames), DRAIN_TIMEOUT,
+                          "the controller to play the last commands")
+            time.sleep(0.3)
+            bridge, controller = link.bridge_status, link.controller_status
+        finally:
+            publisher.undeclare()
+            for t, positions, motors_on, mci in list(feedback_rows):
+                if len(positions) == 7:
+                    motion.feedback(t, positions, motors_on, mci)
+            motion.close()
+        for event in chain.robot.events:
+            recorder.event(event.t, f"robot-{event.layer}", event.message)
+        run_id = recorder.run_id
+    series = make_stage(algo, config, filters=filters).run(result.samples)
+    dt = 1 / 60
+    metrics = evaluate(series, config.vestibular.thresholds, config.budget,
+                       config.tilt_rate_limit, dt)
+    positions = np.vstack([f.motion.command.positions for f in frames])
+    span = cell.upper - cell.lower
+    margin = np.minimum(positions - cell.lower, cell.upper - positions) / span
+    closest_limit = int(np.argmin(margin.min(axis=0)))
+    from robot.collision import CollisionFilter
+
+    collision = CollisionFilter(model)
+    clearances = [collision.clearance(q).distance for q in positions[::50]]
+    costs = np.array([f.costs for f in frames])
+    summary = {
+        "scenario": scenario_name, "algorithm": algo, "run_id": run_id, "frames": len(frames),
+        "duration_s": result.samples[-1].t, "realtime": realtime,
+        "fidelity": {axis: {"perceived_correlation": c["perceived_correlation"],
+                            "perceived_rms_error": c["perceived_rms_error"]}
+                     for axis, c in metrics["channels"].items()},
+        "total_perceived_rms_error": metrics["total_perceived_rms_error"],
+        "workspace": metrics["workspace"],
+        "closest_to_a_limit": {"axis": closest_limit,
+                               "fraction_of_range": float(margin.min())},
+        "closest_to_an_obstacle_m": float(min(clearances)),
+        "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
+        "controller": {"faults": controller.faults, "fault": controller.fault,
+                       "missed_replies": controller.missed_replies, "cycles": controller.cycles},
+        "bridge": {"limit_stops": bridge.limit_stops, "watchdog_stops": bridge.watchdog_stops,
+                   "underruns": bridge.underruns, "reply_p99_us": bridge.reply_p99_us},
+        "stage_latency": {name: _percentiles(costs[:, k]) for k, name in enumerate(STAGES)}
+        | {"end_to_end": _percentiles(costs.sum(axis=1))},
+        "robot_events": len(chain.robot.events),
+    }
+    rows = [[t, *p] for t, p, _, _ in feedback_rows if len(p) == 7]
+    feedback = np.array(rows) if rows else None
+    return RunOutcome(run_id, out, summary, frames, series, feedback)
