@@ -23,7 +23,7 @@ from aircraft.flight_model import FRAME_RATE
 from aircraft.recording import RunRecorder, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
-from pipeline.errors import PipelineError
+from pipeline.errors import PipelineError, RunError
 from pipeline.progress import ProgressBar
 from robot.errors import RobotError, UnreachablePose
 
@@ -584,6 +584,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except RunError as exc:
+        print(f"robocue: error: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     except (FlightDiverged, ScenarioTimeout) as exc:
         print(f"robocue: error: {exc} (the recording up to that point is kept)", file=sys.stderr)
         return EXIT_RUN_FAILED

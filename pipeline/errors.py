@@ -17,3 +17,8 @@ class FilterDesignError(PipelineError):
 
 class CueInputError(PipelineError):
     """An input to cue is missing, malformed or too short to cue."""
+
+
+class RunError(PipelineError):
+    """A run through the whole chain that started but could not finish (a process of the
+    chain ended, the controller did not play the commands); the recording is kept."""

@@ -28,7 +28,7 @@ from aircraft.scenario import load_scenario
 from pipeline.algorithms import make_stage
 from pipeline.chain import STAGES, MotionChain
 from pipeline.cueing_config import CueingConfig
-from pipeline.errors import PipelineError
+from pipeline.errors import RunError
 from pipeline.filter_set import FilterSet
 from pipeline.metrics import evaluate
 from pipeline.run_recording import MotionRecorder
@@ -40,10 +40,6 @@ from robot.motion_stage import RobotMotionStage
 
 DRAIN_TIMEOUT = 120.0
 """Longest the run waits [s] for the controller to play the last commands."""
-
-
-class RunError(PipelineError):
-    """A run that started but could not finish (a process died, the controller faulted)."""
 
 
 @dataclass
@@ -63,8 +59,10 @@ def _percentiles(values: np.ndarray) -> dict:
 
 
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
-        filters: FilterSet | None = None, realtime: bool = False, progress=None) -> RunOutcome:
-    """Flies ``scenario_name`` through the whole chain into the run database ``out``."""
+        filters: FilterSet | None = None, realtime: bool = False, progress=None,
+        on_started=None) -> RunOutcome:
+    """Flies ``scenario_name`` through the whole chain into the run database ``out``.
+    ``on_started(link)`` is called once the processes serve (tests inject faults with it)."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
     feedback_rows: list[tuple] = []
@@ -90,6 +88,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                                   state.mci_state))
 
         link.watch(link.keys.joint_state, on_state)
+        if on_started is not None:
+            on_started(link)
         chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model),
                             lambda command: publisher.put(encode_joint_command(command, stamper,
                                                                                source)))
@@ -106,17 +106,30 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             motion.frame(frame)
             if progress is not None:
                 progress(sample.t)
-            if link.bridge.popen.poll() is not None or link.controller.popen.poll() is not None:
-                raise RunError("the bridge or the mock controller stopped during the run")
+            for process in (link.bridge, link.controller):
+                if process.popen.poll() is not None:
+                    raise RunError(f"the {process.name} process ended during the run")
             mark[0] = clock()
 
         try:
-            result = fly(scenario, JSBSimFlightModel, recorder=recorder, realtime=realtime,
-                         on_frame=on_frame)
+            try:
+                result = fly(scenario, JSBSimFlightModel, recorder=recorder, realtime=realtime,
+                             on_frame=on_frame)
+            except RunError as exc:
+                t = frames[-1].sample.t if frames else 0.0
+                recorder.event(t, "run", str(exc))
+                recorder.finish("failed", str(exc))
+                raise RunError(f"{exc} at t={t:.1f} s; the run stopped there (the recording up "
+                               "to that point is kept)") from None
             # The controller plays the last commands, then the bridge brings it to rest.
-            link.wait_for(lambda c: c.bridge_status.state == "holding"
-                          and c.bridge_status.commands >= len(frames), DRAIN_TIMEOUT,
-                          "the controller to play the last commands")
+            try:
+                link.wait_for(lambda c: c.bridge_status.state == "holding"
+                              and c.bridge_status.commands >= len(frames), DRAIN_TIMEOUT,
+                              "the controller to play the last commands")
+            except AssertionError:
+                recorder.finish("failed", "the controller did not play the last commands")
+                raise RunError("the controller did not play the last commands within "
+                               f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
             time.sleep(0.3)
             bridge, controller = link.bridge_status, link.controller_status
         finally:

@@ -133,6 +133,14 @@ img{{max-width:100%}}figure{{margin:2em 0}}</style></head>
 <table>{table}</table>
 {figures}
 <h2>Summary (JSON)</h2><pre>{html.escape(json.dumps(summary, indent=2))}</pre>
+<script>
+// Counts the figures that decoded, for anyone (or any test) checking the report renders.
+window.addEventListener("load", () => {{
+  const images = [...document.images];
+  document.body.dataset.figures = images.length;
+  document.body.dataset.figuresLoaded = images.filter(i => i.complete && i.naturalWidth > 0).length;
+}});
+</script>
 </body></html>
 """
     path = Path(path)
