@@ -80,11 +80,14 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     expected = min(scenario.nominal_duration, args.duration or math.inf)
     progress = ProgressBar(expected, scenario.name,
                            enabled=False if args.realtime or args.json else None)
+    on_frame, publishing = (lambda s, phase: progress.update(s.t, phase)), None
+    if args.publish:
+        publishing = _AircraftPublisher(args.link)
+        on_frame = publishing.frame
     with RunRecorder(out) as recorder:
         try:
             result = fly(scenario, _jsbsim_factory, recorder=recorder, realtime=args.realtime,
-                         on_frame=lambda s, phase: progress.update(s.t, phase),
-                         until=args.duration)
+                         on_frame=on_frame, until=args.duration)
         except AircraftError:
             if recorder.run_id is None and created:
                 # Nothing was flown (the initial condition failed): leave no empty database.
@@ -94,6 +97,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
             raise
         finally:
             progress.close()
+            if publishing is not None:
+                publishing.close()
     summary = summarise(result.samples, scenario.runway)
     pacing = result.pacing
     if args.json:
@@ -120,6 +125,33 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         speed = summary.duration / pacing.wall if pacing.wall > 0 else math.inf
         print(f"  wall time        {pacing.wall:.2f} s ({speed:.0f}x real time)")
     return 0
+
+
+class _AircraftPublisher:
+    """``fly --publish``: every frame's aircraft state on Zenoh (no frame dropped)."""
+
+    def __init__(self, link_path: str | None):
+        import zenoh
+
+        from robot.link_config import load_link
+        from robot.link_messages import Stamper
+        from robot.zenoh_session import Keys, open_session
+
+        config = load_link(Path(link_path) if link_path else None)
+        self._session = open_session(config)
+        self._publisher = self._session.declare_publisher(
+            Keys.of(config).aircraft_state, express=True,
+            congestion_control=zenoh.CongestionControl.BLOCK)
+        self._stamper = Stamper()
+
+    def frame(self, sample, _phase) -> None:
+        from robot.link_messages import encode_aircraft_state
+
+        self._publisher.put(encode_aircraft_state(sample, self._stamper))
+
+    def close(self) -> None:
+        self._publisher.undeclare()
+        self._session.close()
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -481,6 +513,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive_seconds, metavar="S",
                    help="stop after S seconds of flight (default: fly every phase)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--publish", action="store_true",
+                   help="publish every frame's aircraft state on Zenoh (for robocue motion)")
+    p.add_argument("--link", metavar="FILE", help="link configuration of --publish")
     p.set_defaults(func=_cmd_fly)
 
     p = sub.add_parser("cue", help="run a motion-cueing algorithm over a recording",

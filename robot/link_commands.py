@@ -90,6 +90,31 @@ def cmd_publish_joints(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_motion(args: argparse.Namespace) -> int:
+    from pipeline.algorithms import make_stage
+    from pipeline.chain import MotionChain
+    from pipeline.cueing_config import load_config
+    from pipeline.motion_service import serve_motion
+    from robot.model import RobotModel
+    from robot.motion_stage import RobotMotionStage
+
+    config, cell = load_link(args.config), load_cell(args.cell)
+    filters = None
+    if args.filter:
+        from pipeline.filter_set import load_filter_set
+
+        filters = load_filter_set(args.filter)
+    cueing = load_config(args.cueing)
+    chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
+                        RobotMotionStage(RobotModel(cell)))
+    stop = _stop_on_signals()
+    counts = serve_motion(config, chain, stop, ready=lambda: print(
+        f"motion: {args.algo} washout, aircraft state in, joint commands out on "
+        f"{config.prefix}/{config.cell}", flush=True))
+    print(json.dumps(counts), flush=True)
+    return 0
+
+
 def add_commands(sub, positive_seconds) -> None:
     """Registers the link's commands on the ``robocue`` parser."""
     common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
@@ -110,6 +135,17 @@ def add_commands(sub, positive_seconds) -> None:
     for flag, options in common.items():
         p.add_argument(flag, **options)
     p.set_defaults(func=cmd_mock_robot)
+
+    p = sub.add_parser("motion", help="cueing and robot motion as a process of its own",
+                       description="Subscribe to aircraft states on Zenoh, run each through "
+                       "the cueing and robot-motion stages and publish the joint commands (the "
+                       "middle host of a distributed chain). Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.add_argument("--algo", choices=("classical", "optimal", "ga"), default="optimal")
+    p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    p.set_defaults(func=cmd_motion)
 
     p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
                        description="Publish joint commands for a synthetic head motion through "

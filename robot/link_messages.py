@@ -100,3 +100,43 @@ def decode_joint_command(data: bytes) -> ReceivedCommand:
         raise MessageError("JointCommand: non-finite setpoint")
     command = JointCommand(message.t, message.cycle, positions, velocities, np.zeros_like(positions))
     return ReceivedCommand(command, message.seq, message.sent_ns, message.source)
+
+
+_STATE_VECTORS = (("specific_force", ("fx", "fy", "fz")), ("angular_velocity", ("p", "q", "r")),
+                  ("angular_acceleration", ("pdot", "qdot", "rdot")),
+                  ("attitude", ("phi", "theta", "psi")))
+_STATE_SCALARS = ("t", "lat", "lon", "alt_msl", "alt_agl", "climb_rate", "airspeed",
+                  "groundspeed", "mach", "nz")
+
+
+def encode_aircraft_state(sample, stamper: Stamper) -> bytes:
+    """An :class:`aircraft.sample.AircraftSample` as an AircraftState message."""
+    message = stamper.stamp(link_pb2.AircraftState())
+    for field_name, names in _STATE_VECTORS:
+        getattr(message, field_name).extend(float(getattr(sample, n)) for n in names)
+    for name in _STATE_SCALARS:
+        setattr(message, name, float(getattr(sample, name)))
+    message.wow = bool(sample.wow)
+    message.phase = sample.phase.value
+    return message.SerializeToString()
+
+
+def decode_aircraft_state(data: bytes):
+    """An AircraftSample from an AircraftState message (non-finite values are kept: the
+    cueing stage's input guard is there for them); malformed ones raise MessageError."""
+    from aircraft.sample import AircraftSample, FlightPhase
+
+    message = decode(link_pb2.AircraftState, data)
+    values = {}
+    for field_name, names in _STATE_VECTORS:
+        vector = list(getattr(message, field_name))
+        if len(vector) != 3:
+            raise MessageError(f"AircraftState: {field_name} has {len(vector)} values, expected 3")
+        values.update(zip(names, vector, strict=True))
+    for name in _STATE_SCALARS:
+        values[name] = getattr(message, name)
+    try:
+        phase = FlightPhase(message.phase)
+    except ValueError:
+        raise MessageError(f"AircraftState: unknown phase '{message.phase}'") from None
+    return AircraftSample(**values, wow=message.wow, phase=phase)
