@@ -50,13 +50,14 @@ def test_a_scenario_through_the_whole_chain(tmp_path, capsys):
     assert 'data-figures="4"' in dom and 'data-figures-loaded="4"' in dom
 
 
-def test_the_mock_controller_killed_mid_run_stops_it_cleanly(tmp_path):
+@pytest.mark.parametrize("victim, name", [("controller", "mock-robot"), ("bridge", "bridge")])
+def test_a_process_killed_mid_run_stops_it_cleanly(tmp_path, victim, name):
     out = tmp_path / "killed.db"
 
     def kill_later(link):
-        threading.Timer(3.0, link.controller.kill).start()
+        threading.Timer(3.0, getattr(link, victim).kill).start()
 
-    with pytest.raises(RunError, match="mock-robot process ended") as info:
+    with pytest.raises(RunError, match=f"{name} process ended") as info:
         run("lrop-08r-circuit", load_config(), load_cell(), out, on_started=kill_later)
     assert "recording up to that point is kept" in str(info.value)
     counts, status = _tables(out)
