@@ -115,6 +115,35 @@ def cmd_motion(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_live(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from aircraft.catalog import aircraft_profile
+    from pipeline.algorithms import make_stage
+    from pipeline.chain import MotionChain
+    from pipeline.cueing_config import load_config
+    from pipeline.live import PygameControls, live
+    from robot.model import RobotModel
+    from robot.motion_stage import RobotMotionStage
+
+    cell = load_cell(args.cell)
+    profile = aircraft_profile(args.aircraft)
+    chain = MotionChain(make_stage(args.algo, load_config(args.cueing)),
+                        RobotMotionStage(RobotModel(cell)))
+    source = None
+    if args.controls != "zenoh":
+        source = PygameControls(profile.engines)
+    stop = _stop_on_signals()
+    print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from {args.controls}; "
+          "pause, resume and reset from the controls", flush=True)
+    with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
+        outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
+                       Path(directory), stop, source)
+    print(json.dumps(outcome.__dict__), flush=True)
+    return 0 if outcome.controller_faults == 0 else 1
+
+
 def add_commands(sub, positive_seconds) -> None:
     """Registers the link's commands on the ``robocue`` parser."""
     common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
@@ -146,6 +175,20 @@ def add_commands(sub, positive_seconds) -> None:
     p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
     p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
     p.set_defaults(func=cmd_motion)
+
+    p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
+                       description="Fly in real time at 60 Hz with the pilot's controls from "
+                       "Zenoh (pilot/controls), a joystick or the keyboard (pygame), through "
+                       "cueing, robot motion, the EGM bridge and the mock controller.")
+    p.add_argument("--aircraft", default="c172p")
+    p.add_argument("--airport", default="LROP")
+    p.add_argument("--runway", default="08R")
+    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
+    p.add_argument("--algo", choices=("classical", "optimal"), default="optimal")
+    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.set_defaults(func=cmd_live)
 
     p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
                        description="Publish joint commands for a synthetic head motion through "
