@@ -38,6 +38,32 @@ from robot.link_messages import JointState, Stamper, decode, encode_joint_comman
 from robot.model import RobotModel
 from robot.motion_stage import RobotMotionStage
 
+
+class _TimedModel:
+    """The flight model with the cost of its last step kept [s] (the flight stage's cost,
+    without the frame pacing around it)."""
+
+    def __init__(self, model):
+        self._model = model
+        self.last_step = 0.0
+
+    def step(self, controls):
+        start = time.perf_counter()
+        sample = self._model.step(controls)
+        self.last_step = time.perf_counter() - start
+        return sample
+
+    def __getattr__(self, name):
+        return getattr(self._model, name)
+
+    def __enter__(self):
+        self._model.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self._model.__exit__(*exc)
+
+
 DRAIN_TIMEOUT = 120.0
 """Longest the run waits [s] for the controller to play the last commands."""
 
@@ -94,14 +120,16 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                             lambda command: publisher.put(encode_joint_command(command, stamper,
                                                                                source)))
         frames = []
-        clock = time.perf_counter
-        mark = [clock()]
+        timed: list[_TimedModel] = []
+
+        def model_factory(name: str) -> _TimedModel:
+            timed.append(_TimedModel(JSBSimFlightModel(name)))
+            return timed[-1]
 
         def on_frame(sample, _phase) -> None:
             if motion.run_id < 0:
                 motion.run_id = recorder.run_id
-            cost = clock() - mark[0]
-            frame = chain.step(sample, cost)
+            frame = chain.step(sample, timed[-1].last_step if timed else 0.0)
             frames.append(frame)
             motion.frame(frame)
             if progress is not None:
@@ -109,11 +137,10 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             for process in (link.bridge, link.controller):
                 if process.popen.poll() is not None:
                     raise RunError(f"the {process.name} process ended during the run")
-            mark[0] = clock()
 
         try:
             try:
-                result = fly(scenario, JSBSimFlightModel, recorder=recorder, realtime=realtime,
+                result = fly(scenario, model_factory, recorder=recorder, realtime=realtime,
                              on_frame=on_frame)
             except RunError as exc:
                 t = frames[-1].sample.t if frames else 0.0
