@@ -32,8 +32,11 @@ from pipeline.chain import MotionChain
 from robot.errors import MessageError
 from robot.hil import HilCell, HilSettings
 from robot.link_messages import PilotControls, Stamper, decode, encode_joint_command
+from robot.realtime import release_realtime, request_realtime
 
 FRAME = 1 / 60
+LIVE_PRIORITY = 40
+"""SCHED_FIFO priority of the live frame loop where allowed (the EGM threads run at 50)."""
 
 
 @dataclass
@@ -106,6 +109,8 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
         chain.reset(sample)
         if on_started is not None:
             on_started(link)
+        # The frame loop before every ordinary thread (below the EGM threads, at 50).
+        prioritised = request_realtime(LIVE_PRIORITY, "live")
         try:
             while not stop.is_set() and (seconds is None or frames * FRAME < seconds):
                 clock.wait()
@@ -140,6 +145,8 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                     if process.popen.poll() is not None:
                         raise RuntimeError(f"the {process.name} process ended")
         finally:
+            if prioritised:
+                release_realtime()
             publisher.undeclare()
             model.close()
         time.sleep(0.3)
@@ -207,3 +214,47 @@ class PygameControls:
         return Controls(elevator=clip(elevator), aileron=clip(aileron), rudder=clip(rudder),
                         throttle=(self._throttle,) * self.engines, flaps=self._flaps,
                         brakes=brakes), commands
+
+
+class ScriptedPilot:
+    """A pilot publishing controls on ``pilot/controls`` at 50 Hz from its own Zenoh session
+    (as cockpit hardware would): idle with the brakes on for 2 s, full throttle, brakes off,
+    a gentle pull from 14 s; then each (time [s], command) of ``commands`` once."""
+
+    def __init__(self, link, commands=((30.0, "pause"), (36.0, "resume"))):
+        self._link = link
+        self._commands = commands
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._fly, name="scripted-pilot", daemon=True)
+
+    def start(self) -> "ScriptedPilot":
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=10)
+
+    def _fly(self) -> None:
+        from robot.zenoh_session import open_session
+
+        session = open_session(self._link.config)
+        publisher = session.declare_publisher(self._link.keys.pilot_controls)
+        stamper, start, sent = Stamper(), time.monotonic(), set()
+        try:
+            while not self._stop.is_set():
+                t = time.monotonic() - start
+                message = stamper.stamp(PilotControls())
+                message.throttle.append(1.0 if t > 1 else 0.0)
+                message.brakes = 1.0 if t < 2 else 0.0
+                message.elevator = -0.25 if t > 14 else 0.0
+                message.gear_down = True
+                for at, command in self._commands:
+                    if t >= at and command not in sent:
+                        message.command = command
+                        sent.add(command)
+                publisher.put(message.SerializeToString())
+                time.sleep(0.02)
+        finally:
+            publisher.undeclare()
+            session.close()

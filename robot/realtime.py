@@ -24,3 +24,8 @@ def request_realtime(priority: int, name: str) -> bool:
               "running at the ordinary priority", file=sys.stderr)
         return False
     return True
+
+
+def release_realtime() -> None:
+    """Back to the ordinary policy for the calling thread."""
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))

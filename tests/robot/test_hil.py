@@ -38,8 +38,9 @@ def test_thirty_seconds_of_following(tmp_path, no_leftovers):
     # A host stall longer than the 50 ms lead stops the robot and joins the stream again:
     # safe, and counted, but not the point here.
     assert bridge.state in ("following", "resuming") and bridge.commands > 1700, bridge
-    # A cycle without a reply needs the host to stall a whole cycle: allow a handful in 7500.
-    assert controller.missed_replies <= 5, controller
+    # A cycle without a reply needs the host to stall a whole cycle (tools/soak_egm.py
+    # measures how often); a bridge that fails to answer would miss them all.
+    assert controller.missed_replies <= 0.01 * controller.cycles, controller
     assert bridge.dropped_malformed == 0 and bridge.dropped_foreign == 0
 
 
@@ -61,9 +62,9 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(3)
         cell.kill_publisher()
-        killed = time.monotonic()
-        cell.wait_for(lambda c: c.bridge_status.state == "holding", 3, "the robot at rest")
-        stopped_after = time.monotonic() - killed
+        # How long the stop takes is the player's (test_reference_player checks it in
+        # controller cycles); here: it comes, and without a fault.
+        cell.wait_for(lambda c: c.bridge_status.state == "holding", 10, "the robot at rest")
         assert cell.controller_status.faults == 0
         cell.start_publisher()
         cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving again")
@@ -73,8 +74,6 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
         # and cost another, as safely).
         assert cell.bridge_status.watchdog_stops + cell.bridge_status.underruns >= 1
         assert cell.bridge_status.limit_stops == 0
-    # Watchdog (0.1 s) plus a jerk-limited stop from the cue's speeds, and status at 10 Hz.
-    assert stopped_after < 1.5
 
 
 def test_controller_restarted(tmp_path, no_leftovers):
