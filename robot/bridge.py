@@ -149,7 +149,8 @@ class EgmBridge:
     # -- EGM side -------------------------------------------------------------------------
 
     def _serve(self) -> None:
-        request_realtime(self.config.bridge.realtime_priority, "bridge")
+        if not self.config.egm.lockstep:  # simulated time needs no deadline
+            request_realtime(self.config.bridge.realtime_priority, "bridge")
         period = 1.0 / self.config.bridge.status_hz
         next_status = time.monotonic()
         by_socket = {sock: channel for channel, sock in self._sockets.items()}

@@ -148,7 +148,8 @@ class MockController:
     # -- the controller cycle -------------------------------------------------------------
 
     def _run(self) -> None:
-        request_realtime(self.settings.realtime_priority, "mock-robot")
+        if not self.config.egm.lockstep:  # simulated time needs no deadline
+            request_realtime(self.settings.realtime_priority, "mock-robot")
         cycle = self.settings.cycle
         deadline = time.monotonic()
         next_status = deadline
