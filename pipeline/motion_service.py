@@ -18,7 +18,7 @@ from pipeline.chain import MotionChain
 from robot.errors import MessageError
 from robot.link_config import LinkConfig
 from robot.link_messages import Stamper, decode_aircraft_state, encode_joint_command
-from robot.zenoh_session import Keys, open_session
+from robot.zenoh_session import Keys, close_session, open_session
 
 
 def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
@@ -53,7 +53,5 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
             publisher.put(encode_joint_command(frame.motion.command, stamper, source))
             counts["frames"] += 1
     finally:
-        subscriber.undeclare()
-        publisher.undeclare()
-        session.close()
+        close_session(session, (subscriber, publisher))
     return counts

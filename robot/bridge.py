@@ -31,7 +31,7 @@ from robot.link_config import LinkConfig
 from robot.link_messages import BridgeStatus, JointState, Stamper, decode_joint_command
 from robot.realtime import request_realtime
 from robot.reference_player import ReferencePlayer
-from robot.zenoh_session import Keys, open_session
+from robot.zenoh_session import Keys, close_session, open_session
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
@@ -124,10 +124,7 @@ class EgmBridge:
             sock.close()
         self._sockets.clear()
         if self._session is not None:
-            for entity in (self._subscriber, *self._publishers.values()):
-                if entity is not None:
-                    entity.undeclare()
-            self._session.close()
+            close_session(self._session, (self._subscriber, *self._publishers.values()))
             self._session = None
 
     # -- Zenoh side -----------------------------------------------------------------------
@@ -320,15 +317,3 @@ class EgmBridge:
     def _publish_status(self) -> None:
         status = self._stampers["status"].stamp(self.status())
         self._publishers["status"].put(status.SerializeToString())
-
-
-def run_bridge(config: LinkConfig, cell: Cell, stop: threading.Event) -> EgmBridge:
-    """Runs a bridge until ``stop`` is set; returns it (closed) for its final counters."""
-    bridge = EgmBridge(config, cell)
-    bridge.start()
-    try:
-        while not stop.wait(0.2):
-            pass
-    finally:
-        bridge.close()
-    return bridge

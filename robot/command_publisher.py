@@ -22,7 +22,7 @@ from robot.link_config import LinkConfig
 from robot.link_messages import Stamper, encode_joint_command
 from robot.model import RobotModel
 from robot.motion_stage import RobotMotionStage
-from robot.zenoh_session import Keys, open_session
+from robot.zenoh_session import Keys, close_session, open_session
 
 FRAME = 1 / 60
 RAMP = 2.0
@@ -63,6 +63,5 @@ def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
             publisher.put(encode_joint_command(frame.command, stamper, source))
             frames += 1
     finally:
-        publisher.undeclare()
-        session.close()
+        close_session(session, (publisher,))
     return frames

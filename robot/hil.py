@@ -24,7 +24,7 @@ import zenoh
 from robot.link_config import load_link
 from robot.link_messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
 from robot.udp_impairment import Impairment, UdpImpairment
-from robot.zenoh_session import Keys, open_session
+from robot.zenoh_session import Keys, close_session, open_session
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -257,13 +257,8 @@ class HilCell:
         for process in (self.publisher, self.controller, self.bridge):
             if process is not None:
                 process.stop()
-        for entity in (*self._subscribers, *self._watchers, self._control):
-            if entity is not None:
-                entity.undeclare()
-        self._subscribers, self._watchers, self._control = [], [], None
-        if self._session is not None:
-            self._session.close()
-            self._session = None
+        close_session(self._session, (*self._subscribers, *self._watchers, self._control))
+        self._subscribers, self._watchers, self._control, self._session = [], [], None, None
         for proxy in self._proxies:
             proxy.close()
         self._proxies = []

@@ -26,13 +26,6 @@ class LimitGuard:
         self.dv_max = self.a_max * tolerance * cycle
         self._tolerance = tolerance
 
-    def braking(self, room: np.ndarray) -> np.ndarray:
-        """Per axis, the largest speed that can still stop within ``room`` (zero acceleration
-        at the start; see robot.trajectory.braking_speed)."""
-        a, j = self.a_max, self.j_max
-        ratio = a / j
-        return a * (-ratio + np.sqrt(ratio * ratio + 2.0 * np.maximum(room, 0.0) / a))
-
     def _braking_distance(self, speed: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Distance of a time-optimal jerk-limited stop from ``speed`` (≥ 0) while already
         decelerating at ``d`` (0 ≤ d ≤ a)."""

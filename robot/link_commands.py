@@ -36,6 +36,18 @@ def _stop_on_signals() -> threading.Event:
     return stop
 
 
+def _serve_until_stopped(service, stop: threading.Event) -> int:
+    """Waits for SIGINT/SIGTERM, closes ``service`` and prints its last status as JSON."""
+    try:
+        while not stop.wait(0.2):
+            pass
+    finally:
+        status = service.status()
+        service.close()
+    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
+    return 0
+
+
 def cmd_bridge(args: argparse.Namespace) -> int:
     from robot.bridge import EgmBridge
 
@@ -48,14 +60,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
           + (f" and {egm.track_port} (track)" if egm.track == "own" else "")
           + f", commands on {bridge.keys.joint_command}", flush=True)
-    try:
-        while not stop.wait(0.2):
-            pass
-    finally:
-        status = bridge.status()
-        bridge.close()
-    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
-    return 0
+    return _serve_until_stopped(bridge, stop)
 
 
 def cmd_mock_robot(args: argparse.Namespace) -> int:
@@ -68,14 +73,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
     mock.start()
     print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
           f"every {config.mock.cycle * 1000:.3f} ms", flush=True)
-    try:
-        while not stop.wait(0.2):
-            pass
-    finally:
-        status = mock.status()
-        mock.close()
-    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
-    return 0
+    return _serve_until_stopped(mock, stop)
 
 
 def cmd_publish_joints(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import ipaddress
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from aircraft.toml_table import Table, load_toml
@@ -88,10 +88,6 @@ class LinkConfig:
     bridge: BridgeSettings
     mock: MockSettings
     source: str
-
-    def with_changes(self, **sections) -> "LinkConfig":
-        """A copy with whole sections replaced (tests and tools)."""
-        return replace(self, **sections)
 
 
 def _address(table: Table, key: str) -> str:

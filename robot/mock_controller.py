@@ -20,7 +20,6 @@ import socket
 import threading
 import time
 
-import numpy as np
 import zenoh
 
 from robot.cell import Cell
@@ -30,7 +29,7 @@ from robot.link_config import LinkConfig
 from robot.link_messages import ControllerStatus, MockControl, Stamper, decode
 from robot.realtime import request_realtime
 from robot.servo_model import ServoModel
-from robot.zenoh_session import Keys, open_session
+from robot.zenoh_session import Keys, close_session, open_session
 
 ACTIONS = ("motors_on", "motors_off", "rapid_start", "rapid_stop", "restart")
 
@@ -104,10 +103,7 @@ class MockController:
             sock.close()
         self._sockets.clear()
         if self._session is not None:
-            for entity in (self._subscriber, self._publisher):
-                if entity is not None:
-                    entity.undeclare()
-            self._session.close()
+            close_session(self._session, (self._subscriber, self._publisher))
             self._session = None
 
     # -- teach pendant --------------------------------------------------------------------
@@ -300,8 +296,3 @@ class MockController:
 
     def _publish_status(self) -> None:
         self._publisher.put(self._stamper.stamp(self.status()).SerializeToString())
-
-    @property
-    def position(self) -> np.ndarray:
-        with self._lock:
-            return self.servo.position.copy()

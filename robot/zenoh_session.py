@@ -81,3 +81,13 @@ def open_session(config: LinkConfig, listen: bool = False) -> zenoh.Session:
         return zenoh.open(session_config(config, listen))
     except Exception as exc:
         raise LinkConfigError(f"{config.source}: cannot open a Zenoh session: {exc}") from None
+
+
+def close_session(session: zenoh.Session | None, entities) -> None:
+    """Undeclares the publishers and subscribers (None entries skipped), then closes the
+    session (if any)."""
+    for entity in entities:
+        if entity is not None:
+            entity.undeclare()
+    if session is not None:
+        session.close()
