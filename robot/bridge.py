@@ -3,8 +3,16 @@
 The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the controller
 sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
 arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
-Only datagrams from the configured controller address are served; malformed or foreign ones
-are dropped and counted. Every reference passes the limit guard of the player.
+Only datagrams from the configured controller address (and port, when one is configured)
+are served, and each channel is bound to the first sender heard on it: another port on the
+controller's address is foreign until the bound one has been silent for ``PEER_SILENCE``.
+Malformed or foreign datagrams are dropped and counted. Joint commands outside the cell's
+working or speed limits are refused whole; every reference passes the player's limit guard
+and the clearance guard (the cell's collision model).
+
+No thread of the bridge dies of an exception: one caught while serving a datagram or a
+command is an event, a counted internal error, the reason in the status's ``fault``, and a
+stop of every player (the reference of that cycle made without the planner).
 
 It publishes the controller's feedback (``joints/state``) after each reply and its status
 (``bridge/status``: state, counters, reply latency from the kernel's receipt of the datagram
@@ -29,6 +37,7 @@ from robot.errors import MessageError, RobotError
 from robot.latency import LatencyHistogram
 from robot.link_config import LinkConfig
 from robot.link_messages import BridgeStatus, JointState, Stamper, decode_joint_command
+from robot.model import RobotModel
 from robot.realtime import request_realtime
 from robot.reference_player import ReferencePlayer
 from robot.zenoh_session import Keys, close_session, open_session
@@ -43,6 +52,10 @@ LOCKSTEP_WAIT = 0.5
 STALE_RUN = 25
 """This many messages in a row numbered below one already answered (100 ms) mean the
 controller's numbering started again."""
+PEER_SILENCE = 1.0
+"""A channel bound to a controller's port is taken over by another port of the controller's
+address only after this long without a datagram from the bound one [s, wall clock] (a
+controller that restarted with a new port)."""
 
 
 def _udp_server(address: str, port: int) -> socket.socket:
@@ -67,14 +80,19 @@ class EgmBridge:
         self.keys = Keys.of(config)
         # One player per channel: each advances once per message of its own channel, so a
         # track on its own channel gets every cycle's reference exactly once too.
-        lockstep = config.egm.lockstep
-        self.players = {ROBOT: ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep)}
-        if config.egm.track == "own":
-            self.players[TRACK] = ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep)
+        lockstep, model = config.egm.lockstep, RobotModel(cell)
+        channels = (ROBOT, TRACK) if config.egm.track == "own" else (ROBOT,)
+        self.players = {channel: ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep,
+                                                 model) for channel in channels}
         self.player = self.players[ROBOT]
         self.latency = LatencyHistogram()
         self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
-                       "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0}
+                       "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0,
+                       "internal_errors": 0}
+        self.fault = ""
+        """The last exception caught on one of the bridge's threads ("" if none)."""
+        self._peers: dict[str, tuple[str, int]] = {}
+        self._heard: dict[str, float] = {}
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
         self._stop = threading.Event()
@@ -131,17 +149,47 @@ class EgmBridge:
 
     def _on_command(self, sample: zenoh.Sample) -> None:
         try:
-            received = decode_joint_command(sample.payload.to_bytes())
+            self._take_command(sample.payload.to_bytes())
+        except Exception as exc:
+            self._fail(exc, "a joint command")
+
+    def _take_command(self, data: bytes) -> None:
+        try:
+            received = decode_joint_command(data)
         except MessageError as exc:
-            with self._lock:
-                self.counts["commands_refused"] += 1
-                self.player.events.append(f"refused a joint command: {exc}")
+            self._refuse(str(exc))
+            return
+        command = received.command
+        problem = self.player.guard.admits(command.positions, command.velocities)
+        if problem is not None:
+            self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}")
             return
         with self._lock:
             now = time.monotonic()
             for player in self.players.values():
                 player.add(received, now)
             self._arrived.notify_all()
+
+    def _refuse(self, why: str) -> None:
+        with self._lock:
+            self.counts["commands_refused"] += 1
+            self.player.events.append(f"refused a joint command: {why}")
+
+    def _fail(self, exc: BaseException, what: str) -> None:
+        """An exception caught while serving ``what``: counted, kept as the fault, and every
+        player stopped (the robot comes to rest and holds until fresh commands)."""
+        why = f"internal error serving {what}: {type(exc).__name__}: {exc}"
+        with self._lock:
+            self.counts["internal_errors"] += 1
+            self.fault = why
+            for channel, player in self.players.items():
+                try:
+                    reference = player.fail(why)
+                except Exception:
+                    reference = None
+                if reference is not None:
+                    self._references[channel] = (reference.positions, reference.velocities)
+                    self._prepared.pop(channel, None)
 
     # -- EGM side -------------------------------------------------------------------------
 
@@ -152,13 +200,16 @@ class EgmBridge:
         next_status = time.monotonic()
         by_socket = {sock: channel for channel, sock in self._sockets.items()}
         while not self._stop.is_set():
-            readable, _, _ = select.select(list(by_socket), [], [], 0.02)
-            for sock in readable:
-                self._drain(sock, by_socket[sock])
-            now = time.monotonic()
-            if now >= next_status:
-                self._publish_status()
-                next_status = now + period
+            try:
+                readable, _, _ = select.select(list(by_socket), [], [], 0.02)
+                for sock in readable:
+                    self._drain(sock, by_socket[sock])
+                now = time.monotonic()
+                if now >= next_status:
+                    next_status = now + period
+                    self._publish_status()
+            except Exception as exc:
+                self._fail(exc, "the controller")
 
     def _drain(self, sock: socket.socket, channel: str) -> None:
         while True:
@@ -179,7 +230,7 @@ class EgmBridge:
                 received_ns: int) -> None:
         """Answers one datagram. The reply was prepared when the previous one was answered, so
         the answer costs a decode and a send; the bookkeeping and the next reply follow."""
-        if address[0] != self.config.egm.controller_address:
+        if not self._from_peer(channel, address):
             self.counts["dropped_foreign"] += 1
             return
         try:
@@ -187,6 +238,9 @@ class EgmBridge:
         except MessageError:
             self.counts["dropped_malformed"] += 1
             return
+        if self._peers.get(channel) != address:
+            self._bind(channel, address)
+        self._heard[channel] = time.monotonic()
         self.counts["controller_messages"] += 1
         seqno, previous = decoded.header.seqno, self._controller_seq.get(channel)
         if previous is not None and 0 <= previous - seqno < SESSION_GAP:
@@ -202,12 +256,7 @@ class EgmBridge:
         if previous is not None and not 0 < seqno - previous < SESSION_GAP:
             # The controller's numbering started again (a restart, or a new EGM session after
             # a long silence): start from where it says the robot is.
-            self._prepared.clear()
-            self._references.clear()
-            self._feedback[:] = math.nan
-            with self._lock:
-                for player in self.players.values():
-                    player.restart()
+            self._restart()
         reply = self._prepared.pop(channel, None)
         message = None
         if self.config.egm.lockstep and channel in self.players:
@@ -248,6 +297,36 @@ class EgmBridge:
         if channel in self.players:
             self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
+
+    def _from_peer(self, channel: str, address: tuple[str, int]) -> bool:
+        """Whether a datagram from ``address`` belongs to the channel's controller session:
+        the controller's address (and port, if configured), and the port the channel is bound
+        to unless that one has been silent for PEER_SILENCE."""
+        egm = self.config.egm
+        if address[0] != egm.controller_address:
+            return False
+        if egm.controller_port and address[1] != egm.controller_port:
+            return False
+        bound = self._peers.get(channel)
+        return (bound is None or bound == address
+                or time.monotonic() - self._heard.get(channel, -math.inf) > PEER_SILENCE)
+
+    def _bind(self, channel: str, address: tuple[str, int]) -> None:
+        """Binds the channel to the controller at ``address``; a new port is a new session."""
+        if channel in self._peers:
+            self.player.events.append(f"controller now at port {address[1]} on {channel}: "
+                                      "a new session")
+            self._controller_seq.pop(channel, None)
+            self._restart()
+        self._peers[channel] = address
+
+    def _restart(self) -> None:
+        self._prepared.clear()
+        self._references.clear()
+        self._feedback[:] = math.nan
+        with self._lock:
+            for player in self.players.values():
+                player.restart()
 
     def _take_feedback(self, message: ControllerMessage, channel: str) -> None:
         if message.joints is not None and channel == ROBOT:
@@ -303,8 +382,11 @@ class EgmBridge:
             player = self.player
             status.state = player.state
             status.commands = player.counts["commands"]
-            for key in ("limit_stops", "watchdog_stops", "underruns"):
+            status.commands_late = player.counts["commands_late"]
+            status.commands_lost = player.counts["commands_lost"]
+            for key in ("limit_stops", "watchdog_stops", "underruns", "clearance_stops"):
                 setattr(status, key, sum(p.counts[key] for p in self.players.values()))
+            status.fault = self.fault
             age = time.monotonic() - player.last_arrival
             status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
             status.events.extend(player.events)

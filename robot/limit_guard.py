@@ -72,6 +72,22 @@ class LimitGuard:
         room = np.where(velocity >= 0, self.upper - position, position - self.lower)
         return distance + spare <= room + 1e-6
 
+    def admits(self, positions: np.ndarray, velocities: np.ndarray) -> str | None:
+        """None when every setpoint (n×7 positions [m, rad] and velocities) lies inside the
+        working limits and below the speed limits, else why not (one line, naming the axis):
+        a command asking for more is refused whole, before it reaches the player."""
+        positions, velocities = np.atleast_2d(positions), np.atleast_2d(velocities)
+        if not (np.isfinite(positions).all() and np.isfinite(velocities).all()):
+            return "non-finite setpoint"
+        for bad, message in (
+                (((positions < self.lower) | (positions > self.upper)).any(axis=0),
+                 "setpoint outside the working limits"),
+                ((np.abs(velocities) > self.v_max).any(axis=0), "setpoint speed above the limit")):
+            if bad.any():
+                axis = int(np.argmax(bad))
+                return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'}): {message}"
+        return None
+
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:
         """None when the reference may be sent, else why not (one line, naming the axis)."""

@@ -35,7 +35,9 @@ class EgmSettings:
     EGM is accepted from, whether the track rides in the robot channel ("same") or has its
     own ("own"), and the controller cycle [s]. lockstep: simulated time for offline runs (the
     mock controller asks for the next cycle when the last was answered, the bridge answers
-    when the commands cover it), instead of the controller's wall-clock cycle."""
+    when the commands cover it), instead of the controller's wall-clock cycle.
+    controller_port: the one UDP port EGM is accepted from (0: the first port heard on each
+    channel, until it falls silent)."""
 
     bridge_address: str
     bridge_port: int
@@ -44,6 +46,7 @@ class EgmSettings:
     track_port: int
     cycle: float
     lockstep: bool = False
+    controller_port: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,7 +135,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
     egm = EgmSettings(_address(e, "bridge_address"), e.integer("bridge_port", 1, 65535),
                       _address(e, "controller_address"), e.string("track", ("same", "own")),
                       e.integer("track_port", 1, 65535), e.number("cycle_s", 0.001, 0.1),
-                      e.boolean("lockstep", default=False))
+                      e.boolean("lockstep", default=False),
+                      e.integer("controller_port", 0, 65535, default=0))
     if egm.track == "own" and egm.track_port == egm.bridge_port:
         raise e.error("track_port", "must differ from bridge_port when the track has its own channel")
     e.finish()

@@ -10,13 +10,11 @@ limit. Events of every layer are collected here.
 
 from __future__ import annotations
 
-import itertools
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from robot.clearance_anchor import ClearanceAnchor
+from robot.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.collision import CollisionFilter
 from robot.ik import HeadIK
 from robot.model import RobotModel
@@ -40,29 +38,6 @@ class MotionFrame:
     target: np.ndarray
     command: JointCommand
     reached: bool
-
-
-def chain_levers(model: RobotModel) -> np.ndarray:
-    """Per axis, an upper bound on how far any point of the robot, cabin or pilot moves per
-    unit of that axis: 1 per metre of track; per radian of joint i, the length of the chain
-    from joint i's origin to the flange, plus the farthest point of the cabin or pilot from the
-    flange, plus the largest capsule radius. By the triangle inequality it holds in every
-    configuration."""
-    cell = model.cell
-    geometry = cell.collision
-    links = [math.hypot(row.a, row.d) for row in cell.dh]
-    rotation, offset = cell.mount[:3, :3], cell.mount[:3, 3]
-    half, center = np.array(geometry.cabin_size) / 2, np.array(geometry.cabin_center)
-    corners = [offset + rotation @ (center + half * np.array(signs))
-               for signs in itertools.product((-1.0, 1.0), repeat=3)]
-    head = offset + rotation @ cell.head
-    cabin_reach = max(max(float(np.linalg.norm(c)) for c in corners),
-                      float(np.linalg.norm(head)) + geometry.pilot_radius)
-    radius = max(geometry.link_radii)
-    levers = np.ones(7)
-    for joint in range(6):
-        levers[joint + 1] = sum(links[joint:]) + cabin_reach + radius
-    return levers
 
 
 class RobotMotionStage:

@@ -13,12 +13,19 @@ States:
 - resuming: a stream (new, or back after a stop) is joined by a jerk-limited Ruckig motion
   from where the reference is to the moving setpoint; following once it has caught up.
 - following: the reference is the stream.
-- stopping: commands are stale (older than the watchdog), the buffer ran dry, or a
-  reference failed the limit guard: a jerk-limited stop to rest.
+- stopping: commands are stale (older than the watchdog), the buffer ran dry, a reference
+  failed the limit guard or the clearance guard, or the bridge failed: a jerk-limited stop
+  to rest.
 - holding: at rest, until fresh commands arrive.
 
-Every reference passes :class:`robot.limit_guard.LimitGuard` before it is returned; one that
-would not is replaced by the start of a stop from the last good one.
+Commands are taken in their publisher's numbering: one numbered below the newest taken is
+late (or a duplicate) and dropped; a gap in the numbering (commands lost on the way) is
+bridged by the interpolation when the setpoints on both sides are close enough in time, so
+a lost frame costs nothing but the points it carried.
+
+Every reference passes :class:`robot.limit_guard.LimitGuard` (and, when the player has one,
+:class:`robot.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
+replaced by the start of a stop from the last good one.
 """
 
 from __future__ import annotations
@@ -31,9 +38,11 @@ import numpy as np
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
 from robot.cell import Cell
+from robot.clearance_guard import ClearanceGuard
 from robot.limit_guard import LimitGuard
 from robot.link_config import BridgeSettings
 from robot.link_messages import ReceivedCommand
+from robot.model import RobotModel
 from robot.trajectory import velocity_window
 
 WAITING, RESUMING, FOLLOWING, STOPPING, HOLDING = (
@@ -58,6 +67,18 @@ LEAD_SMOOTHING = 0.5
 CAUGHT_UP = (5e-5, 1e-3)
 """A resuming reference has caught up with the stream within this position [m, rad] and
 speed [m/s, rad/s] on every axis."""
+SEQ_RESTART = 1000
+"""A command numbered this far below the newest one taken from its publisher is not late:
+the publisher started its numbering again."""
+
+
+def brake(position: np.ndarray, velocity: np.ndarray, deceleration: np.ndarray,
+          cycle: float) -> tuple[np.ndarray, np.ndarray]:
+    """One cycle [s] of braking every axis at ``deceleration`` [m/s², rad/s²] toward rest,
+    with no planner: the fallback when a jerk-limited stop cannot be computed."""
+    step = np.minimum(np.abs(velocity), deceleration * cycle)
+    velocity = velocity - np.sign(velocity) * step
+    return position + velocity * cycle, velocity
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,17 +92,21 @@ class Reference:
 
 
 class ReferencePlayer:
-    """Plays joint commands for ``cell`` at the controller ``cycle`` [s]."""
+    """Plays joint commands for ``cell`` at the controller ``cycle`` [s]; with ``model`` (the
+    cell's robot model) every reference also passes the clearance guard."""
 
-    def __init__(self, cell: Cell, settings: BridgeSettings, cycle: float, lockstep: bool = False):
+    def __init__(self, cell: Cell, settings: BridgeSettings, cycle: float, lockstep: bool = False,
+                 model: RobotModel | None = None):
         self.settings = settings
         self.lockstep = lockstep
         """Simulated time: no watchdog on the wall clock, no playback-rate trim, no lead."""
         self.cycle = cycle
         self.guard = LimitGuard(cell, cycle, settings.speed_tolerance)
+        self.clearance = None if model is None else ClearanceGuard(model, self.guard)
         self.state = WAITING
         self._stream: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
         self._source: str | None = None
+        self._seq = 0
         self._last_arrival = -math.inf
         self._tau = 0.0
         self.rate = 1.0
@@ -102,13 +127,25 @@ class ReferencePlayer:
 
     # -- input (from the Zenoh thread; the bridge holds a lock around both calls) ---------
 
-    def add(self, received: ReceivedCommand, now: float) -> None:
-        """Takes the setpoints of a joint command that arrived at ``now`` [s, monotonic]."""
+    def add(self, received: ReceivedCommand, now: float) -> bool:
+        """Takes the setpoints of a joint command that arrived at ``now`` [s, monotonic];
+        False when it was dropped as late or duplicated (counted in ``commands_late``)."""
         command = received.command
         newest = self._stream[-1][0] if self._stream else None
+        lost = 0
+        if received.source == self._source and newest is not None and received.seq and self._seq:
+            if received.seq <= self._seq and self._seq - received.seq < SEQ_RESTART:
+                self.counts["commands_late"] += 1
+                return False
+            lost = max(received.seq - self._seq - 1, 0)
+        # A gap its numbering explains (commands lost on the way) is bridged up to the
+        # watchdog's age; a larger one, or a jump in the publisher's clock, is a new stream.
+        span = len(command) * command.cycle
         gap = 2.5 * max(command.cycle, self.cycle)
+        if lost:
+            gap = max(gap, min(gap + lost * span, self.settings.watchdog))
         if (received.source != self._source or newest is None
-                or command.t < newest - 1e-9 - len(command) * command.cycle
+                or command.t < newest - 1e-9 - span
                 or command.t > newest + gap):
             # Another publisher, a restart, or a jump in its clock: a new stream, joined
             # smoothly from wherever the reference is.
@@ -120,6 +157,10 @@ class ReferencePlayer:
             if self.state in (FOLLOWING, RESUMING):
                 self.state = RESUMING
                 self._tau = math.nan  # set when the new stream has its lead
+        elif lost:
+            self._event(f"{lost} joint command(s) lost before #{received.seq}: bridged")
+        self.counts["commands_lost"] += lost
+        self._seq = received.seq
         for k in range(len(command)):
             t = command.t + k * command.cycle
             if newest is None or t > newest + 1e-9:
@@ -127,6 +168,7 @@ class ReferencePlayer:
                 newest = t
         self._last_arrival = now
         self.counts["commands"] += 1
+        return True
 
     # -- output (the EGM thread, once per controller cycle) ---------------------------------
 
@@ -152,11 +194,31 @@ class ReferencePlayer:
         problem = self.guard.check(position, velocity, self._position, self._velocity)
         if problem is not None:
             self._start_stop(f"limit guard: {problem}", "limit_stops")
+        elif self.clearance is not None:
+            problem = self.clearance.check(position, velocity, self._position, self._velocity)
+            if problem is not None:
+                self._start_stop(f"clearance guard: {problem}", "clearance_stops")
+        if problem is not None:
             position, velocity = self._advance()
             position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
+        return self._take(position, velocity)
+
+    def _take(self, position: np.ndarray, velocity: np.ndarray) -> Reference:
         self._acceleration = (velocity - self._velocity) / self.cycle
         self._position, self._velocity = position, velocity
         return Reference(position, velocity, self.state)
+
+    def fail(self, why: str) -> Reference | None:
+        """Something around the player failed (an exception on the bridge's thread): a stop
+        from the last reference, and this cycle's reference made without the planner (None
+        before the first reference). Fresh commands are joined again afterwards."""
+        self._start_stop(why, "failure_stops")
+        self._stream.clear()
+        if self._position is None:
+            return None
+        position, velocity = brake(self._position, self._velocity, self.guard.a_max, self.cycle)
+        position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
+        return self._take(position, velocity)
 
     def restart(self) -> None:
         """The controller restarted: the next reference starts from its feedback, at rest,
@@ -267,14 +329,12 @@ class ReferencePlayer:
             inp.target_acceleration = [0.0] * 7
         try:
             result = self._otg.update(inp, out)
-        except (RuntimeError, ValueError):
+        except Exception:  # ruckig.RuckigError derives from Exception alone
             result = Result.Error
         if result not in (Result.Working, Result.Finished):
             # No profile (should not happen inside the limits): brake at full deceleration.
             self.counts["ruckig_errors"] += 1
-            step = np.minimum(np.abs(self._velocity), self.guard.a_max * self.cycle)
-            velocity = self._velocity - np.sign(self._velocity) * step
-            return self._position + velocity * self.cycle, velocity
+            return brake(self._position, self._velocity, self.guard.a_max, self.cycle)
         return np.array(out.new_position), np.array(out.new_velocity)
 
     def _advance(self) -> tuple[np.ndarray, np.ndarray]:

@@ -7,7 +7,7 @@ from robot.cell import load_cell
 from robot.clearance_anchor import ClearanceAnchor
 from robot.collision import CollisionFilter
 from robot.model import RobotModel
-from robot.motion_stage import chain_levers
+from robot.clearance_anchor import chain_levers
 
 
 @pytest.fixture(scope="module")

@@ -99,7 +99,7 @@ def test_chain_levers_bound_every_motion(model):
     corners, the head) or of the flange moves further than the lever bound says."""
     import itertools
 
-    from robot.motion_stage import chain_levers
+    from robot.clearance_anchor import chain_levers
 
     cell = model.cell
     levers = chain_levers(model)

@@ -29,9 +29,10 @@ def commands(cell):
     return [stage.step(k / 60, *synthetic_head(k / 60)).command for k in range(480)]
 
 
-def _play(cell, commands, seconds, cycle=0.004, gaps=(), drop=None, source="a"):
+def _play(cell, commands, seconds, cycle=0.004, gaps=(), arrivals=None, source="a"):
     """Drives a player with ``commands`` arriving at 60 Hz (none during ``gaps``), one
-    reference per controller cycle; returns the references and the player."""
+    reference per controller cycle; ``arrivals`` maps a frame to the commands (by number)
+    that arrive in its place. Returns the references and the player."""
     player = ReferencePlayer(cell, load_link().bridge, cycle)
     positions, velocities, states = [], [], []
     sent = 0
@@ -39,7 +40,8 @@ def _play(cell, commands, seconds, cycle=0.004, gaps=(), drop=None, source="a"):
         now = n * cycle
         while sent < len(commands) and sent / 60 <= now:
             if not any(a <= sent / 60 < b for a, b in gaps):
-                player.add(ReceivedCommand(commands[sent], sent, 0, source), now)
+                for k in (arrivals or {}).get(sent, [sent]):
+                    player.add(ReceivedCommand(commands[k], k + 1, 0, source), now)
             sent += 1
         reference = player.next(now, cell.neutral)
         positions.append(reference.positions)
@@ -124,3 +126,42 @@ def test_the_servo_faults_on_a_jump_and_beyond_a_limit(cell):
     assert servo.fault and servo.step() is None  # stays down until reset
     servo.reset(cell.neutral)
     assert servo.fault is None and math.isfinite(servo.position[0])
+
+
+@pytest.mark.parametrize("arrivals", [{150: []}, {150: [151], 151: [150]}, {150: [150, 150]}],
+                         ids=["lost", "swapped", "duplicated"])
+def test_a_lost_swapped_or_duplicated_command_costs_nothing(cell, commands, arrivals):
+    """The publisher's numbering: a gap is bridged, a late or repeated command dropped and
+    counted; playback neither leaves the stream nor chases the stale points."""
+    clean, *_ = _play(cell, commands, 4.0)
+    positions, velocities, states, player = _play(cell, commands, 4.0, arrivals=arrivals)
+    _assert_within_limits(cell, positions, velocities)
+    first = states.index(FOLLOWING)
+    assert set(states[first:]) == {FOLLOWING}
+    assert np.abs(positions - clean).max() < 2e-3  # [m, rad]: the bridged frame only
+    lost = sum(1 for k in arrivals if not arrivals[k] or arrivals[k][0] > k)
+    assert player.counts["commands_lost"] == lost
+    assert player.counts["commands_late"] == (0 if arrivals == {150: []} else 1)
+
+
+def test_an_absurd_stream_is_refused_by_the_guards_not_by_an_exception(cell, commands):
+    """A new stream whose setpoints lie 1e8 rad away: the jerk-limited join cannot be
+    planned, the player brakes instead and every reference stays inside the limits."""
+    absurd = []
+    for command in commands[200:260]:
+        positions = command.positions.copy()
+        positions[:, 1] = 1e8
+        absurd.append(JointCommand(command.t, command.cycle, positions, command.velocities,
+                                   command.accelerations))
+    player = ReferencePlayer(cell, load_link().bridge, 0.004)
+    references, n = [], 0
+    for k in range(260):
+        command, source = (commands[k], "a") if k < 200 else (absurd[k - 200], "b")
+        player.add(ReceivedCommand(command, k + 1, 0, source), k / 60)
+        while n * 0.004 < (k + 1) / 60:
+            references.append(player.next(n * 0.004, cell.neutral))
+            n += 1
+    positions = np.array([r.positions for r in references])
+    velocities = np.array([r.velocities for r in references])
+    _assert_within_limits(cell, positions, velocities)
+    assert player.counts["ruckig_errors"] + player.counts["limit_stops"] >= 1
