@@ -18,17 +18,29 @@ from aircraft.errors import ConfigError
 _MISSING = object()
 
 
-def load_toml(path: Path, error: type[Exception] = ConfigError) -> "Table":
-    """Parses ``path``; a syntax error becomes ``error`` (a :class:`ConfigError` unless another
-    package passes its own) naming the line. The table raises the same type."""
+def read_toml(path: Path, error: type[Exception] = ConfigError) -> tuple[dict[str, Any], str]:
+    """(data, text) of the TOML file at ``path``, the one reader of every TOML file robocue
+    takes: a file that cannot be read, is not UTF-8 or is not TOML becomes ``error`` (a
+    :class:`ConfigError` unless another package passes its own) naming the line."""
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = Path(path).read_bytes()
     except OSError as exc:
-        raise error(f"{path}: cannot read: {exc.strerror}") from None
+        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
     try:
-        data = tomllib.loads(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise error(f"{path}:{line}: not UTF-8 text (byte 0x{raw[exc.start]:02x}); TOML files "
+                    "are UTF-8") from None
+    try:
+        return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{path}: invalid TOML: {exc}") from None
+
+
+def load_toml(path: Path, error: type[Exception] = ConfigError) -> "Table":
+    """Parses ``path`` with :func:`read_toml`; the table raises the same ``error`` type."""
+    data, text = read_toml(path, error)
     return Table(data, str(path), "", text.splitlines(), error=error)
 
 

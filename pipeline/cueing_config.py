@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from aircraft.toml_table import Table
+from aircraft.toml_table import Table, read_toml
 from pipeline.classical import ClassicalParams
 from pipeline.errors import CueingConfigError
 from pipeline.metrics import WorkspaceBudget
@@ -42,14 +41,8 @@ class CueingConfig:
 
 
 def _read(path: Path) -> tuple[dict, list[str]]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CueingConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    try:
-        return tomllib.loads(text), text.splitlines()
-    except tomllib.TOMLDecodeError as exc:
-        raise CueingConfigError(f"{path}: invalid TOML: {exc}") from None
+    data, text = read_toml(path, CueingConfigError)
+    return data, text.splitlines()
 
 
 def _merge(base: dict, override: dict, where: str, file: str) -> dict:

@@ -21,6 +21,7 @@ import numpy as np
 from aircraft.sample import AircraftSample
 from aircraft.units import G0
 from pipeline.conditioning import CueEvent, InputConditioner
+from pipeline.errors import WashoutOverflow
 from pipeline.head_cue import CUEING_TO_CELL, HeadCue
 from pipeline.scaling import AxisScaling
 from pipeline.tilt import TiltCoordinator
@@ -109,6 +110,9 @@ class CueingStage:
         # Python floats from here on: scalar arithmetic on them is several times cheaper than
         # on numpy scalars, and gives the same IEEE results.
         w = self.system.step(self.scaling.apply_frame(c.cue_input.tolist())).tolist()
+        # The conditioner lets only finite values in: a non-finite sum is the filter's own.
+        if not math.isfinite(sum(w)):
+            raise WashoutOverflow(self.washout.name, s.t)
         tilt = self.tilt.step(w[ROLL_TILT], w[PITCH_TILT])
         attitude, rates, f_sim, omega_sim = _pose(w, tilt)
         reference = c.reference.tolist()
@@ -139,6 +143,9 @@ class CueingStage:
         self.reset(samples[0])
         cue_input, reference, held = self.conditioner.run(samples)
         w = self.system.run(self.scaling.apply(cue_input))
+        overflow = ~np.isfinite(w).all(axis=1)
+        if overflow.any():
+            raise WashoutOverflow(self.washout.name, samples[int(np.argmax(overflow))].t)
         tilt = self.tilt.run(w[:, TILT_TARGET])
         attitude, rates, f_sim, omega_sim = _pose_batch(w, tilt)
         sensed = self.vestibular.run(np.hstack([reference, f_sim + _GRAVITY, omega_sim]))

@@ -22,3 +22,17 @@ class CueInputError(PipelineError):
 class RunError(PipelineError):
     """A run through the whole chain that started but could not finish (a process of the
     chain ended, the controller did not play the commands); the recording is kept."""
+
+
+class WashoutOverflow(RunError):
+    """The washout's output stopped being finite on a finite input (a filter too extreme for
+    the input), so the cues from that frame on mean nothing.
+
+    Attributes:
+        t: Time of the first such frame in [s].
+    """
+
+    def __init__(self, washout: str, t: float):
+        self.t = t
+        super().__init__(f"the {washout} washout's output is not finite from t={t:.3f} s "
+                         "(the filter overflows on this input); no cues written")

@@ -18,12 +18,13 @@ holds the coefficients; :func:`load_filter_set` validates it.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from aircraft.flight_model import FRAME_DT, FRAME_RATE
+from aircraft.toml_table import Table, read_toml
 from pipeline.errors import CueingConfigError, FilterDesignError
 
 CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
@@ -45,7 +46,13 @@ class TransferFunction:
 
     @property
     def stable(self) -> bool:
-        return bool(np.all(np.roots(self.den).real < 0)) if len(self.den) > 1 else True
+        if len(self.den) == 1:
+            return True
+        try:
+            poles = np.roots(self.den)
+        except np.linalg.LinAlgError:  # a companion matrix too extreme to factorise
+            return False
+        return bool(np.isfinite(poles).all() and np.all(poles.real < 0))
 
 
 def _clean(poly: np.ndarray) -> np.ndarray:
@@ -132,41 +139,50 @@ class FilterSet:
         return "\n".join(lines)
 
 
-def load_filter_set(path: Path) -> FilterSet:
-    """A filter file written by ``robocue tune``; a malformed or unstable one raises
-    :class:`CueingConfigError` naming the file and the entry."""
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise CueingConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CueingConfigError(f"{path}: invalid TOML: {exc}") from None
-    if data.get("format") != FORMAT:
-        raise CueingConfigError(f"{path}: format: expected {FORMAT}, got {data.get('format')!r}")
-    entries = data.get("filter")
-    if not isinstance(entries, list):
-        raise CueingConfigError(f"{path}: filter: expected an array of [[filter]] tables")
-    found: dict[tuple[str, str, str], TransferFunction] = {}
-    for n, entry in enumerate(entries):
-        where = f"{path}: filter[{n}]"
-        key = (entry.get("channel"), entry.get("output"), entry.get("input"))
-        if key[0] not in CHANNELS or key[1] not in OUTPUTS[key[0]] or key[2] not in INPUTS[key[0]]:
-            raise CueingConfigError(f"{where}: unknown channel/output/input {key}")
-        polys = []
-        for part in ("num", "den"):
-            value = entry.get(part)
-            if (not isinstance(value, list) or not value
-                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                               and math.isfinite(v) for v in value)):
-                raise CueingConfigError(f"{where}.{part}: expected an array of finite numbers")
-            polys.append(np.array(value, dtype=float))
-        num, den = polys
-        if den[0] == 0 or len(num) > len(den):
-            raise CueingConfigError(f"{where}: not a proper transfer function")
+def _polynomial(entry: Table, part: str) -> np.ndarray:
+    value = entry.raw(part)
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                       for v in value)):
+        raise entry.error(part, "expected an array of finite numbers")
+    return np.array(value, dtype=float)
+
+
+def _transfer_function(entry: Table) -> TransferFunction:
+    num, den = _polynomial(entry, "num"), _polynomial(entry, "den")
+    if den[0] == 0 or len(num) > len(den):
+        raise entry.error("den", "not a proper transfer function")
+    with np.errstate(all="ignore"):
         tf = TransferFunction(num / den[0], den / den[0])
-        if not tf.stable:
-            raise CueingConfigError(f"{where}: the filter is unstable (a pole in the right half-plane)")
-        found[key] = tf
+    # Coefficients spread over more than the floating-point range overflow or vanish when
+    # the denominator is made monic; such a filter cannot be run.
+    if not (np.isfinite(tf.num).all() and np.isfinite(tf.den).all()):
+        raise entry.error("den", "the coefficients are not finite once the denominator is "
+                          "made monic (their range exceeds floating point)")
+    if not tf.stable:
+        raise entry.error("den", "the filter is unstable (a pole in the right half-plane)")
+    return tf
+
+
+def load_filter_set(path: Path) -> FilterSet:
+    """A filter file written by ``robocue tune``; a malformed, duplicated, unstable or
+    unrealisable one raises :class:`CueingConfigError` naming the file and the entry."""
+    data, text = read_toml(path, CueingConfigError)
+    root = Table(data, str(path), "", text.splitlines(), error=CueingConfigError)
+    root.integer("format", FORMAT, FORMAT)
+    found: dict[tuple[str, str, str], TransferFunction] = {}
+    for entry in root.tables("filter"):
+        channel = entry.string("channel")
+        if channel not in CHANNELS:
+            raise entry.error("channel", f"unknown channel '{channel}' (one of: "
+                              f"{', '.join(CHANNELS)})")
+        key = (channel, entry.string("output", OUTPUTS[channel]),
+               entry.string("input", INPUTS[channel]))
+        if key in found:
+            raise entry.error("input", f"a second filter {key[0]} {key[2]} -> {key[1]}")
+        found[key] = _transfer_function(entry)
+        entry.finish()
+    root.finish()
     filters = {}
     for channel in CHANNELS:
         rows = []
@@ -178,4 +194,34 @@ def load_filter_set(path: Path) -> FilterSet:
                 row.append(found[(channel, output, source)])
             rows.append(tuple(row))
         filters[channel] = tuple(rows)
-    return FilterSet(filters)
+    result = FilterSet(filters)
+    _check_realisation(path, result)
+    return result
+
+
+def _check_realisation(path: Path, filters: FilterSet) -> None:
+    """Refuses filters that are stable one by one but cannot be run as a washout: a matrix
+    that is not finite once discretised, a pole on or outside the unit circle (an integrator
+    that no zero at the origin cancels, so the platform never returns to neutral and the steady
+    state of the first sample does not exist)."""
+    from pipeline.tuned import TunedWashout  # the realisation (it imports this module)
+
+    with np.errstate(all="ignore"):
+        try:
+            system = TunedWashout(filters).system(FRAME_DT)
+            matrices = (system.a, system.b, system.c, system.d)
+            finite = all(np.isfinite(m).all() for m in matrices)
+            radius = float(np.abs(np.linalg.eigvals(system.a)).max()) if finite else math.inf
+            gain = system.dc_gain() if radius < 1 else None
+        except (ValueError, np.linalg.LinAlgError):
+            finite, radius, gain = False, math.inf, None
+    if not finite:
+        raise CueingConfigError(f"{path}: the filters are not finite once discretised at "
+                                f"{FRAME_RATE} Hz (coefficients too extreme)")
+    if radius >= 1:
+        raise CueingConfigError(f"{path}: the washout does not return to neutral: a platform "
+                                "state integrates without a zero at the origin to cancel it "
+                                "(or a pole is too close to the origin to discretise)")
+    if not np.isfinite(gain).all():
+        raise CueingConfigError(f"{path}: the washout's steady-state gain is not finite "
+                                "(coefficients too extreme)")

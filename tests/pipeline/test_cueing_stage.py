@@ -10,6 +10,10 @@ from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
 from pipeline.algorithms import ALGORITHMS, make_stage
 from pipeline.cueing_config import load_config
+from pipeline.cueing_stage import CueingStage
+from pipeline.errors import WashoutOverflow
+from pipeline.lti import DiscreteLTI
+from pipeline.washout import ACCELERATION, OUTPUTS, Washout
 
 G0 = 9.80665
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
@@ -134,3 +138,28 @@ def test_spike_filter_removes_a_one_sample_touchdown_spike(config):
     without = make_stage("classical", config).run(samples)
     assert [e.kind for e in with_filter.events] == ["spike-removed"]
     assert np.abs(with_filter.acceleration).max() < 1e-9 < np.abs(without.acceleration).max()
+
+
+class _Overflowing(Washout):
+    """A heave state that grows tenfold a frame: finite matrices, an output that overflows."""
+
+    name = "overflowing"
+
+    def system(self, dt):
+        b, c = np.zeros((1, 6)), np.zeros((OUTPUTS, 1))
+        b[0, 0] = 1.0
+        c[ACCELERATION.start + 2, 0] = 1.0
+        return DiscreteLTI(np.array([[1e10]]), b, c, np.zeros((OUTPUTS, 6)), dt)
+
+
+def test_a_washout_whose_output_overflows_is_an_error_not_nan_cues(config):
+    """Streaming and batch stop at the first frame whose washout output is not finite."""
+    samples = _samples(MotionScript(_manoeuvres), 3)
+    stage = CueingStage(_Overflowing(), config.scaling)
+    with pytest.raises(WashoutOverflow, match="overflowing washout's output is not finite"):
+        stage.run(samples)
+    stage.reset(samples[0])
+    with pytest.raises(WashoutOverflow) as streamed:
+        for s in samples[1:]:
+            stage.step(s)
+    assert 0 < streamed.value.t < 3

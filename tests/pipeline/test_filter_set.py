@@ -97,3 +97,48 @@ def test_malformed_filter_files_are_refused(filters, tmp_path, edit, message):
     path.write_text(edit(filters.to_toml()))
     with pytest.raises(CueingConfigError, match=message):
         load_filter_set(path)
+
+
+def _heave(edit):
+    """Applies ``edit`` to the text of the heave filter only."""
+    def apply(text):
+        start = text.index('channel = "heave"')
+        end = text.index("[[filter]]", start)
+        return text[:start] + edit(text[start:end]) + text[end:]
+    return apply
+
+
+def _replace_list(part, values):
+    def edit(block):
+        lines = [f"{part} = [{values}]" if line.startswith(f"{part} = [") else line
+                 for line in block.splitlines()]
+        return "\n".join(lines) + "\n"
+    return _heave(edit)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("[[filter]]", "filter = [1, 2]\n[[filter]]", 1)
+     .split("[[filter]]")[0], "filter: expected an array of tables"),
+    (lambda t: t + t[t.rindex("[[filter]]"):], "a second filter yaw r -> yaw_rate"),
+    (lambda t: t.replace('input = "az"', 'input = "az"\ngain = 2'), "gain: unknown key"),
+    (lambda t: t.replace("format = 1", "format = 1\nformta = 1"), "formta: unknown key"),
+    # Finite in the file, not once the denominator is made monic.
+    (_replace_list("den", "1e-300, 1e10, 1.0, 1.0, 1.0, 1.0"), "not finite once the denominator is made monic"),
+    # Finite and stable, but too extreme to discretise.
+    (_replace_list("num", "-1.6e307, 20.7, 4.1, 0.0, 0.0, 0.0"), "not finite once discretised"),
+    # Stable, but heave position integrates: no steady state (the DC gain is singular).
+    (_replace_list("num", "-1.6, 20.7, 4.1, 1.0, 1.0, 1.0"), "does not return to neutral"),
+])
+def test_filter_files_that_cannot_run_are_refused(filters, tmp_path, edit, message):
+    """Malformed, duplicated, misspelt and unrunnable filter files: CueingConfigError."""
+    path = tmp_path / "bad.toml"
+    path.write_text(edit(filters.to_toml()))
+    with pytest.raises(CueingConfigError, match=message):
+        load_filter_set(path)
+
+
+def test_a_filter_file_that_is_not_utf8_is_refused(filters, tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes(filters.to_toml("r\u00e9gl\u00e9").encode("latin-1"))
+    with pytest.raises(CueingConfigError, match="latin1.toml:1: not UTF-8 text"):
+        load_filter_set(path)
