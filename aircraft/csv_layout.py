@@ -15,14 +15,20 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Iterable
+from typing import Iterable, Iterator
+
+import numpy as np
 
 from aircraft.errors import RecordingError
 from aircraft.sample import NUMERIC_FIELDS, SAMPLE_FIELDS, AircraftSample, FlightPhase
 from aircraft.units import G0
 
 REQUIRED_COLUMNS: tuple[str, ...] = ("t", "fx", "fy", "fz", "p", "q", "r", "phi", "theta", "psi")
-
+MAX_FRAME_STEP = 0.1
+"""Median time step [s] above which ``t`` is probably not in seconds (milliseconds, frames)."""
+G_UNITS = (0.5, 2.0)
+"""Median |f| range that suggests specific force in g (level flight reads about 1) rather than
+m/s² (about 9.81)."""
 
 
 def write_csv(samples: Iterable[AircraftSample], path: Path) -> int:
@@ -62,45 +68,75 @@ def read_csv(path: Path, allow_non_finite: bool = False) -> list[AircraftSample]
         raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
     with handle:
         reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise RecordingError(f"{path}: empty file")
-        header = [h.strip() for h in header]
-        missing = [c for c in REQUIRED_COLUMNS if c not in header]
-        if missing:
-            raise RecordingError(f"{path}:1: missing column(s): {', '.join(missing)}")
-        unknown = [c for c in header if c not in SAMPLE_FIELDS]
-        if unknown:
-            raise RecordingError(f"{path}:1: unknown column(s): {', '.join(unknown)}")
-        index = {name: header.index(name) for name in header}
-        rows: list[dict[str, object]] = []
-        for line, row in enumerate(reader, start=2):
-            if not row:
-                continue
-            if len(row) != len(header):
-                raise RecordingError(f"{path}:{line}: {len(row)} values, expected {len(header)}")
-            values: dict[str, object] = {}
-            for name, col in index.items():
-                text = row[col].strip()
-                if name == "phase":
-                    try:
-                        values[name] = FlightPhase(text)
-                    except ValueError:
-                        raise RecordingError(f"{path}:{line}: phase: unknown phase '{text}'") from None
-                    continue
-                try:
-                    number = float(text)
-                except ValueError:
-                    raise RecordingError(f"{path}:{line}: {name}: not a number: '{text}'") from None
-                if not math.isfinite(number) and (name == "t" or not allow_non_finite):
-                    raise RecordingError(f"{path}:{line}: {name}: not a finite number: '{text}'")
-                values[name] = number
-            if rows and values["t"] <= rows[-1]["t"]:
-                raise RecordingError(f"{path}:{line}: t: time does not increase")
-            rows.append(values)
+        try:
+            rows = _read_rows(path, reader, allow_non_finite)
+        except UnicodeDecodeError:
+            raise RecordingError(f"{path}: not UTF-8 text (the CSV layout is UTF-8)") from None
+        except csv.Error as exc:  # a field over the csv module's limit, a stray NUL...
+            raise RecordingError(f"{path}:{reader.line_num}: {exc}") from None
     if not rows:
         raise RecordingError(f"{path}: no data rows")
     return _complete(rows)
+
+
+def _read_rows(path: Path, reader: Iterator[list[str]],
+               allow_non_finite: bool) -> list[dict[str, object]]:
+    header = next(reader, None)
+    if header is None:
+        raise RecordingError(f"{path}: empty file")
+    header = [h.strip() for h in header]
+    missing = [c for c in REQUIRED_COLUMNS if c not in header]
+    if missing:
+        raise RecordingError(f"{path}:1: missing column(s): {', '.join(missing)}")
+    unknown = [c for c in header if c not in SAMPLE_FIELDS]
+    if unknown:
+        raise RecordingError(f"{path}:1: unknown column(s): {', '.join(unknown)}")
+    repeated = sorted({c for c in header if header.count(c) > 1})
+    if repeated:
+        raise RecordingError(f"{path}:1: repeated column(s): {', '.join(repeated)}")
+    index = {name: header.index(name) for name in header}
+    rows: list[dict[str, object]] = []
+    for line, row in enumerate(reader, start=2):
+        if not row:
+            continue
+        if len(row) != len(header):
+            raise RecordingError(f"{path}:{line}: {len(row)} values, expected {len(header)}")
+        values: dict[str, object] = {}
+        for name, col in index.items():
+            text = row[col].strip()
+            if name == "phase":
+                try:
+                    values[name] = FlightPhase(text)
+                except ValueError:
+                    raise RecordingError(f"{path}:{line}: phase: unknown phase '{text}'") from None
+                continue
+            try:
+                number = float(text)
+            except ValueError:
+                raise RecordingError(f"{path}:{line}: {name}: not a number: '{text}'") from None
+            if not math.isfinite(number) and (name == "t" or not allow_non_finite):
+                raise RecordingError(f"{path}:{line}: {name}: not a finite number: '{text}'")
+            values[name] = number
+        if rows and values["t"] <= rows[-1]["t"]:
+            raise RecordingError(f"{path}:{line}: t: time does not increase")
+        rows.append(values)
+    return rows
+
+
+def unit_warnings(samples: list[AircraftSample]) -> list[str]:
+    """One line per column whose values look like another unit than the layout's (t in ms,
+    specific force in g): a recording from another simulator is cued anyway, but the reader
+    is told. Non-finite values are left out (the cueing stage guards them)."""
+    t = np.array([s.t for s in samples])
+    f = np.array([(s.fx, s.fy, s.fz) for s in samples])
+    found = []
+    if len(t) > 1 and (step := float(np.median(np.diff(t)))) > MAX_FRAME_STEP:
+        found.append(f"t: median frame step {step:.3g} s (t must be in seconds, not ms or frames)")
+    magnitude = np.linalg.norm(f[np.isfinite(f).all(axis=1)], axis=1)
+    if magnitude.size and G_UNITS[0] < (median := float(np.median(magnitude))) < G_UNITS[1]:
+        found.append(f"fx, fy, fz: median |f| {median:.3g} (level flight is 9.81 m/s²: are "
+                     "the forces in g?)")
+    return found
 
 
 def _complete(rows: list[dict[str, object]]) -> list[AircraftSample]:

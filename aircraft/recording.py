@@ -9,15 +9,18 @@ the latest unless told otherwise.
 from __future__ import annotations
 
 import datetime as _dt
+import os
+import socket
 import sqlite3
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import metadata
 from pathlib import Path
 
 from aircraft.errors import RecordingError
 from aircraft.sample import SAMPLE_FIELDS, AircraftSample, FlightPhase
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: the runs table names the process that writes each run (pid, host)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -35,7 +38,9 @@ CREATE TABLE IF NOT EXISTS runs (
     frames INTEGER NOT NULL DEFAULT 0,
     duration_s REAL NOT NULL DEFAULT 0,
     late_frames INTEGER NOT NULL DEFAULT 0,
-    ended_utc TEXT
+    ended_utc TEXT,
+    pid INTEGER,
+    host TEXT
 );
 CREATE TABLE IF NOT EXISTS samples (
     run_id INTEGER NOT NULL REFERENCES runs(id),
@@ -68,7 +73,50 @@ def _utc_now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
+_SQLITE_HEADER = b"SQLite format 3\0"
+
+
+def _has_schema_version(db: sqlite3.Connection) -> bool:
+    try:
+        return db.execute("SELECT 1 FROM meta WHERE key = 'schema_version'").fetchone() is not None
+    except sqlite3.Error:  # a meta table of another shape: another program's
+        return False
+
+
+def check_run_database(path: Path) -> None:
+    """Refuses, before anything is written to it, a file at ``path`` that is not a run database
+    of robocue (missing, empty and robocue's own are fine). Every writer of run databases calls
+    this first: opening another program's SQLite file would switch it to WAL and add tables.
+    A database is robocue's when it holds no table at all or robocue's ``meta`` table with its
+    schema version (the motion tables of a run sit next to it)."""
+    path = Path(path)
+    if not path.exists() or (path.is_file() and path.stat().st_size == 0):
+        return
+    try:
+        with open(path, "rb") as handle:
+            header = handle.read(len(_SQLITE_HEADER))
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    if header != _SQLITE_HEADER:
+        raise RecordingError(f"{path}: exists and is not a run database (not SQLite); "
+                             "refusing to write into it")
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            tables = {row[0] for row in db.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")}
+            ours = "meta" in tables and _has_schema_version(db)
+        finally:
+            db.close()
+    except sqlite3.Error as exc:
+        raise RecordingError(f"{path}: cannot open as a run database: {exc}") from None
+    if tables and not ours:
+        raise RecordingError(f"{path}: a SQLite database of another program (tables: "
+                             f"{', '.join(sorted(tables))}); refusing to write into it")
+
+
 def _connect(path: Path) -> sqlite3.Connection:
+    check_run_database(path)
     try:
         db = sqlite3.connect(path)
         db.execute("PRAGMA journal_mode=WAL")
@@ -90,6 +138,10 @@ class RunRecorder:
         self._db = _connect(self.path)
         try:
             self._db.executescript(_SCHEMA.format(columns=_column_sql()))
+            present = _run_columns(self._db)
+            for column, kind in _WRITER_COLUMNS:  # a database of schema version 1
+                if column not in present:
+                    self._db.execute(f"ALTER TABLE runs ADD COLUMN {column} {kind}")
             self._db.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)",
                              (str(SCHEMA_VERSION),))
             self._db.commit()
@@ -111,9 +163,10 @@ class RunRecorder:
         """Opens a run; returns its id. Rates in [Hz]."""
         cur = self._db.execute(
             "INSERT INTO runs (scenario, aircraft, started_utc, software_version, frame_rate_hz,"
-            " integration_rate_hz, realtime, status) VALUES (?, ?, ?, ?, ?, ?, ?, 'running')",
+            " integration_rate_hz, realtime, status, pid, host)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, 'running', ?, ?)",
             (scenario, aircraft, _utc_now(), software_version(), frame_rate, integration_rate,
-             int(realtime)))
+             int(realtime), os.getpid(), socket.gethostname()))
         self._db.commit()
         self._run_id = cur.lastrowid
         return self._run_id
@@ -164,7 +217,9 @@ class RunRecorder:
 
 @dataclass(frozen=True, slots=True)
 class RunInfo:
-    """One row of the runs table. Rates in [Hz], duration in [s]."""
+    """One row of the runs table. Rates in [Hz], duration in [s]; pid and host of the process
+    that wrote the run (None in databases of schema version 1). A run still 'running' whose
+    process is gone from this host reads as 'vanished' (killed, or the host crashed)."""
 
     id: int
     scenario: str
@@ -179,6 +234,35 @@ class RunInfo:
     frames: int
     duration_s: float
     late_frames: int
+    pid: int | None = None
+    host: str | None = None
+
+
+_WRITER_COLUMNS = (("pid", "INTEGER"), ("host", "TEXT"))
+
+
+def _run_columns(db: sqlite3.Connection) -> set[str]:
+    return {row[1] for row in db.execute("PRAGMA table_info(runs)")}
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _as_read(info: RunInfo) -> RunInfo:
+    """``info`` with a run whose writer vanished marked so (other hosts' runs are taken as
+    they read: their processes cannot be seen from here)."""
+    if (info.status != "running" or info.pid is None or info.host != socket.gethostname()
+            or _process_alive(info.pid)):
+        return info
+    return replace(info, status="vanished", message=(
+        f"the recording process (pid {info.pid} on {info.host}) ended without closing the run"))
 
 
 def _open_existing(path: Path) -> sqlite3.Connection:
@@ -197,10 +281,12 @@ def _open_existing(path: Path) -> sqlite3.Connection:
 def list_runs(path: Path) -> list[RunInfo]:
     db = _open_existing(path)
     try:
-        rows = db.execute(f"SELECT {', '.join(RunInfo.__slots__)} FROM runs ORDER BY id").fetchall()
+        present = _run_columns(db)
+        columns = ", ".join(c if c in present else "NULL" for c in RunInfo.__slots__)
+        rows = db.execute(f"SELECT {columns} FROM runs ORDER BY id").fetchall()
     finally:
         db.close()
-    return [RunInfo(*row[:7], bool(row[7]), *row[8:]) for row in rows]
+    return [_as_read(RunInfo(*row[:7], bool(row[7]), *row[8:])) for row in rows]
 
 
 def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.recording import check_run_database
 from pipeline.chain import ChainFrame
 
 _SCHEMA = """
@@ -38,6 +39,7 @@ class MotionRecorder:
 
     def __init__(self, path: Path, run_id: int, batch: int = 60):
         self.run_id = run_id
+        check_run_database(path)
         self._db = sqlite3.connect(str(path), timeout=30, check_same_thread=False)
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.executescript(_SCHEMA)

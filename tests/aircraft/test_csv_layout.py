@@ -2,7 +2,7 @@
 
 import pytest
 
-from aircraft.csv_layout import REQUIRED_COLUMNS, read_csv, write_csv
+from aircraft.csv_layout import REQUIRED_COLUMNS, read_csv, unit_warnings, write_csv
 from aircraft.errors import RecordingError
 from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
@@ -62,3 +62,37 @@ def test_bad_csv_names_line_and_column(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(RecordingError, match=message):
         read_csv(path)
+
+
+def _minimal(rows, columns=",".join(REQUIRED_COLUMNS)):
+    return columns + "\n" + "\n".join(rows) + "\n"
+
+
+@pytest.mark.parametrize("content, message", [
+    ("t,fx,fy,fz,p,q,r,phi,theta,psi,fx\n0,0,0,-9.8,0,0,0,0,0,0,0\n".encode(),
+     "in.csv:1: repeated column(s): fx"),
+    ("t,fx,fy,fz,p,q,r,phi,theta,psi\n0,0,0,-9.8,0,0,0,0,0,0 \u00b0\n".encode("latin-1"),
+     "not UTF-8 text"),
+    (_minimal(["0,0,0,-9.8,0,0,0,0,0," + "1" * (128 * 1024 + 1)]).encode(),
+     "in.csv:2: field larger than field limit"),
+])
+def test_undecodable_csv_is_a_one_line_error(tmp_path, content, message):
+    """Repeated columns, bytes that are not UTF-8, a field over the csv module's limit."""
+    path = tmp_path / "in.csv"
+    path.write_bytes(content)
+    with pytest.raises(RecordingError) as error:
+        read_csv(path)
+    assert message in str(error.value) and "\n" not in str(error.value)
+
+
+def test_units_that_look_wrong_are_warned_about(tmp_path):
+    """t in ms and forces in g are read (values are values) but each gives one warning."""
+    right = [f"{k / 60},0.1,0,-9.81,0,0,0,0,0.05,1.5" for k in range(30)]
+    in_ms_and_g = [f"{k * 1000 / 60},0.01,0,-1.0,0,0,0,0,0.05,1.5" for k in range(30)]
+    for rows, expected in ((right, []), (in_ms_and_g, ["t: median frame step 16.7 s",
+                                                       "fx, fy, fz: median |f| 1"])):
+        path = tmp_path / "in.csv"
+        path.write_text(_minimal(rows))
+        found = unit_warnings(read_csv(path))
+        assert len(found) == len(expected)
+        assert all(line.startswith(start) for line, start in zip(found, expected, strict=True))

@@ -7,7 +7,7 @@ import pytest
 from aircraft.errors import RecordingError
 from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
-from aircraft.recording import RunRecorder, list_runs, read_events, read_run
+from aircraft.recording import RunRecorder, check_run_database, list_runs, read_events, read_run
 
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
                       alt_agl=300.0, airspeed=50.0, ground=False)
@@ -87,3 +87,39 @@ def test_not_a_run_database(tmp_path):
         read_run(other)
     with pytest.raises(RecordingError, match="no such run database"):
         read_run(tmp_path / "missing.db")
+
+
+def _other_program_database(path):
+    db = sqlite3.connect(path)
+    db.execute("CREATE TABLE contacts (name TEXT, phone TEXT)")
+    db.execute("INSERT INTO contacts VALUES ('a', '1')")
+    db.commit()
+    db.close()
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda p: p.write_text("name,phone\na,1\n"), "not SQLite"),
+    (_other_program_database, r"another program \(tables: contacts\)"),
+    # Robocue's table names without robocue's schema version are still not robocue's.
+    (lambda p: sqlite3.connect(p).execute("CREATE TABLE runs (id)").connection.commit(),
+     r"another program \(tables: runs\)"),
+])
+def test_a_file_that_is_not_a_run_database_is_never_written(tmp_path, make, message):
+    """Refused before it is opened for writing: same bytes, no WAL switch, no journal."""
+    path = tmp_path / "other.db"
+    make(path)
+    before = path.read_bytes()
+    with pytest.raises(RecordingError, match=message):
+        RunRecorder(path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["other.db"]
+
+
+def test_robocue_databases_new_and_existing_are_accepted(tmp_path):
+    path = tmp_path / "run.db"
+    check_run_database(path)
+    for _ in range(2):
+        with RunRecorder(path) as rec:
+            rec.begin("test", "mock", 60, 120, False)
+        check_run_database(path)
+    assert len(list_runs(path)) == 2
