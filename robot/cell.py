@@ -222,5 +222,27 @@ def load_cell(path: Path | None = None) -> Cell:
             raise col.error("base_stands_on", f"'{carrier}' is not an obstacle")
     col.finish()
     root.finish()
-    return Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, geometry,
+    cell = Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, geometry,
                 str(path))
+    _check_neutral_clearance(cell, neu)
+    return cell
+
+
+def _check_neutral_clearance(cell: Cell, neutral: Table) -> None:
+    """Refuses a neutral pose that collides or comes inside the collision margin: every
+    motion starts and ends there, and the collision filter takes it as its first safe
+    configuration (a filter started in collision holds the robot where it is)."""
+    # Imported here: the robot model and the collision filter are built from a Cell.
+    from robot.collision import CollisionFilter
+    from robot.model import RobotModel
+
+    clearance = CollisionFilter(RobotModel(cell)).clearance(cell.neutral)
+    margin = cell.collision.margin
+    if clearance.distance >= margin:
+        return
+    first, second = clearance.pair
+    # FCL reports objects in contact as -1, without a penetration depth.
+    where = ("intersect" if clearance.distance < 0 else
+             f"are {clearance.distance:.3f} m apart, inside the {margin:g} m margin")
+    raise neutral.error("joints_deg", f"the neutral pose is in collision: {first} and {second} "
+                        f"{where}")

@@ -35,3 +35,19 @@ def test_malformed_cell_names_the_key(tmp_path, old, new, message):
     path.write_text(text.replace(old, new, 1))
     with pytest.raises(CellConfigError, match=message):
         load_cell(path)
+
+
+@pytest.mark.parametrize("q2, message", [
+    (40.0, r"neutral.joints_deg: the neutral pose is in collision: track and cabin intersect"),
+    (35.0, r"neutral.joints_deg: the neutral pose is in collision: track and cabin are 0.043 m "
+           r"apart, inside the 0.05 m margin"),
+], ids=("in contact", "inside the margin"))
+def test_neutral_pose_in_collision_names_the_pair(tmp_path, q2, message):
+    """A neutral pose in collision, or inside the margin, is refused on load: the motion
+    starts and ends there, and the collision filter takes it as safe."""
+    old = "joints_deg = [0.0, 10.0, -10.0, 0.0, 45.0, 0.0]"
+    path = tmp_path / "cell.toml"
+    path.write_text(DEFAULT_CELL.read_text().replace(old, old.replace("10.0,", f"{q2},", 1)))
+    with pytest.raises(CellConfigError, match=message) as info:
+        load_cell(path)
+    assert str(info.value).startswith(f"{path}:") and "\n" not in str(info.value)
