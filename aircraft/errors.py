@@ -64,3 +64,8 @@ class FlightDiverged(AircraftError):
 
 class RecordingError(AircraftError):
     """A run database or a CSV input is missing, malformed or not a robocue recording."""
+
+
+class OutputError(AircraftError):
+    """An output path cannot be written whole: not a regular file or directory, in a place that
+    does not exist or is not writable, or one of the command's own inputs."""

@@ -166,6 +166,16 @@ def _parse_initial(table: Table, rw: Runway) -> InitialCondition:
     return initial
 
 
+def _plain_name(root: Table, name: str) -> str:
+    """The scenario's name is recorded, printed and made into file names: one printable word
+    without path separators."""
+    if (not name or name in (".", "..") or any(c in name for c in "/\\")
+            or not name.isprintable()):
+        raise root.error("name", f"{name!r} is not a plain name (no path separators, control "
+                         "characters or NUL)")
+    return name
+
+
 def parse_scenario(path: Path, name: str | None = None) -> Scenario:
     """Loads and validates the scenario file at ``path``."""
     root = load_toml(path)
@@ -183,7 +193,7 @@ def parse_scenario(path: Path, name: str | None = None) -> Scenario:
     if not phases:
         raise root.error("phase", "a scenario needs at least one [[phase]]")
     scenario = Scenario(
-        name=root.string("name", default=name or path.stem),
+        name=_plain_name(root, root.string("name", default=name or path.stem)),
         description=root.string("description"),
         aircraft=aircraft,
         runway=rw,
@@ -213,7 +223,6 @@ def load_scenario(name_or_path: str) -> Scenario:
         if not path.is_file():
             raise UnknownScenario(name_or_path, shipped_scenarios())
         return parse_scenario(path)
-    shipped = _shipped_dir() / f"{name_or_path}.toml"
-    if not shipped.is_file():
+    if name_or_path not in shipped_scenarios():
         raise UnknownScenario(name_or_path, shipped_scenarios())
-    return parse_scenario(shipped, name_or_path)
+    return parse_scenario(_shipped_dir() / f"{name_or_path}.toml", name_or_path)

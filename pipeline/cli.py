@@ -20,7 +20,8 @@ from aircraft.csv_layout import write_csv
 from aircraft.errors import AircraftError, FlightDiverged, RecordingError
 from aircraft.flight import ScenarioTimeout, fly
 from aircraft.flight_model import FRAME_RATE
-from aircraft.recording import RunRecorder, read_run
+from aircraft.output_path import check_outputs
+from aircraft.recording import RunRecorder, check_run_database, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
 from pipeline.errors import PipelineError, RunError
@@ -71,11 +72,19 @@ def _jsbsim_factory(name: str):
     return JSBSimFlightModel(name)
 
 
+def _default_database(scenario: str) -> Path:
+    """SCENARIO.db in the current directory: a plain file name, whatever the scenario's
+    own name holds (a scenario given as a path is named by its file's stem)."""
+    return Path(f"{Path(scenario).stem}.db")
+
+
 def _cmd_fly(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    if args.aircraft:
+    if args.aircraft is not None:
         scenario = scenario.with_aircraft(args.aircraft)
-    out = Path(args.out) if args.out else Path(f"{scenario.name}.db")
+    out = Path(args.out) if args.out else _default_database(args.scenario)
+    check_outputs([args.scenario, args.link], files=[out])
+    check_run_database(out)
     created = not out.exists()
     expected = min(scenario.nominal_duration, args.duration or math.inf)
     progress = ProgressBar(expected, scenario.name,
@@ -155,6 +164,7 @@ class _AircraftPublisher:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    check_outputs([args.database], files=[args.csv])
     info, samples = read_run(Path(args.database), args.run)
     rows = write_csv(samples, Path(args.csv))
     print(f"run {info.id} ({info.scenario}, {info.status}): {rows} rows written to {args.csv}")
@@ -171,12 +181,34 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _positive_seconds(text: str) -> float:
+def _finite(text: str) -> float:
+    """The type of every numeric argument: NaN and infinities are refused like words."""
     try:
         value = float(text)
     except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: '{text}'") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: '{text}'")
+    return value
+
+
+def _in_range(lo: float, hi: float, unit: str, open_lo: bool = False):
+    """A :func:`_finite` type limited to [lo, hi] (to (lo, hi] when ``open_lo``)."""
+    def parse(text: str) -> float:
+        value = _finite(text)
+        if value < lo or value > hi or (open_lo and value == lo):
+            bracket = "(" if open_lo else "["
+            raise argparse.ArgumentTypeError(f"must be in {bracket}{lo:g}, {hi:g}] {unit}: '{text}'")
+        return value
+    return parse
+
+
+def _positive_seconds(text: str) -> float:
+    try:
+        value = _finite(text)
+    except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"not a number of seconds: '{text}'") from None
-    if not math.isfinite(value) or value <= 0:
+    if value <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive number of seconds: '{text}'")
     return value
 
@@ -186,8 +218,13 @@ def _load_cue_input(path: Path) -> tuple[str, list]:
     from aircraft.csv_layout import read_csv
 
     if path.suffix.lower() == ".csv":
+        from aircraft.csv_layout import unit_warnings
+
         # Non-finite values are the cueing stage's to guard (hold, return to neutral, event).
-        return path.stem, read_csv(path, allow_non_finite=True)
+        samples = read_csv(path, allow_non_finite=True)
+        for warning in unit_warnings(samples):
+            print(f"robocue: warning: {path}: {warning}", file=sys.stderr)
+        return path.stem, samples
     info, samples = read_run(path)
     return f"{info.scenario} (run {info.id})", samples
 
@@ -199,8 +236,11 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     from pipeline.errors import CueInputError
     from pipeline.metrics import evaluate
 
-    config = load_config(Path(args.config) if args.config else None)
     source = Path(args.input)
+    out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
+    metrics_path = out.with_suffix(".metrics.json")
+    check_outputs([source, args.filter, args.config], files=[out, metrics_path], dirs=[args.plot])
+    config = load_config(Path(args.config) if args.config else None)
     label, samples = _load_cue_input(source)
     if len(samples) < 2:
         raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
@@ -217,9 +257,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     metrics = evaluate(series, config.vestibular.thresholds, config.budget,
                        config.tilt_rate_limit, dt)
     metrics = {"input": str(source), "algorithm": args.algo, **metrics}
-    out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
     write_cues(series, out)
-    metrics_path = out.with_suffix(".metrics.json")
     metrics_path.write_text(json.dumps(metrics, indent=2))
     plots = []
     if args.plot:
@@ -272,15 +310,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise CueInputError("--algo ga needs --filter FILTER.toml (written by robocue tune)")
     cell = load_cell(args.cell)
     scenario = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.db")
+    out = Path(args.out) if args.out else _default_database(args.scenario)
+    report_path = Path(args.report) if args.report else out.with_suffix(".html")
+    # Before the run, not after it: a report that cannot be written would lose the run's end.
+    check_outputs([args.scenario, args.config, args.filter, args.cell], files=[out, report_path])
+    check_run_database(out)
     bar = ProgressBar(scenario.nominal_duration, "run")
     try:
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
                       lambda t: bar.update(t, f"t = {t:.0f} s"))
     finally:
         bar.close()
-    report = write_run_report(Path(args.report) if args.report else out.with_suffix(".html"),
-                              outcome, cell)
+    report = write_run_report(report_path, outcome, cell)
     s = outcome.summary
     latency = s["stage_latency"]
     print(f"{s['scenario']}: {s['frames']} frames ({s['duration_s']:.1f} s) through the whole chain "
@@ -310,6 +351,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from pipeline.tuning import settling_time, tune, tuning_input
     from pipeline.tuning_config import load_tuning
 
+    check_outputs([*args.inputs, args.holdout, args.config, args.cueing, args.filter],
+                  files=[args.out], dirs=[args.report])
     config = load_config(Path(args.cueing) if args.cueing else None)
     tuning = load_tuning(Path(args.config) if args.config else None)
     overrides = {k: v for k, v in (("generations", args.generations), ("seed", args.seed))
@@ -425,6 +468,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
         wrist_space,
     )
 
+    check_outputs([args.cell], dirs=[args.out])
     cell = load_cell(args.cell)
     model = RobotModel(cell)
     budget_cfg = load_config().budget
@@ -573,8 +617,8 @@ def build_parser() -> argparse.ArgumentParser:
                              description="Print the pose of the flange (or another frame) for "
                              "joint angles in degrees, as JSON: position in mm, quaternion, "
                              "ZYX Euler angles in degrees.")
-    p.add_argument("joints", nargs=6, type=float, metavar="Q", help="joint angles q1..q6 [deg]")
-    p.add_argument("--track", type=float, metavar="MM", help="carriage position (default: neutral)")
+    p.add_argument("joints", nargs=6, type=_finite, metavar="Q", help="joint angles q1..q6 [deg]")
+    p.add_argument("--track", type=_finite, metavar="MM", help="carriage position (default: neutral)")
     p.add_argument("--frame", choices=("flange", "cabin", "head"), default="flange")
     p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
     p.set_defaults(func=_cmd_robot_fk)
@@ -582,9 +626,9 @@ def build_parser() -> argparse.ArgumentParser:
                              description="Print the axis positions that put the head (or the "
                              "flange) at a pose: X Y Z in mm in the cell frame, ROLL PITCH YAW "
                              "in degrees (ZYX).")
-    p.add_argument("pose", nargs=6, type=float, metavar="V", help="X Y Z [mm] ROLL PITCH YAW [deg]")
+    p.add_argument("pose", nargs=6, type=_finite, metavar="V", help="X Y Z [mm] ROLL PITCH YAW [deg]")
     p.add_argument("--frame", choices=("flange", "head"), default="head")
-    p.add_argument("--track", type=float, metavar="MM", help="hold the carriage at MM")
+    p.add_argument("--track", type=_finite, metavar="MM", help="hold the carriage at MM")
     p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
     p.set_defaults(func=_cmd_robot_ik)
 
@@ -592,9 +636,9 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Compute the collision-free q4/q5 space over q2/q3, the "
                        "largest q4/q5 rectangle free for every q2/q3, the reachable head envelope "
                        "around the neutral pose and the neutral pose that maximises it.")
-    p.add_argument("--step", type=float, default=10.0, metavar="DEG",
-                   help="grid step of the wrist space (default 10)")
-    p.add_argument("--window", type=float, default=20.0, metavar="DEG",
+    p.add_argument("--step", type=_in_range(0, 90, "deg", open_lo=True), default=10.0,
+                   metavar="DEG", help="grid step of the wrist space (default 10)")
+    p.add_argument("--window", type=_in_range(0, 180, "deg"), default=20.0, metavar="DEG",
                    help="q2/q3 around neutral over which a wrist range must be free (default 20)")
     p.add_argument("--out", metavar="DIR", help="write PNG plots into DIR")
     p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")

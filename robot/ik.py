@@ -43,6 +43,10 @@ class IKResult:
     iterations: int
 
 
+FAR_TARGET = 1000.0
+"""Distance from the cell origin [m] beyond which a target is out of reach of any cell."""
+
+
 @dataclass(frozen=True, slots=True)
 class IKSettings:
     """Tolerances [m], [rad]; damping λ (dimensionless); wrist_zone: |q5| below which the
@@ -97,8 +101,9 @@ class HeadIK:
               track: float | None = None) -> IKResult:
         """Axis positions that put the frame at ``target`` (4×4 in the cell frame), starting
         from ``q_start`` (the neutral pose by default). With ``track`` [m] the carriage stays
-        there and only the six joints move. A non-finite target returns the start unchanged,
-        not reached, with an infinite residual."""
+        there and only the six joints move. A non-finite target, or one farther than
+        :data:`FAR_TARGET` from the cell origin, returns the start unchanged, not reached,
+        with an infinite residual."""
         s = self.settings
         lower, upper = self._lower.copy(), self._upper.copy()
         w_inv = self._w_inv
@@ -108,11 +113,14 @@ class HeadIK:
             w_inv[0] = 0.0  # the carriage is held: the step must not count on it
         q = np.minimum(np.maximum(np.array(self._neutral if q_start is None else q_start,
                                            dtype=float), lower), upper)
-        if not np.isfinite(target).all() or not np.isfinite(q).all():
+        # Beyond FAR_TARGET the damped steps overflow before they could tell: not reached.
+        if (not np.isfinite(target).all() or not np.isfinite(q).all()
+                or np.abs(target[:3, 3]).max() > FAR_TARGET):
             safe = q if np.isfinite(q).all() else np.clip(self._neutral, lower, upper)
             return IKResult(safe, False, math.inf, math.inf, 0)
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
-        best_q, best_cost = q.copy(), math.inf
+        # A target whose error is not finite never improves on the start.
+        best_q, best_cost, best = q.copy(), math.inf, (math.inf, math.inf)
         for iteration in range(1, s.max_iterations + 1):
             error, relative = self._error(q, target_se3)
             e = error.tolist()

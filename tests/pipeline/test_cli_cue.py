@@ -108,3 +108,56 @@ def test_nan_and_absurd_rows_are_guarded_not_fatal(tmp_path, flight_csv):
     with open(tmp_path / "rows-cues.csv") as handle:
         rows = list(csv.reader(handle))[1:]
     assert all(math.isfinite(float(v)) for row in rows for v in row)
+
+
+def test_no_output_over_an_input_or_outside_a_regular_file(tmp_path, flight_csv):
+    """--out over the input, into a device, --plot onto a file or where nothing can be
+    written: one line, exit 2, nothing written."""
+    before = flight_csv.read_bytes()
+    (tmp_path / "figures").write_text("a file")
+    for args, message in (
+        (["--out", str(flight_csv)], "also an input of this command"),
+        (["--out", "/dev/null"], "not a regular file"),
+        (["--plot", str(tmp_path / "figures")], "not a directory"),
+        (["--plot", "/proc/robocue/figures"], "cannot write in /proc"),
+    ):
+        assert_one_line_error(robocue("cue", str(flight_csv), *args), 2, message)
+    assert flight_csv.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["figures", "flight.csv"]
+
+
+def test_a_ga_filter_too_extreme_to_run_is_refused(tmp_path, flight_csv):
+    """Finite coefficients that overflow once discretised: one line, no NaN cues written."""
+    from pipeline.cueing_config import load_config
+    from pipeline.filter_set import FilterSet
+    from pipeline.optimal import OptimalWashout
+
+    text = FilterSet.from_optimal(OptimalWashout(load_config().optimal)).to_toml()
+    start = text.index('channel = "heave"')
+    heave = text[start:].split("num = [", 1)
+    extreme = tmp_path / "extreme.toml"
+    extreme.write_text(text[:start] + heave[0] + "num = [-1.6e307, " + heave[1].split(", ", 1)[1])
+    proc = robocue("cue", str(flight_csv), "--algo", "ga", "--filter", str(extreme))
+    assert_one_line_error(proc, 2, "not finite once discretised")
+    assert not (tmp_path / "flight-ga-cues.csv").exists()
+
+
+def test_units_that_look_wrong_give_one_warning_each_and_the_cues(tmp_path, flight_csv):
+    """t in ms, forces in g: cued anyway, each column's doubt on one stderr line."""
+    lines = flight_csv.read_text().splitlines()
+    header = lines[0].split(",")
+    t, forces = header.index("t"), [header.index(c) for c in ("fx", "fy", "fz")]
+    rows = []
+    for line in lines[1:]:
+        fields = line.split(",")
+        fields[t] = repr(float(fields[t]) * 1000)
+        for k in forces:
+            fields[k] = repr(float(fields[k]) / 9.80665)
+        rows.append(",".join(fields))
+    odd = tmp_path / "odd.csv"
+    odd.write_text("\n".join([lines[0], *rows]) + "\n")
+    proc = robocue("cue", str(odd), "--algo", "classical")
+    assert proc.returncode == 0, proc.stderr
+    warnings = proc.stderr.strip().splitlines()
+    assert len(warnings) == 2 and all(w.startswith("robocue: warning: ") for w in warnings)
+    assert "t: median frame step" in warnings[0] and "are the forces in g?" in warnings[1]

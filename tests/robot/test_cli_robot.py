@@ -35,3 +35,25 @@ def test_malformed_cell(tmp_path):
     path.write_text("[robot]\nmodel = 3\n")
     assert_one_line_error(robocue("robot", "fk", "0", "0", "0", "0", "0", "0", "--cell", str(path)),
                           2, "robot.model: expected a string")
+
+
+def test_non_finite_numbers_are_refused_in_every_numeric_argument():
+    for argv, message in (
+        (["robot", "fk", "nan", "0", "0", "0", "0", "0"], "not a finite number: 'nan'"),
+        (["robot", "fk", "0", "0", "0", "0", "0", "0", "--track", "nan"], "--track"),
+        (["robot", "ik", "0", "0", "inf", "0", "0", "0"], "not a finite number: 'inf'"),
+        (["robot", "ik", "0", "0", "0", "0", "0", "0", "--track", "-inf"], "--track"),
+        (["workspace", "--step", "0"], "must be in (0, 90] deg"),
+        (["workspace", "--step", "-5"], "must be in (0, 90] deg"),
+        (["workspace", "--step", "nan"], "not a finite number"),
+        (["workspace", "--step", "inf"], "not a finite number"),
+        (["workspace", "--window", "nan"], "not a finite number"),
+    ):
+        proc = robocue(*argv)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1 and message in proc.stderr
+
+
+def test_a_target_out_of_any_reach_is_unreachable_not_a_crash():
+    assert_one_line_error(robocue("robot", "ik", "1e308", "0", "0", "0", "0", "0"), 1,
+                          "pose not reachable")

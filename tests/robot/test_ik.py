@@ -118,3 +118,13 @@ def test_round_trip_over_the_cueing_region(setup):
         result = ik.solve(target)
         assert result.reached and _inside(cell, result.q)
         assert result.position_error_mm < 0.01 and result.rotation_error_deg < 0.001
+
+
+def test_a_target_too_far_for_finite_arithmetic_is_not_reached(setup):
+    """A target 1e305 m away: the start, not reached, an infinite residual (no exception)."""
+    cell, _, ik = setup
+    target = np.eye(4)
+    target[0, 3] = 1e305
+    result = ik.solve(target)
+    assert not result.reached and result.position_error_mm == math.inf
+    assert np.array_equal(result.q, cell.neutral)
