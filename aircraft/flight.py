@@ -103,9 +103,10 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
             if recorder is not None:
                 recorder.finish("failed", str(exc), clock.report().late)
             raise
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM where the caller raises it so
             if recorder is not None:
-                recorder.finish("interrupted", "stopped by the user", clock.report().late)
+                recorder.finish("interrupted", str(exc) or "stopped by the user",
+                                clock.report().late)
             raise
     pacing = clock.report()
     if recorder is not None:

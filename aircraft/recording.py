@@ -9,15 +9,18 @@ the latest unless told otherwise.
 from __future__ import annotations
 
 import datetime as _dt
+import os
+import socket
 import sqlite3
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import metadata
 from pathlib import Path
 
 from aircraft.errors import RecordingError
 from aircraft.sample import SAMPLE_FIELDS, AircraftSample, FlightPhase
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: the runs table names the process that writes each run (pid, host)."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -35,7 +38,9 @@ CREATE TABLE IF NOT EXISTS runs (
     frames INTEGER NOT NULL DEFAULT 0,
     duration_s REAL NOT NULL DEFAULT 0,
     late_frames INTEGER NOT NULL DEFAULT 0,
-    ended_utc TEXT
+    ended_utc TEXT,
+    pid INTEGER,
+    host TEXT
 );
 CREATE TABLE IF NOT EXISTS samples (
     run_id INTEGER NOT NULL REFERENCES runs(id),
@@ -133,6 +138,10 @@ class RunRecorder:
         self._db = _connect(self.path)
         try:
             self._db.executescript(_SCHEMA.format(columns=_column_sql()))
+            present = _run_columns(self._db)
+            for column, kind in _WRITER_COLUMNS:  # a database of schema version 1
+                if column not in present:
+                    self._db.execute(f"ALTER TABLE runs ADD COLUMN {column} {kind}")
             self._db.execute("INSERT OR REPLACE INTO meta VALUES ('schema_version', ?)",
                              (str(SCHEMA_VERSION),))
             self._db.commit()
@@ -154,9 +163,10 @@ class RunRecorder:
         """Opens a run; returns its id. Rates in [Hz]."""
         cur = self._db.execute(
             "INSERT INTO runs (scenario, aircraft, started_utc, software_version, frame_rate_hz,"
-            " integration_rate_hz, realtime, status) VALUES (?, ?, ?, ?, ?, ?, ?, 'running')",
+            " integration_rate_hz, realtime, status, pid, host)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, 'running', ?, ?)",
             (scenario, aircraft, _utc_now(), software_version(), frame_rate, integration_rate,
-             int(realtime)))
+             int(realtime), os.getpid(), socket.gethostname()))
         self._db.commit()
         self._run_id = cur.lastrowid
         return self._run_id
@@ -207,7 +217,9 @@ class RunRecorder:
 
 @dataclass(frozen=True, slots=True)
 class RunInfo:
-    """One row of the runs table. Rates in [Hz], duration in [s]."""
+    """One row of the runs table. Rates in [Hz], duration in [s]; pid and host of the process
+    that wrote the run (None in databases of schema version 1). A run still 'running' whose
+    process is gone from this host reads as 'vanished' (killed, or the host crashed)."""
 
     id: int
     scenario: str
@@ -222,6 +234,35 @@ class RunInfo:
     frames: int
     duration_s: float
     late_frames: int
+    pid: int | None = None
+    host: str | None = None
+
+
+_WRITER_COLUMNS = (("pid", "INTEGER"), ("host", "TEXT"))
+
+
+def _run_columns(db: sqlite3.Connection) -> set[str]:
+    return {row[1] for row in db.execute("PRAGMA table_info(runs)")}
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _as_read(info: RunInfo) -> RunInfo:
+    """``info`` with a run whose writer vanished marked so (other hosts' runs are taken as
+    they read: their processes cannot be seen from here)."""
+    if (info.status != "running" or info.pid is None or info.host != socket.gethostname()
+            or _process_alive(info.pid)):
+        return info
+    return replace(info, status="vanished", message=(
+        f"the recording process (pid {info.pid} on {info.host}) ended without closing the run"))
 
 
 def _open_existing(path: Path) -> sqlite3.Connection:
@@ -240,10 +281,12 @@ def _open_existing(path: Path) -> sqlite3.Connection:
 def list_runs(path: Path) -> list[RunInfo]:
     db = _open_existing(path)
     try:
-        rows = db.execute(f"SELECT {', '.join(RunInfo.__slots__)} FROM runs ORDER BY id").fetchall()
+        present = _run_columns(db)
+        columns = ", ".join(c if c in present else "NULL" for c in RunInfo.__slots__)
+        rows = db.execute(f"SELECT {columns} FROM runs ORDER BY id").fetchall()
     finally:
         db.close()
-    return [RunInfo(*row[:7], bool(row[7]), *row[8:]) for row in rows]
+    return [_as_read(RunInfo(*row[:7], bool(row[7]), *row[8:])) for row in rows]
 
 
 def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:

@@ -1,7 +1,8 @@
 """The ``robocue`` command.
 
 Exit status: 0 success; 1 a run that started but ended in an error (divergence, timeout);
-2 a user mistake (unknown name, malformed file, bad arguments); 130 interrupted.
+2 a user mistake (unknown name, malformed file, bad arguments); 130 interrupted (SIGINT), 143
+terminated (SIGTERM): both stop cleanly, a run recorded as 'interrupted'.
 """
 
 from __future__ import annotations
@@ -9,7 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
+import threading
 import warnings
 from pathlib import Path
 
@@ -31,6 +34,20 @@ from robot.errors import RobotError, UnreachablePose
 EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + signal.SIGTERM
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised wherever the main thread is, as Ctrl-C raises KeyboardInterrupt: every
+    clean stop written for an interrupt (a run recorded as 'interrupted', its processes
+    stopped, temporary and scratch directories removed) serves a termination too."""
+
+
+def _terminate(signum: int, _frame) -> None:
+    # Once: a second SIGTERM ends the process at once (its child processes still stop,
+    # see robot/lifeline.py).
+    signal.signal(signum, signal.SIG_DFL)
+    raise Terminated("stopped by SIGTERM")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -334,13 +351,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  closest to a limit   axis {s['closest_to_a_limit']['axis']} at "
           f"{s['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range; "
           f"limit violations {s['limit_violations']}")
-    print(f"  closest to obstacle  {s['closest_to_an_obstacle_m']:.3f} m")
+    print(f"  closest to obstacle  {s['closest_to_an_obstacle_m']:.3f} m; "
+          f"setpoints inside the margin {s['inside_collision_margin']}")
     print(f"  controller           {s['controller']['faults']} faults, "
           f"{s['controller']['missed_replies']} cycles without a reply of {s['controller']['cycles']}")
     print("  cost per frame p99   " + ", ".join(f"{name} {v['p99_us']:.0f} us"
                                                for name, v in latency.items()))
     print(f"  report               {report}")
-    return 0 if s["controller"]["faults"] == 0 and s["limit_violations"] == 0 else EXIT_RUN_FAILED
+    return EXIT_RUN_FAILED if outcome.failures else 0
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
@@ -661,6 +679,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # Signal handlers belong to the main thread (main() called from another is left as is).
+    handles_sigterm = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if handles_sigterm else None
     try:
         return args.func(args)
     except RunError as exc:
@@ -675,9 +696,15 @@ def main(argv: list[str] | None = None) -> int:
     except (AircraftError, RecordingError, PipelineError, RobotError) as exc:
         print(f"robocue: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except Terminated:
+        print("robocue: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("robocue: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        if handles_sigterm:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -8,12 +8,16 @@ when the commands cover it, so an offline run is as fast as the loop allows and 
 does not depend on the host's load. ``realtime`` paces the flight at 60 Hz and the controller
 on its own 4 ms clock, as on the real cell.
 
-Everything goes into the run database (aircraft samples and events, cues, joint commands,
-controller feedback, stage costs); the summary and the HTML report are made from it.
+Everything goes into the run database as it happens (aircraft samples and events, cues,
+joint commands, controller feedback, stage costs: a batch a second, so a killed run loses at
+most about that); the summary and the HTML report are made from it. A run fails (exit 1)
+when the controller faulted or the delivered setpoints left the working limits or came
+inside the collision margin.
 """
 
 from __future__ import annotations
 
+import math
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -33,6 +37,8 @@ from pipeline.filter_set import FilterSet
 from pipeline.metrics import evaluate
 from pipeline.run_recording import MotionRecorder
 from robot.cell import Cell
+from robot.clearance_anchor import ClearanceAnchor, chain_levers
+from robot.collision import CollisionFilter
 from robot.hil import HilCell, HilSettings
 from robot.link_messages import JointState, Stamper, decode, encode_joint_command
 from robot.model import RobotModel
@@ -77,11 +83,35 @@ class RunOutcome:
     series: object = field(default=None, repr=False)
     feedback: np.ndarray | None = field(default=None, repr=False)
 
+    @property
+    def failures(self) -> list[str]:
+        """Why the run failed, one phrase each (empty: it passed)."""
+        s = self.summary
+        counts = ((s["controller"]["faults"], "controller faults"),
+                  (s["limit_violations"], "setpoints beyond a working limit"),
+                  (s["inside_collision_margin"], "setpoints inside the collision margin"))
+        return [f"{n} {what}" for n, what in counts if n]
+
 
 def _percentiles(values: np.ndarray) -> dict:
     us = np.asarray(values) * 1e6
     return {"p50_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
             "max_us": float(us.max())}
+
+
+def _near_obstacles(collision: CollisionFilter, levers: np.ndarray,
+                    frames: list) -> tuple[int, float]:
+    """The setpoints of the frames' commands that come inside the collision margin, and the
+    smallest distance measured [m] (inf if none was): a clearance anchor vouches for most
+    frames at once, the others, those near an obstacle, are measured setpoint by setpoint."""
+    anchor, inside, closest = ClearanceAnchor(collision, levers), 0, math.inf
+    for frame in frames:
+        positions = frame.motion.command.positions
+        if not anchor.cover(positions):
+            distances = [collision.clearance(q).distance for q in positions]
+            inside += sum(d < collision.margin for d in distances)
+            closest = min(closest, *distances)
+    return inside, closest
 
 
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
@@ -91,7 +121,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     ``on_started(link)`` is called once the processes serve (tests inject faults with it)."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
-    feedback_rows: list[tuple] = []
+    feedback_rows: list[list[float]] = []  # (t [s], track [m], q1..q6 [rad]) for the report
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
             HilCell(Path(directory), HilSettings(lockstep=not realtime)) as link, \
             RunRecorder(out) as recorder:
@@ -110,8 +140,10 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                 state = decode(JointState, sample.payload.to_bytes())
             except Exception:
                 return
-            feedback_rows.append((state.controller_time, list(state.positions), state.motors_on,
-                                  state.mci_state))
+            if len(state.positions) == 7:
+                motion.feedback(state.controller_time, state.positions, state.motors_on,
+                                state.mci_state)
+                feedback_rows.append([state.controller_time, *state.positions])
 
         link.watch(link.keys.joint_state, on_state)
         if on_started is not None:
@@ -159,11 +191,14 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                                f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
             time.sleep(0.3)
             bridge, controller = link.bridge_status, link.controller_status
+        except KeyboardInterrupt as exc:
+            # Also while the controller plays the last commands, after the flight recorded
+            # itself completed.
+            if recorder.run_id is not None:
+                recorder.finish("interrupted", str(exc) or "stopped by the user")
+            raise
         finally:
             publisher.undeclare()
-            for t, positions, motors_on, mci in list(feedback_rows):
-                if len(positions) == 7:
-                    motion.feedback(t, positions, motors_on, mci)
             motion.close()
         for event in chain.robot.events:
             recorder.event(event.t, f"robot-{event.layer}", event.message)
@@ -176,10 +211,9 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     span = cell.upper - cell.lower
     margin = np.minimum(positions - cell.lower, cell.upper - positions) / span
     closest_limit = int(np.argmin(margin.min(axis=0)))
-    from robot.collision import CollisionFilter
-
     collision = CollisionFilter(model)
-    clearances = [collision.clearance(q).distance for q in positions[::50]]
+    inside_margin, closest_measured = _near_obstacles(collision, chain_levers(model), frames)
+    clearances = [closest_measured, *(collision.clearance(q).distance for q in positions[::50])]
     costs = np.array([f.costs for f in frames])
     summary = {
         "scenario": scenario_name, "algorithm": algo, "run_id": run_id, "frames": len(frames),
@@ -192,6 +226,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         "closest_to_a_limit": {"axis": closest_limit,
                                "fraction_of_range": float(margin.min())},
         "closest_to_an_obstacle_m": float(min(clearances)),
+        "inside_collision_margin": inside_margin,
         "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
         "controller": {"faults": controller.faults, "fault": controller.fault,
                        "missed_replies": controller.missed_replies, "cycles": controller.cycles},
@@ -201,6 +236,5 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         | {"end_to_end": _percentiles(costs.sum(axis=1))},
         "robot_events": len(chain.robot.events),
     }
-    rows = [[t, *p] for t, p, _, _ in feedback_rows if len(p) == 7]
-    feedback = np.array(rows) if rows else None
+    feedback = np.array(feedback_rows) if feedback_rows else None
     return RunOutcome(run_id, out, summary, frames, series, feedback)

@@ -64,16 +64,21 @@ class MotionRecorder:
             self.flush()
 
     def feedback(self, t: float, positions: np.ndarray, motors_on: bool, mci_state: str) -> None:
-        """One controller message as the bridge reported it (any thread)."""
-        self._feedback.append((self.run_id, t, *np.asarray(positions, float).tolist(),
-                               int(motors_on), mci_state))
+        """One controller message as the bridge reported it (any thread): committed with the
+        next batch of frames, under the run id then set (messages from before the run began
+        belong to it too)."""
+        self._feedback.append((t, *np.asarray(positions, float).tolist(), int(motors_on),
+                               mci_state))
 
     def flush(self) -> None:
+        if self.run_id < 0:
+            return  # no run begun: nothing to attach the controller's messages to
         feedback, self._feedback = self._feedback, []
         db = self._db
         db.executemany(f"INSERT INTO cues VALUES ({', '.join('?' * 21)})", self._cues)
         db.executemany(f"INSERT INTO joint_commands VALUES ({', '.join('?' * 9)})", self._commands)
-        db.executemany(f"INSERT INTO controller_feedback VALUES ({', '.join('?' * 11)})", feedback)
+        db.executemany(f"INSERT INTO controller_feedback VALUES ({', '.join('?' * 11)})",
+                       [(self.run_id, *row) for row in feedback])
         db.executemany("INSERT INTO stage_costs VALUES (?, ?, ?, ?, ?, ?)", self._costs)
         db.commit()
         self._cues.clear()

@@ -4,7 +4,9 @@ publisher as separate processes over real UDP and Zenoh on loopback, with fault 
 controller restarted). The test suite and ``tools/soak_egm.py`` drive it.
 
 Every port is picked free on 127.0.0.1; :meth:`HilCell.close` stops every process (SIGTERM,
-then SIGKILL), closes the harness's own Zenoh session and leaves nothing behind.
+then SIGKILL), closes the harness's own Zenoh session and leaves nothing behind. The processes
+are tied to the harness's process by a lifeline (:mod:`robot.lifeline`): should it end without
+closing the harness (SIGKILL), they stop on their own and free their ports.
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import zenoh
 
+from robot.lifeline import Lifeline
 from robot.link_config import load_link
 from robot.link_messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
 from robot.udp_impairment import Impairment, UdpImpairment
@@ -91,15 +93,17 @@ realtime_priority = {priority}
 
 
 class _Process:
-    """One robocue command as a child process; its output lines are kept."""
+    """One robocue command as a child process, ending with ``lifeline``; its output lines
+    are kept."""
 
-    def __init__(self, name: str, args: list[str]):
+    def __init__(self, name: str, args: list[str], lifeline: Lifeline):
         self.name = name
         self.lines: list[str] = []
         self._ready = threading.Event()
         self.popen = subprocess.Popen(
-            [sys.executable, "-m", "pipeline.cli", *args], cwd=ROOT, stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+            lifeline.command("pipeline.cli", args), cwd=ROOT, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+            pass_fds=lifeline.pass_fds)
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 
@@ -168,12 +172,14 @@ class HilCell:
         self._watchers: list = []
         self._control = None
         self._stamper = Stamper()
+        self._lifeline = Lifeline()
 
     # -- processes ------------------------------------------------------------------------
 
     def start(self) -> "HilCell":
         try:
-            self.bridge = _Process("bridge", ["bridge", "--config", str(self.bridge_config)])
+            self.bridge = _Process("bridge", ["bridge", "--config", str(self.bridge_config)],
+                                   self._lifeline)
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
@@ -184,14 +190,14 @@ class HilCell:
             ]
             self._control = self._session.declare_publisher(self.keys.mock_control)
             self.start_controller()
-        except Exception:
+        except BaseException:  # an interrupt while starting too: no process left behind
             self.close()
             raise
         return self
 
     def start_controller(self) -> None:
         self.controller = _Process("mock-robot", ["mock-robot", "--config",
-                                                  str(self.controller_config)])
+                                                  str(self.controller_config)], self._lifeline)
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:
@@ -204,7 +210,7 @@ class HilCell:
         args = ["publish-joints", "--config", str(self.bridge_config), "--amplitude", str(amplitude)]
         if seconds is not None:
             args += ["--seconds", str(seconds)]
-        self.publisher = _Process("publish-joints", args)
+        self.publisher = _Process("publish-joints", args, self._lifeline)
         self.publisher.wait_ready()
 
     def kill_publisher(self) -> None:
@@ -262,6 +268,7 @@ class HilCell:
         for proxy in self._proxies:
             proxy.close()
         self._proxies = []
+        self._lifeline.close()
 
     def __enter__(self) -> "HilCell":
         return self.start()

@@ -2,15 +2,20 @@
 
 import math
 import os
+import signal
+import subprocess
+import sys
 import textwrap
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from aircraft.errors import FlightDiverged, TrimFailure
+from aircraft.errors import FlightDiverged, RecordingError, TrimFailure
 from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
-from aircraft.recording import RunRecorder, read_run
+from aircraft.recording import RunRecorder, list_runs, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
 
@@ -219,3 +224,39 @@ def test_no_jsbsim_files_in_the_working_directory(tmp_path, monkeypatch):
     fly(load_scenario("takeoff-rotation").with_aircraft("c172x"), factory)
     assert os.listdir(tmp_path) == []
     assert not os.path.exists(scratch[0])
+
+
+def _frames_committed(path) -> int:
+    try:
+        return list_runs(path)[0].frames
+    except (RecordingError, IndexError):  # not created yet
+        return 0
+
+
+def test_sigterm_stops_a_flight_like_an_interrupt(tmp_path):
+    """SIGTERM of ``robocue fly``: exit 143, the run recorded as interrupted up to there, and
+    JSBSim's scratch directory removed."""
+    temp, out = tmp_path / "tmp", tmp_path / "landing.db"
+    temp.mkdir()
+    env = {**os.environ, "TMPDIR": str(temp), "PYTHONPATH": str(Path(__file__).parents[2])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pipeline.cli", "fly", "landing-2a", "--realtime", "--out", str(out)],
+        cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 60
+        while _frames_committed(out) == 0:
+            assert proc.poll() is None and time.monotonic() < end, "the flight did not start"
+            time.sleep(0.05)
+        assert [d for d in os.listdir(temp) if d.startswith("robocue-jsbsim-")]
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=30) == 143
+        assert proc.stderr.read() == "robocue: terminated\n"
+        (info,) = list_runs(out)
+        assert info.status == "interrupted" and info.message == "stopped by SIGTERM"
+        assert 0 < info.frames < 50 * 60
+        assert os.listdir(temp) == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+        proc.stderr.close()

@@ -1,6 +1,9 @@
 """Run databases: what is recorded reads back exactly; a killed writer loses at most a batch."""
 
+import os
 import sqlite3
+import subprocess
+import sys
 
 import pytest
 
@@ -123,3 +126,52 @@ def test_robocue_databases_new_and_existing_are_accepted(tmp_path):
             rec.begin("test", "mock", 60, 120, False)
         check_run_database(path)
     assert len(list_runs(path)) == 2
+
+
+WRITER = """\
+import sys
+from aircraft.recording import RunRecorder
+recorder = RunRecorder(sys.argv[1])
+recorder.begin("test", "mock", 60, 120, False)
+print("begun", flush=True)
+sys.stdin.read()
+"""
+
+
+def test_a_run_whose_writer_was_killed_reads_vanished(tmp_path):
+    """A writer killed with SIGKILL leaves its run 'running' in the database: read back, it
+    is 'vanished', naming the process, while a live writer's run reads 'running'."""
+    path = tmp_path / "run.db"
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdin=subprocess.PIPE,
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert writer.stdout.readline() == "begun\n"
+        (info,) = list_runs(path)
+        assert info.status == "running" and info.pid == writer.pid
+    finally:
+        writer.kill()
+        writer.wait(timeout=10)
+        writer.stdin.close()
+        writer.stdout.close()
+    (info,) = list_runs(path)
+    assert info.status == "vanished" and f"pid {writer.pid} " in info.message
+    assert read_run(path)[0].status == "vanished"
+
+
+def test_a_database_without_writer_columns_reads_and_gains_them(tmp_path):
+    """A database of schema version 1 (runs without pid and host) reads as before; writing a
+    new run into it adds the columns."""
+    path = tmp_path / "old.db"
+    with RunRecorder(path) as rec:
+        rec.begin("old", "mock", 60, 120, False)
+    db = sqlite3.connect(path)
+    db.execute("ALTER TABLE runs DROP COLUMN pid")
+    db.execute("ALTER TABLE runs DROP COLUMN host")
+    db.commit()
+    db.close()
+    (old,) = list_runs(path)
+    assert old.status == "running" and old.pid is None  # whose it was cannot be told
+    with RunRecorder(path) as rec:
+        rec.begin("new", "mock", 60, 120, False)
+        rec.finish("completed")
+    assert [(r.scenario, r.pid) for r in list_runs(path)] == [("old", None), ("new", os.getpid())]

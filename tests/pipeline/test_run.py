@@ -1,18 +1,26 @@
 """robocue run: a scenario through the whole chain to the mock controller, its recording,
 summary and report, and what happens when a process of the chain dies."""
 
+import dataclasses
+import math
+import os
 import shutil
+import signal
 import sqlite3
 import subprocess
+import sys
 import threading
+import time
+from pathlib import Path
 
 import pytest
 
+from aircraft.recording import list_runs
 from pipeline.cli import main
 from pipeline.cueing_config import load_config
 from pipeline.errors import RunError
 from pipeline.run import run
-from robot.cell import load_cell
+from robot.cell import DEFAULT_CELL, load_cell
 
 pytestmark = [pytest.mark.jsbsim, pytest.mark.hil]
 
@@ -64,3 +72,147 @@ def test_a_process_killed_mid_run_stops_it_cleanly(tmp_path, victim, name):
     assert status == [("failed",)]
     assert 0 < counts["samples"] < 26443 and counts["cues"] <= counts["samples"]
     assert counts["cues"] >= counts["samples"] - 60  # batches of a second at most
+
+
+SHORT_FINAL = """\
+name = "short-final"
+description = "three seconds of a final"
+aircraft = "c172p"
+runway = "LROP/08R"
+nominal_duration_s = 3
+max_duration_s = 10
+
+[initial]
+start = "airborne"
+x_m = -800
+height_ft = 230
+airspeed_kt = 68
+
+[[phase]]
+kind = "timed"
+duration_s = 3
+"""
+
+
+def test_a_neutral_pose_in_collision_is_refused_on_one_line(tmp_path, capsys):
+    """The cell file's neutral pose puts the cabin into the track: exit 2 before anything
+    starts, the pair named."""
+    old = "joints_deg = [0.0, 10.0, -10.0, 0.0, 45.0, 0.0]"
+    cell = tmp_path / "cell.toml"
+    cell.write_text(DEFAULT_CELL.read_text().replace(old, old.replace("10.0,", "40.0,", 1)))
+    assert main(["run", "landing-2a", "--cell", str(cell), "--out", str(tmp_path / "x.db")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0 and "track and cabin intersect" in error
+    assert not (tmp_path / "x.db").exists()
+
+
+def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys):
+    """A cell built in code past the loader's check, its neutral pose in the track: the
+    filter can only hold the robot there, and the delivered motion fails the run."""
+    shipped = load_cell()
+    neutral = shipped.neutral.copy()
+    neutral[2] = math.radians(40.0)
+    cell = dataclasses.replace(shipped, neutral=neutral)
+    monkeypatch.setattr("robot.cell.load_cell", lambda path=None: cell)
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "short.db")]) == 1
+    printed = capsys.readouterr().out
+    assert "limit violations 0" in printed and "0 faults" in printed
+    inside = int(printed.split("setpoints inside the margin ")[1].split()[0])
+    assert inside > 0
+
+
+def _count(database: Path, table: str) -> int:
+    """Rows of ``table`` committed so far (0 while the database is being created)."""
+    try:
+        db = sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=5)
+    except sqlite3.OperationalError:
+        return 0
+    try:
+        return db.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+    finally:
+        db.close()
+
+
+def _processes_under(directory: Path) -> list[int]:
+    """Pids of the processes whose command line names a file under ``directory`` (the
+    bridge's and the mock controller's configuration lives in the run's temp dir)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            if entry.isdigit() and str(directory).encode() in Path(f"/proc/{entry}/cmdline").read_bytes():
+                pids.append(int(entry))
+        except OSError:
+            pass
+    return pids
+
+
+class _RunProcess:
+    """``robocue run landing-2a`` in a fresh interpreter, its temp files under ``tmp``."""
+
+    def __init__(self, tmp_path: Path):
+        self.temp = tmp_path / "tmp"
+        self.temp.mkdir()
+        self.database = tmp_path / "run.db"
+        env = {**os.environ, "TMPDIR": str(self.temp),
+               "PYTHONPATH": str(Path(__file__).parents[2])}
+        self.popen = subprocess.Popen(
+            [sys.executable, "-m", "pipeline.cli", "run", "landing-2a", "--out", str(self.database)],
+            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    def wait_until(self, predicate, what: str, timeout: float = 120.0) -> None:
+        end = time.monotonic() + timeout
+        while not predicate():
+            assert self.popen.poll() is None, f"the run ended before {what}: {self.popen.stderr.read()}"
+            assert time.monotonic() < end, f"timed out waiting for {what}"
+            time.sleep(0.05)
+
+    def close(self) -> None:
+        if self.popen.poll() is None:
+            self.popen.kill()
+        self.popen.wait(timeout=30)
+        self.popen.stderr.close()
+        for pid in _processes_under(self.temp):
+            os.kill(pid, signal.SIGKILL)
+
+
+def test_sigterm_stops_a_run_like_an_interrupt(tmp_path):
+    """SIGTERM mid-run: the children stopped, the run marked interrupted, exit 143, the temp
+    and scratch dirs removed, the controller feedback so far recorded."""
+    proc = _RunProcess(tmp_path)
+    try:
+        proc.wait_until(lambda: _count(proc.database, "samples") > 0, "the first samples")
+        assert len(_processes_under(proc.temp)) == 2  # the bridge and the mock controller
+        proc.popen.send_signal(signal.SIGTERM)
+        assert proc.popen.wait(timeout=60) == 143, proc.popen.stderr.read()
+        assert _processes_under(proc.temp) == []
+        assert os.listdir(proc.temp) == []
+        (info,) = list_runs(proc.database)
+        assert info.status == "interrupted" and 0 < info.frames < 50 * 60
+        assert _count(proc.database, "controller_feedback") > 0
+    finally:
+        proc.close()
+
+
+def test_sigkill_of_a_run_ends_its_children_and_the_run_reads_vanished(tmp_path):
+    """SIGKILL mid-run, once feedback has been committed: the bridge and the mock controller
+    end with their parent, the committed feedback stays, and the run reads as vanished."""
+    proc = _RunProcess(tmp_path)
+    try:
+        proc.wait_until(lambda: _count(proc.database, "controller_feedback") > 0,
+                        "controller feedback in the database")
+        assert list_runs(proc.database)[0].status == "running"  # feedback came mid-flight
+        assert len(_processes_under(proc.temp)) == 2
+        proc.popen.kill()
+        proc.popen.wait(timeout=30)
+        end = time.monotonic() + 30
+        while _processes_under(proc.temp) and time.monotonic() < end:
+            time.sleep(0.05)
+        assert _processes_under(proc.temp) == []
+        (info,) = list_runs(proc.database)
+        assert info.status == "vanished" and str(proc.popen.pid) in info.message
+    finally:
+        proc.close()
