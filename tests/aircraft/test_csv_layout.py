@@ -64,8 +64,8 @@ def test_bad_csv_names_line_and_column(tmp_path, text, message):
         read_csv(path)
 
 
-def _minimal(rows, columns=",".join(REQUIRED_COLUMNS)):
-    return columns + "\n" + "\n".join(rows) + "\n"
+def _minimal(rows):
+    return ",".join(REQUIRED_COLUMNS) + "\n" + "\n".join(rows) + "\n"
 
 
 @pytest.mark.parametrize("content, message", [

@@ -123,7 +123,8 @@ def _replace_list(part, values):
     (lambda t: t.replace('input = "az"', 'input = "az"\ngain = 2'), "gain: unknown key"),
     (lambda t: t.replace("format = 1", "format = 1\nformta = 1"), "formta: unknown key"),
     # Finite in the file, not once the denominator is made monic.
-    (_replace_list("den", "1e-300, 1e10, 1.0, 1.0, 1.0, 1.0"), "not finite once the denominator is made monic"),
+    (_replace_list("den", "1e-300, 1e10, 1.0, 1.0, 1.0, 1.0"),
+     "not finite once the denominator is made monic"),
     # Finite and stable, but too extreme to discretise.
     (_replace_list("num", "-1.6e307, 20.7, 4.1, 0.0, 0.0, 0.0"), "not finite once discretised"),
     # Stable, but heave position integrates: no steady state (the DC gain is singular).
