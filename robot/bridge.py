@@ -151,7 +151,7 @@ class EgmBridge:
         try:
             self._take_command(sample.payload.to_bytes())
         except Exception as exc:
-            self._fail(exc, "a joint command")
+            self._fail(exc, "a joint command", egm_thread=False)
 
     def _take_command(self, data: bytes) -> None:
         try:
@@ -175,21 +175,23 @@ class EgmBridge:
             self.counts["commands_refused"] += 1
             self.player.events.append(f"refused a joint command: {why}")
 
-    def _fail(self, exc: BaseException, what: str) -> None:
+    def _fail(self, exc: BaseException, what: str, egm_thread: bool = True) -> None:
         """An exception caught while serving ``what``: counted, kept as the fault, and every
-        player stopped (the robot comes to rest and holds until fresh commands)."""
+        player stopped (the robot comes to rest and holds until fresh commands). On the EGM
+        thread, the next reply of each channel is made ready without the planner."""
         why = f"internal error serving {what}: {type(exc).__name__}: {exc}"
         with self._lock:
             self.counts["internal_errors"] += 1
             self.fault = why
+            references = {}
             for channel, player in self.players.items():
-                try:
-                    reference = player.fail(why)
-                except Exception:
-                    reference = None
-                if reference is not None:
-                    self._references[channel] = (reference.positions, reference.velocities)
-                    self._prepared.pop(channel, None)
+                player.fail(why)
+                if egm_thread:
+                    references[channel] = player.brake_reference()
+        for channel, reference in references.items():
+            if reference is not None:
+                self._references[channel] = (reference.positions, reference.velocities)
+                self._prepared[channel] = self._prepare(channel)
 
     # -- EGM side -------------------------------------------------------------------------
 

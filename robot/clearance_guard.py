@@ -59,5 +59,5 @@ class ClearanceGuard:
         if closest.distance >= before.distance:
             return None
         where = "the reference" if not self.collision.safe(position) else "its braking path"
-        return (f"{where} would bring {closest.pair[0]} and {closest.pair[1]} to "
-                f"{closest.distance:.3f} m (margin {self.margin:.3f} m)")
+        return (f"{where} would come inside the {self.margin:.3f} m margin (closest: "
+                f"{closest.pair[0]} and {closest.pair[1]}, {closest.distance:.3f} m)")

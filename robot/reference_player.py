@@ -77,8 +77,8 @@ def brake(position: np.ndarray, velocity: np.ndarray, deceleration: np.ndarray,
     """One cycle [s] of braking every axis at ``deceleration`` [m/s², rad/s²] toward rest,
     with no planner: the fallback when a jerk-limited stop cannot be computed."""
     step = np.minimum(np.abs(velocity), deceleration * cycle)
-    velocity = velocity - np.sign(velocity) * step
-    return position + velocity * cycle, velocity
+    braked = velocity - np.sign(velocity) * step
+    return position + 0.5 * (velocity + braked) * cycle, braked
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,6 +119,7 @@ class ReferencePlayer:
         self._otg = Ruckig(7, cycle)
         self._inp = InputParameter(7)
         self._out = OutputParameter(7)
+        self._planned: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._v_max = np.array([a.speed for a in cell.axes])
         self._inp.max_velocity = self._v_max.tolist()
         self._inp.max_acceleration = [a.acceleration for a in cell.axes]
@@ -191,15 +192,19 @@ class ReferencePlayer:
             self._tau = (self._stream[0][0] - self.cycle if self.lockstep
                          else self._stream[-1][0] - self.settings.lead)
         position, velocity = self._advance()
+        # A stop already under way is the best the player can do: it stands (inside the
+        # working limits); planning it again would step its profile twice in one cycle.
+        braking = self.state in (STOPPING, HOLDING)
         problem = self.guard.check(position, velocity, self._position, self._velocity)
         if problem is not None:
             self._start_stop(f"limit guard: {problem}", "limit_stops")
-        elif self.clearance is not None:
+        elif self.clearance is not None and not braking:
             problem = self.clearance.check(position, velocity, self._position, self._velocity)
             if problem is not None:
                 self._start_stop(f"clearance guard: {problem}", "clearance_stops")
         if problem is not None:
-            position, velocity = self._advance()
+            if not braking:
+                position, velocity = self._advance()
             position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
         return self._take(position, velocity)
 
@@ -208,12 +213,16 @@ class ReferencePlayer:
         self._position, self._velocity = position, velocity
         return Reference(position, velocity, self.state)
 
-    def fail(self, why: str) -> Reference | None:
-        """Something around the player failed (an exception on the bridge's thread): a stop
-        from the last reference, and this cycle's reference made without the planner (None
-        before the first reference). Fresh commands are joined again afterwards."""
+    def fail(self, why: str) -> None:
+        """Something around the player failed (an exception on a thread of the bridge): a
+        stop from the last reference; fresh commands are joined again afterwards."""
         self._start_stop(why, "failure_stops")
         self._stream.clear()
+
+    def brake_reference(self) -> Reference | None:
+        """This cycle's reference made without the planner, braking from the last one at full
+        deceleration (None before the first reference): for a cycle whose :meth:`next`
+        failed."""
         if self._position is None:
             return None
         position, velocity = brake(self._position, self._velocity, self.guard.a_max, self.cycle)
@@ -302,9 +311,19 @@ class ReferencePlayer:
         inp, out = self._inp, self._out
         inp.current_position = self._position.tolist()
         inp.current_velocity = self._velocity.tolist()
-        inp.current_acceleration = self._acceleration.tolist()
+        # An axis still on Ruckig's last profile starts from that profile's acceleration: the
+        # mean over the last cycle lags it by half a cycle of jerk, which, fed back every
+        # cycle, halves the jerk of a stop's easing-off and makes it overshoot rest.
+        acceleration = self._acceleration
+        if self._planned is not None:
+            on_profile = (self._planned[0] == self._position) & (self._planned[1] == self._velocity)
+            acceleration = np.where(on_profile, self._planned[2], acceleration)
+        inp.current_acceleration = acceleration.tolist()
         if target is None:
+            # A stop uses the axes' whole speed range: a join's narrowed window may no longer
+            # hold the current speed, and Ruckig would chase the window instead of rest.
             inp.control_interface = ControlInterface.Velocity
+            inp.max_velocity, inp.min_velocity = self._v_max.tolist(), (-self._v_max).tolist()
             inp.target_velocity = [0.0] * 7
             inp.target_acceleration = [0.0] * 7
         else:
@@ -335,7 +354,9 @@ class ReferencePlayer:
             # No profile (should not happen inside the limits): brake at full deceleration.
             self.counts["ruckig_errors"] += 1
             return brake(self._position, self._velocity, self.guard.a_max, self.cycle)
-        return np.array(out.new_position), np.array(out.new_velocity)
+        self._planned = (np.array(out.new_position), np.array(out.new_velocity),
+                         np.array(out.new_acceleration))
+        return self._planned[0].copy(), self._planned[1].copy()
 
     def _advance(self) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity of this cycle in the current state."""

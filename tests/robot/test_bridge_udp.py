@@ -2,6 +2,7 @@
 foreign senders are dropped and counted, and a joint command beyond a limit never reaches
 the controller."""
 
+import math
 import os
 import socket
 import time
@@ -11,10 +12,12 @@ import pytest
 
 from robot.bridge import EgmBridge
 from robot.cell import load_cell
+from robot.collision import CollisionFilter
 from robot.egm import parse_sensor, robot_bytes
 from robot.hil import free_port, link_toml
 from robot.link_config import load_link
 from robot.link_messages import Stamper, encode_joint_command
+from robot.model import RobotModel
 from robot.trajectory import JointCommand
 from robot.zenoh_session import open_session
 
@@ -104,3 +107,142 @@ def test_a_command_beyond_a_limit_never_reaches_the_controller(bridge):
     assert len(replies) == 400
     assert np.all(joints <= cell.upper[1:] + 1e-9) and np.all(joints >= cell.lower[1:] - 1e-9)
     assert bridge.player.counts["commands"] > 50  # the stream, bad part included, arrived
+
+
+def _walk(cell, joint, speed, until):
+    """A 60 Hz-like stream (4 setpoints every 4th cycle) that moves ``joint`` from neutral at
+    ``speed`` [rad/s] up to ``until`` [rad] and holds there: command n covers cycles n..n+3."""
+    def command(n):
+        if n % 4:
+            return None
+        k = np.arange(n, n + 4)
+        setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
+        setpoints[:, joint] = np.minimum(cell.neutral[joint] + (k + 1) * 0.004 * speed, until)
+        velocity = np.zeros_like(setpoints)
+        velocity[:, joint] = np.where(setpoints[:, joint] < until, speed, 0.0)
+        return JointCommand(n * 0.004, 0.004, setpoints, velocity, np.zeros_like(setpoints))
+    return command
+
+
+def _drive(bridge, cycles, stream, before_cycle=None, feedback=None):
+    """Plays the controller against the in-process bridge for ``cycles`` cycles with the
+    joint commands of ``stream(n)`` published on Zenoh; returns the parsed replies (None for
+    a cycle without one). ``before_cycle(n, sock)`` runs first in every cycle."""
+    cell = load_cell()
+    session = open_session(bridge.config)
+    publisher = session.declare_publisher(bridge.keys.joint_command)
+    stamper = Stamper()
+    replies = []
+    position = cell.neutral.copy() if feedback is None else feedback
+    try:
+        with _controller() as sock:
+            for n in range(cycles):
+                if before_cycle is not None:
+                    before_cycle(n, sock)
+                command = stream(n)
+                if command is not None:
+                    publisher.put(encode_joint_command(command, stamper, "test"))
+                data = robot_bytes(n + 1, n * 4, position, position, True, "running",
+                                   "running", n * 0.004)
+                reply = _exchange(sock, bridge, data)
+                replies.append(None if reply is None else parse_sensor(reply))
+                if reply is not None:
+                    position = np.concatenate(([position[0]], replies[-1].joints))
+                time.sleep(0.004)
+    finally:
+        publisher.undeclare()
+        session.close()
+    return replies
+
+
+def test_commands_outside_the_working_limits_are_refused_before_the_player(bridge):
+    """q1 = 1000 rad and 1e8 rad, finite: refused and counted, the robot does not move, the
+    bridge keeps answering."""
+    cell = load_cell()
+
+    def absurd(n):
+        if n % 4 or n >= 200:
+            return None
+        setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
+        setpoints[:, 1] = 1000.0 if n % 8 else 1e8
+        return JointCommand(n * 0.004, 0.004, setpoints, np.zeros_like(setpoints),
+                            np.zeros_like(setpoints))
+
+    replies = _drive(bridge, 250, absurd)
+    assert all(r is not None for r in replies)
+    joints = np.array([r.joints for r in replies])
+    assert np.abs(joints - cell.neutral[1:]).max() < 1e-9
+    assert bridge.counts["commands_refused"] == 50 and bridge.player.counts["commands"] == 0
+    assert bridge.status().fault == "" and bridge.counts["internal_errors"] == 0
+
+
+def test_an_exception_on_the_egm_thread_is_a_safe_stop_and_a_visible_fault(bridge):
+    """The player raises once while the robot moves: the bridge goes on answering, brakes the
+    robot to rest within the acceleration limit and says why in its status (fresh commands
+    are then joined again, as after any stop)."""
+    cell = load_cell()
+    player = bridge.player
+    real_next, calls = player.next, []
+
+    def failing_next(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 300:
+            raise RuntimeError("deliberate failure")
+        return real_next(*args, **kwargs)
+
+    player.next = failing_next
+    replies = _drive(bridge, 500, _walk(cell, 3, 0.3, cell.upper[3] - 0.05))
+    assert sum(r is None for r in replies) <= 1  # at most the cycle that failed
+    joint = np.array([math.nan if r is None else r.joints[2] for r in replies])
+    speeds = np.diff(joint) / 0.004
+    assert np.nanmin(speeds[250:290]) > 0.2  # it was moving
+    assert np.nanmin(abs(speeds[300:450])) < 1e-6  # and came to rest
+    assert np.nanmax(np.abs(np.diff(speeds))) / 0.004 <= cell.axes[3].acceleration * 1.05
+    status = bridge.status()
+    assert status.internal_errors == 1 and "deliberate failure" in status.fault
+    events = list(status.events)
+    failed = next(k for k, e in enumerate(events) if "deliberate failure" in e)
+    assert "at rest: holding" in events[failed + 1:]
+
+
+def test_egm_from_another_port_of_the_controller_address_is_foreign(bridge):
+    """Twenty valid EgmRobot from a second port (mixed numbering, feedback 1 rad off) while
+    the controller is served: dropped and counted, never answered, no restart."""
+    cell = load_cell()
+    off = cell.neutral.copy()
+    off[1] += 1.0
+    rng = np.random.default_rng(11)
+    intruder = _controller()
+    heard = []
+
+    def intrude(n, sock):
+        if 20 <= n < 60 and n % 2 == 0:
+            data = robot_bytes(int(rng.integers(1, 10_000)), n * 4, off, off, True, "running",
+                               "running", n * 0.004)
+            intruder.sendto(data, (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port))
+            try:
+                heard.append(intruder.recv(65535))
+            except TimeoutError:
+                pass
+
+    with intruder:
+        intruder.settimeout(0.001)
+        replies = _drive(bridge, 100, lambda n: None, before_cycle=intrude)
+    assert heard == [] and bridge.counts["dropped_foreign"] == 20
+    joints = np.array([r.joints for r in replies])
+    assert np.abs(joints - cell.neutral[1:]).max() < 1e-9
+    assert not any("restart" in e or "new session" in e for e in bridge.status().events)
+
+
+def test_an_in_limit_stream_into_the_track_is_stopped_short_of_the_margin(bridge):
+    """Joint 2 walked forward at 0.3 rad/s inside its limits until the cabin would meet the
+    track: the clearance guard stops it, and no reply ever comes inside the margin."""
+    cell = load_cell()
+    replies = _drive(bridge, 500, _walk(cell, 2, 0.3, cell.neutral[2] + 0.6))
+    collision = CollisionFilter(RobotModel(cell))
+    joints = np.array([r.joints for r in replies])
+    assert joints[:, 1].max() > cell.neutral[2] + 0.2  # it did move toward the track
+    closest = min(collision.clearance(np.concatenate(([cell.neutral[0]], q))).distance
+                  for q in joints)
+    assert closest >= cell.collision.margin - 1e-3  # FCL's distance tolerance
+    assert bridge.status().clearance_stops >= 1
