@@ -242,6 +242,18 @@ class CollisionFilter:
         return not any(fcl.collide(grown.cabin_core, link, request, fcl.CollisionResult())
                        for link in grown.links[:-1])
 
+    DISTANCE_TOLERANCE = 1e-3
+    """Taken off every measured distance [m], for FCL's distance accuracy."""
+
+    def keeps_margin(self, q: np.ndarray) -> bool:
+        """True when nothing comes closer than the margin at configuration q: the grown-copy
+        query first, and where it says no (its grown box reaches further than the margin at
+        its edges and corners), the distances themselves."""
+        if self.safe(q):
+            return True
+        return bool(np.isfinite(q).all()) and (
+            self.clearance(q).distance >= self.margin + self.DISTANCE_TOLERANCE)
+
     def reset(self, q: np.ndarray) -> None:
         """Starts from a configuration known to be safe (the neutral pose, typically)."""
         self._last_safe = np.array(q, dtype=float)
@@ -249,12 +261,14 @@ class CollisionFilter:
 
     def filter(self, candidate: np.ndarray) -> np.ndarray:
         """A safe configuration: ``candidate`` if it keeps the margin, else the furthest
-        point toward it from the last safe configuration (an event is recorded)."""
+        point toward it from the last safe configuration (an event is recorded). Only the
+        configurations are checked, not the path between them: the caller keeps a clearance
+        for that."""
         if self._last_safe is None:
             raise RuntimeError("CollisionFilter.filter before reset")
         candidate = np.asarray(candidate, dtype=float)
         if np.isfinite(candidate).all():
-            if self.safe(candidate):
+            if self.keeps_margin(candidate):
                 self._last_safe = candidate.copy()
                 return candidate
             clearance = self.clearance(candidate)
@@ -265,7 +279,7 @@ class CollisionFilter:
         start = self._last_safe
         for _ in range(self.bisection_steps):
             mid = (lo + hi) / 2
-            if self.safe(start + mid * (candidate - start)):
+            if self.keeps_margin(start + mid * (candidate - start)):
                 lo = mid
             else:
                 hi = mid

@@ -114,7 +114,8 @@ class RobotMotionStage:
                     f"{event.distance:.3f} m; kept {event.fraction:.2f} of the step")))
             command = self.limiter.step(safe)
             end, stop = command.positions[-1], self.limiter.stop_point()
-            verified = self.collision.safe(end, extra) and self.collision.safe(stop, extra)
+            verified = ((self.collision.safe(end, extra) and self.collision.safe(stop, extra))
+                        or self._path_keeps_margin(start, command.positions, stop))
         if not verified:
             # Otherwise the axes brake toward where they are, a stop the previous frame verified.
             self.limiter.restore(snapshot)
@@ -126,3 +127,13 @@ class RobotMotionStage:
                 f"t={t:.3f} s: the planned motion would not keep the margin; braking")))
         self._q = safe
         return MotionFrame(safe, command, result.reached)
+
+    def _path_keeps_margin(self, start: np.ndarray, setpoints: np.ndarray,
+                           stop: np.ndarray) -> bool:
+        """Near an obstacle (inside the prediction clearance: braked there, or started
+        there) a frame must still be able to move, away above all: it passes when the whole
+        path keeps the margin, each step from its start through its setpoints to its braking
+        point certified by a clearance anchor at the step's centre (the chain levers bound
+        every configuration in the box between the step's ends)."""
+        points = np.vstack((start, setpoints, stop))
+        return all(self.anchor.cover(points[k:k + 2]) for k in range(len(points) - 1))

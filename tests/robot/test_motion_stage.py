@@ -119,3 +119,37 @@ def test_chain_levers_bound_every_motion(model):
         dq = rng.normal(0, 0.02, 7)
         moved = np.linalg.norm(points(q + dq) - points(q), axis=1).max()
         assert moved <= float(np.abs(dq) @ levers)
+
+
+def _pose_at_clearance(collision, joint, direction, distance):
+    """The neutral pose with one joint turned (direction ±1) until the closest pair is
+    ``distance`` [m] apart (bisection on the exact distance)."""
+    neutral = collision.model.cell.neutral
+    lo, hi = 0.0, 2.0
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        q = neutral.copy()
+        q[joint] += direction * mid
+        if collision.clearance(q).distance > distance:
+            lo = mid
+        else:
+            hi = mid
+    q = neutral.copy()
+    q[joint] += direction * lo
+    return q
+
+
+@pytest.mark.parametrize("joint, direction", [(5, -1), (3, 1), (1, -1)],
+                         ids=["cabin-elbow", "cabin-track", "cabin-wall"])
+def test_from_inside_the_prediction_clearance_the_head_returns_to_neutral(model, joint, direction):
+    """At rest 0.064 m from an obstacle (outside the margin, inside margin + the prediction
+    clearance), under the neutral cue: the stage moves again, and the head is back at its
+    neutral pose within 15 s, every setpoint on the way keeping the margin."""
+    stage = RobotMotionStage(model)
+    start = _pose_at_clearance(stage.collision, joint, direction, 0.064)
+    stage.reset(start)
+    frames = [stage.step(k / 60, np.zeros(3), np.eye(3)) for k in range(900)]
+    _check(stage, frames, sample_every=1)
+    head = model.pose(frames[-1].command.positions[-1], "head")
+    assert np.linalg.norm(head[:3, 3] - stage.neutral_head[:3, 3]) < 1e-3
+    assert stage.collision.clearance(frames[-1].command.positions[-1]).distance > 0.2
