@@ -48,7 +48,8 @@ class MockController:
         self.mci_state = "running"
         self.rapid_state = "running"
         self.stats = {"cycles": 0, "replies": 0, "missed_replies": 0, "late_replies": 0,
-                      "faults": 0, "sessions": 1, "malformed_replies": 0, "overruns": 0}
+                      "faults": 0, "sessions": 1, "malformed_replies": 0, "dropped_foreign": 0,
+                      "overruns": 0}
         self.fault = ""
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -214,6 +215,9 @@ class MockController:
                     except (BlockingIOError, InterruptedError, OSError):
                         break
                     if address != self._targets[channel]:
+                        # Only the bridge answers EGM; anything else is counted, as the
+                        # bridge counts what does not come from the controller.
+                        self.stats["dropped_foreign"] += 1
                         continue
                     try:
                         reply = parse_sensor(data)
@@ -287,7 +291,8 @@ class MockController:
             status.motors_on = self.motors_on
             status.mci_state = self.mci_state
             status.rapid_state = self.rapid_state
-            for key in ("cycles", "replies", "missed_replies", "late_replies", "faults", "sessions"):
+            for key in ("cycles", "replies", "missed_replies", "late_replies", "faults", "sessions",
+                        "dropped_foreign", "malformed_replies"):
                 setattr(status, key, self.stats[key])
             status.max_tracking_error = self.servo.max_tracking_error
             status.max_jump = self.servo.max_jump
