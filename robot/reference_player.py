@@ -70,6 +70,9 @@ speed [m/s, rad/s] on every axis."""
 SEQ_RESTART = 1000
 """A command numbered this far below the newest one taken from its publisher is not late:
 the publisher started its numbering again."""
+SOURCES = 16
+"""Publishers whose numbering is remembered: a late command from one of them is recognised
+even after the stream has switched to another, or stopped."""
 
 
 def brake(position: np.ndarray, velocity: np.ndarray, deceleration: np.ndarray,
@@ -106,7 +109,8 @@ class ReferencePlayer:
         self.state = WAITING
         self._stream: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
         self._source: str | None = None
-        self._seq = 0
+        self._seqs: dict[str, int] = {}
+        """The newest command number taken from each publisher (the SOURCES most recent)."""
         self._last_arrival = -math.inf
         self._tau = 0.0
         self.rate = 1.0
@@ -134,11 +138,17 @@ class ReferencePlayer:
         command = received.command
         newest = self._stream[-1][0] if self._stream else None
         lost = 0
-        if received.source == self._source and newest is not None and received.seq and self._seq:
-            if received.seq <= self._seq and self._seq - received.seq < SEQ_RESTART:
+        last = self._seqs.get(received.source)
+        if received.seq and last:
+            if received.seq <= last and last - received.seq < SEQ_RESTART:
                 self.counts["commands_late"] += 1
                 return False
-            lost = max(received.seq - self._seq - 1, 0)
+            if received.source == self._source and newest is not None:
+                lost = max(received.seq - last - 1, 0)
+        self._seqs.pop(received.source, None)
+        self._seqs[received.source] = received.seq
+        if len(self._seqs) > SOURCES:
+            del self._seqs[next(iter(self._seqs))]  # the publisher heard from longest ago
         # A gap its numbering explains (commands lost on the way) is bridged up to the
         # watchdog's age; a larger one, or a jump in the publisher's clock, is a new stream.
         span = len(command) * command.cycle
@@ -161,7 +171,6 @@ class ReferencePlayer:
         elif lost:
             self._event(f"{lost} joint command(s) lost before #{received.seq}: bridged")
         self.counts["commands_lost"] += lost
-        self._seq = received.seq
         for k in range(len(command)):
             t = command.t + k * command.cycle
             if newest is None or t > newest + 1e-9:

@@ -4,10 +4,9 @@ import numpy as np
 import pytest
 
 from robot.cell import load_cell
-from robot.clearance_anchor import ClearanceAnchor
+from robot.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.collision import CollisionFilter
 from robot.model import RobotModel
-from robot.clearance_anchor import chain_levers
 
 
 @pytest.fixture(scope="module")
