@@ -134,6 +134,11 @@ class EgmBridge:
         self._thread = threading.Thread(target=self._serve, name="egm-bridge", daemon=True)
         self._thread.start()
 
+    @property
+    def serving(self) -> bool:
+        """Whether the EGM thread is running (started and not ended)."""
+        return self._thread is not None and self._thread.is_alive()
+
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:

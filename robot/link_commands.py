@@ -37,14 +37,19 @@ def _stop_on_signals() -> threading.Event:
 
 
 def _serve_until_stopped(service, stop: threading.Event) -> int:
-    """Waits for SIGINT/SIGTERM, closes ``service`` and prints its last status as JSON."""
+    """Waits for SIGINT/SIGTERM, closes ``service`` and prints its last status as JSON; exit
+    1, with a one-line error, if the service's thread ended on its own."""
     try:
-        while not stop.wait(0.2):
+        while not stop.wait(0.2) and service.serving:
             pass
     finally:
+        died = not service.serving and not stop.is_set()
         status = service.status()
         service.close()
     print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
+    if died:
+        print(f"robocue: {type(service).__name__}: its serving thread ended", file=sys.stderr)
+        return 1
     return 0
 
 

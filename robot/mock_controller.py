@@ -96,6 +96,11 @@ class MockController:
         self._thread = threading.Thread(target=self._run, name="mock-irc5", daemon=True)
         self._thread.start()
 
+    @property
+    def serving(self) -> bool:
+        """Whether the controller's cycle thread is running (started and not ended)."""
+        return self._thread is not None and self._thread.is_alive()
+
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:
