@@ -4,16 +4,21 @@ by ``robocue fly --publish`` or any simulator speaking the schema), runs each th
 motion chain and publishes the joint commands (``joints/command``) for the bridge.
 
 Samples are taken in order from a queue the Zenoh callback fills, so a slow frame delays
-the next rather than dropping it; a state that does not decode is counted and skipped.
+the next rather than dropping it. The queue holds about a second of frames: when it is full
+the oldest is dropped and counted, so a flood or a stalled step never leaves the robot
+playing motion seconds behind the aircraft. A state that does not decode (a non-finite ``t``
+among them) is counted as refused; one whose ``t`` is not later than the last one taken
+(replayed, reordered or from a restarted simulator) is counted as stale; both are skipped.
 """
 
 from __future__ import annotations
 
-import queue
 import threading
+from collections import deque
 
 import zenoh
 
+from aircraft.flight_model import FRAME_RATE
 from pipeline.chain import MotionChain
 from robot.errors import MessageError
 from robot.link_config import LinkConfig
@@ -21,13 +26,40 @@ from robot.link_messages import Stamper, decode_aircraft_state, encode_joint_com
 from robot.zenoh_session import Keys, close_session, open_session
 
 
+class FrameQueue:
+    """A first-in first-out queue of at most ``capacity`` payloads, filled by one thread and
+    emptied by another: a payload put into a full queue pushes the oldest out, and
+    ``dropped`` counts those."""
+
+    def __init__(self, capacity: int):
+        self._items: deque[bytes] = deque(maxlen=capacity)
+        self._arrived = threading.Condition()
+        self.dropped = 0
+
+    def put(self, item: bytes) -> None:
+        with self._arrived:
+            if len(self._items) == self._items.maxlen:
+                self.dropped += 1
+            self._items.append(item)
+            self._arrived.notify()
+
+    def get(self, timeout: float) -> bytes | None:
+        """The oldest payload, or None when nothing came within ``timeout`` [s]."""
+        with self._arrived:
+            if not self._items:
+                self._arrived.wait(timeout)
+            return self._items.popleft() if self._items else None
+
+
 def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
                  ready=None) -> dict:
-    """Runs until ``stop`` is set; returns the counters."""
+    """Runs until ``stop`` is set; returns the counters: frames published, states refused
+    (undecodable), stale (not later than the last taken) and dropped (pushed out of a full
+    queue)."""
     keys = Keys.of(config)
     session = open_session(config)
-    samples: queue.Queue = queue.Queue()
-    counts = {"frames": 0, "refused": 0}
+    samples = FrameQueue(FRAME_RATE)  # a second of frames
+    counts = {"frames": 0, "refused": 0, "stale": 0, "dropped": 0}
 
     def on_state(sample: zenoh.Sample) -> None:
         samples.put(sample.payload.to_bytes())
@@ -36,22 +68,27 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
                                           congestion_control=zenoh.CongestionControl.BLOCK)
     subscriber = session.declare_subscriber(keys.aircraft_state, on_state)
     stamper, source = Stamper(), f"motion-{id(chain)}"
+    last_t = None
     if ready is not None:
         ready()
     try:
         while not stop.is_set():
-            try:
-                data = samples.get(timeout=0.1)
-            except queue.Empty:
+            data = samples.get(timeout=0.1)
+            if data is None:
                 continue
             try:
                 aircraft = decode_aircraft_state(data)
             except MessageError:
                 counts["refused"] += 1
                 continue
+            if last_t is not None and aircraft.t <= last_t:
+                counts["stale"] += 1
+                continue
+            last_t = aircraft.t
             frame = chain.step(aircraft)
             publisher.put(encode_joint_command(frame.motion.command, stamper, source))
             counts["frames"] += 1
     finally:
         close_session(session, (subscriber, publisher))
+    counts["dropped"] = samples.dropped
     return counts

@@ -123,10 +123,13 @@ def encode_aircraft_state(sample, stamper: Stamper) -> bytes:
 
 def decode_aircraft_state(data: bytes):
     """An AircraftSample from an AircraftState message (non-finite values are kept: the
-    cueing stage's input guard is there for them); malformed ones raise MessageError."""
+    cueing stage's input guard is there for them, except in ``t``, which orders the frames
+    before any stage sees them); malformed ones raise MessageError."""
     from aircraft.sample import AircraftSample, FlightPhase
 
     message = decode(link_pb2.AircraftState, data)
+    if not math.isfinite(message.t):
+        raise MessageError(f"AircraftState: non-finite t ({message.t})")
     values = {}
     for field_name, names in _STATE_VECTORS:
         vector = list(getattr(message, field_name))

@@ -1,7 +1,9 @@
 """The chain spread over processes, linked only by Zenoh: robocue fly --publish, robocue
-motion, and a listener standing in for the bridge, on loopback. The joint commands are the
-ones the single-process chain makes."""
+motion, and a listener standing in for the bridge, on loopback. Flown in real time (motion
+keeps about a second of frames and drops the oldest beyond), the joint commands are the ones
+the single-process chain makes."""
 
+import json
 import os
 import signal
 import socket
@@ -49,7 +51,8 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
         time.sleep(1.0)
         database = tmp_path / "takeoff.db"
         flight = subprocess.run([sys.executable, "-m", "pipeline.cli", "fly", "takeoff-rotation",
-                                 "--publish", "--link", str(path), "--out", str(database)],
+                                 "--publish", "--link", str(path), "--out", str(database),
+                                 "--realtime", "--duration", "5"],
                                 cwd=ROOT, capture_output=True, text=True, timeout=120)
         assert flight.returncode == 0, flight.stdout + flight.stderr
         _, samples = read_run(database)
@@ -58,10 +61,12 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
             time.sleep(0.1)
     finally:
         motion.send_signal(signal.SIGTERM)
-        motion.wait(timeout=20)
+        output, _ = motion.communicate(timeout=20)
         subscriber.undeclare()
         listener.close()
 
+    counts = json.loads(output.strip().splitlines()[-1])
+    assert counts == {"frames": len(samples), "refused": 0, "stale": 0, "dropped": 0}
     assert len(received) == len(samples)
     distributed = np.vstack([decode_joint_command(m).command.positions for m in received])
     chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(load_cell())))

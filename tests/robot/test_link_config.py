@@ -55,3 +55,23 @@ def test_joint_commands_refuse_what_they_cannot_trust():
         decode_joint_command(message.SerializeToString())
     with pytest.raises(MessageError):
         decode(link_pb2.BridgeStatus, b"\xff\xff\xff")
+
+
+def test_aircraft_states_keep_non_finite_values_for_the_guard_but_not_in_t():
+    """The cueing stage's input guard handles a NaN force; a NaN time cannot be ordered."""
+    import math
+
+    from aircraft.sample import AircraftSample, FlightPhase
+    from robot.link_messages import decode_aircraft_state, encode_aircraft_state
+
+    def state(**values):
+        fields = dict(t=1.0, fx=0.0, fy=0.0, fz=-9.81, p=0.0, q=0.0, r=0.0, pdot=0.0, qdot=0.0,
+                      rdot=0.0, phi=0.0, theta=0.0, psi=0.0, lat=0.77, lon=0.45, alt_msl=100.0,
+                      alt_agl=0.0, climb_rate=0.0, airspeed=0.0, groundspeed=0.0, mach=0.0,
+                      nz=1.0, wow=True, phase=FlightPhase.GROUND)
+        return encode_aircraft_state(AircraftSample(**{**fields, **values}), Stamper())
+
+    assert math.isnan(decode_aircraft_state(state(fx=math.nan)).fx)
+    for t in (math.nan, math.inf, -math.inf):
+        with pytest.raises(MessageError, match="non-finite t"):
+            decode_aircraft_state(state(t=t))
