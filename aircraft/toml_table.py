@@ -35,7 +35,21 @@ def read_toml(path: Path, error: type[Exception] = ConfigError) -> tuple[dict[st
     try:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as exc:
-        raise error(f"{path}: invalid TOML: {exc}") from None
+        raise error(_syntax_error(path, exc)) from None
+
+
+_POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
+
+
+def _syntax_error(path: Path, exc: tomllib.TOMLDecodeError) -> str:
+    """``file:line: invalid TOML: message (column c)`` on one line, like every other error
+    about a place in a file; tomllib puts the position at the end of its message."""
+    message = " ".join(str(exc).split())
+    position = _POSITION.search(message)
+    if position is None:
+        return f"{path}: invalid TOML: {message}"
+    line, column = position.groups()
+    return f"{path}:{line}: invalid TOML: {message[:position.start()]} (column {column})"
 
 
 def load_toml(path: Path, error: type[Exception] = ConfigError) -> "Table":

@@ -66,7 +66,7 @@ def test_good_file_loads(tmp_path):
 
 def test_syntax_error_names_the_line(tmp_path):
     path = _write(tmp_path, GOOD.replace('duration_s = 5', 'duration_s = = 5'))
-    with pytest.raises(ConfigError, match=r"scenario.toml: invalid TOML: .*line 14"):
+    with pytest.raises(ConfigError, match=r"scenario.toml:14: invalid TOML: .*\(column \d+\)$"):
         load_scenario(str(path))
 
 

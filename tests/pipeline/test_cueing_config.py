@@ -30,7 +30,7 @@ def test_partial_override(tmp_path):
     ("[tilt]\nrate_limit_dps = 500\n", "mine.toml:2: tilt.rate_limit_dps: 500 is outside"),
     ("[scaling.y]\ns0 = 1.0\n", "not increasing"),
     ("[classical]\nrotational_wn = [1.0, 2.0]\n", "expected an array of 3 numbers"),
-    ("[tilt\n", "mine.toml: invalid TOML"),
+    ("[tilt\n", "mine.toml:1: invalid TOML"),
 ])
 def test_errors(tmp_path, text, message):
     path = tmp_path / "mine.toml"

@@ -32,6 +32,17 @@ def test_a_malformed_configuration_names_the_key(tmp_path, old, new, key):
     assert "\n" not in str(info.value)
 
 
+def test_a_toml_syntax_error_is_one_line_naming_the_file_and_line(tmp_path):
+    path = tmp_path / "link.toml"
+    path.write_text(DEFAULT_LINK.read_text().replace('cell = "irb7600"', 'cell = "irb7600', 1))
+    line = next(number for number, text in enumerate(path.read_text().splitlines(), 1)
+                if text.startswith('cell = "irb7600') and not text.startswith('cell = "irb7600"'))
+    with pytest.raises(LinkConfigError) as info:
+        load_link(path)
+    assert str(info.value).startswith(f"{path}:{line}: invalid TOML: ")
+    assert "\n" not in str(info.value)
+
+
 def test_joint_commands_refuse_what_they_cannot_trust():
     import numpy as np
 
