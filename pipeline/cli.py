@@ -665,7 +665,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from robot.link_commands import add_commands
 
-    add_commands(sub, _positive_seconds)
+    add_commands(sub, _positive_seconds, _finite)
 
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "

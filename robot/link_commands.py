@@ -147,8 +147,9 @@ def cmd_live(args: argparse.Namespace) -> int:
     return 0 if outcome.controller_faults == 0 else 1
 
 
-def add_commands(sub, positive_seconds) -> None:
-    """Registers the link's commands on the ``robocue`` parser."""
+def add_commands(sub, positive_seconds, finite) -> None:
+    """Registers the link's commands on the ``robocue`` parser; ``positive_seconds`` and
+    ``finite`` are its argument types (a positive number of seconds, a finite number)."""
     common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
               "--cell": dict(metavar="FILE", help="cell description (default: the shipped cell)")}
 
@@ -199,6 +200,6 @@ def add_commands(sub, positive_seconds) -> None:
     for flag, options in common.items():
         p.add_argument(flag, **options)
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
-    p.add_argument("--amplitude", type=float, default=1.0, metavar="A",
+    p.add_argument("--amplitude", type=finite, default=1.0, metavar="A",
                    help="scale of the motion (default 1)")
     p.set_defaults(func=cmd_publish_joints)

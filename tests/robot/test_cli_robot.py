@@ -57,3 +57,20 @@ def test_non_finite_numbers_are_refused_in_every_numeric_argument():
 def test_a_target_out_of_any_reach_is_unreachable_not_a_crash():
     assert_one_line_error(robocue("robot", "ik", "1e308", "0", "0", "0", "0", "0"), 1,
                           "pose not reachable")
+
+
+def test_publish_joints_refuses_a_non_finite_amplitude(tmp_path):
+    import os
+    import socket
+
+    from robot.hil import free_port, link_toml
+
+    path = tmp_path / "link.toml"
+    path.write_text(link_toml(f"amp{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
+                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
+    for value in ("nan", "inf", "-inf"):
+        proc = robocue("publish-joints", "--config", str(path), "--seconds", "0.1",
+                       f"--amplitude={value}")
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
+        assert f"--amplitude: not a finite number: '{value}'" in proc.stderr
