@@ -65,8 +65,8 @@ def _file_keys(path: Path) -> dict:
     try:
         data = json5.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise LinkConfigError(f"{path}: invalid Zenoh configuration: {first}") from None
+        message = " ".join(str(exc).split())
+        raise LinkConfigError(f"{path}: invalid Zenoh configuration: {message}") from None
     if not isinstance(data, dict):
         raise LinkConfigError(f"{path}: invalid Zenoh configuration: expected an object")
     return data
