@@ -8,7 +8,9 @@ the next rather than dropping it. The queue holds about a second of frames: when
 the oldest is dropped and counted, so a flood or a stalled step never leaves the robot
 playing motion seconds behind the aircraft. A state that does not decode (a non-finite ``t``
 among them) is counted as refused; one whose ``t`` is not later than the last one taken
-(replayed, reordered or from a restarted simulator) is counted as stale; both are skipped.
+(replayed, reordered) is counted as stale, one more than a second later as a jump; all are
+skipped, but a second of states in a row off the clock is a simulator that started its
+clock again, and the chain follows it from there (counted as retimed).
 """
 
 from __future__ import annotations
@@ -51,15 +53,39 @@ class FrameQueue:
             return self._items.popleft() if self._items else None
 
 
+class StateClock:
+    """Which aircraft states the chain takes, by their time t [s]: later than the last one
+    taken, by at most ``max_step``; ``retime_after`` states in a row that are not make the
+    next one the start of a new clock."""
+
+    def __init__(self, max_step: float = 1.0, retime_after: int = FRAME_RATE):
+        self.max_step = max_step
+        self.retime_after = retime_after
+        self.last: float | None = None
+        self._off = 0
+
+    def judge(self, t: float) -> str:
+        """'taken', 'retimed' (taken, as the start of a new clock), 'stale' or 'jump'."""
+        verdict = "taken"
+        if self.last is not None and not self.last < t <= self.last + self.max_step:
+            self._off += 1
+            if self._off <= self.retime_after:
+                return "stale" if t <= self.last else "jump"
+            verdict = "retimed"
+        self._off = 0
+        self.last = t
+        return verdict
+
+
 def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
                  ready=None) -> dict:
     """Runs until ``stop`` is set; returns the counters: frames published, states refused
-    (undecodable), stale (not later than the last taken) and dropped (pushed out of a full
-    queue)."""
+    (undecodable), stale (not later than the last taken), jump (too far ahead of it),
+    retimed (the first state of a new clock) and dropped (pushed out of a full queue)."""
     keys = Keys.of(config)
     session = open_session(config)
     samples = FrameQueue(FRAME_RATE)  # a second of frames
-    counts = {"frames": 0, "refused": 0, "stale": 0, "dropped": 0}
+    counts = {"frames": 0, "refused": 0, "stale": 0, "jump": 0, "retimed": 0, "dropped": 0}
 
     def on_state(sample: zenoh.Sample) -> None:
         samples.put(sample.payload.to_bytes())
@@ -68,7 +94,7 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
                                           congestion_control=zenoh.CongestionControl.BLOCK)
     subscriber = session.declare_subscriber(keys.aircraft_state, on_state)
     stamper, source = Stamper(), f"motion-{id(chain)}"
-    last_t = None
+    clock = StateClock()
     if ready is not None:
         ready()
     try:
@@ -81,10 +107,12 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
             except MessageError:
                 counts["refused"] += 1
                 continue
-            if last_t is not None and aircraft.t <= last_t:
-                counts["stale"] += 1
+            verdict = clock.judge(aircraft.t)
+            if verdict in ("stale", "jump"):
+                counts[verdict] += 1
                 continue
-            last_t = aircraft.t
+            if verdict == "retimed":
+                counts["retimed"] += 1
             frame = chain.step(aircraft)
             publisher.put(encode_joint_command(frame.motion.command, stamper, source))
             counts["frames"] += 1

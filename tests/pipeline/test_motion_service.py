@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from aircraft.sample import AircraftSample, FlightPhase
-from pipeline.motion_service import FrameQueue, serve_motion
+from pipeline.motion_service import FrameQueue, StateClock, serve_motion
 from robot.hil import free_port, link_toml
 from robot.link_config import load_link
 from robot.link_messages import Stamper, encode_aircraft_state
@@ -73,7 +73,7 @@ def test_states_not_later_than_the_last_taken_and_a_non_finite_t_are_skipped(tmp
             warm_up += 1
             publisher.put(encode_aircraft_state(_state(warm_up * 1e-3), stamper))
             time.sleep(0.02)
-        for t in (1.0, 2.0, float("nan"), 1.5, 2.0, 3.0):
+        for t in (1.0, 2.0, float("nan"), 1.5, 2.0, 1e9, 3.0):
             publisher.put(encode_aircraft_state(_state(t), stamper))
         while (not chain.times or chain.times[-1] != 3.0) and time.monotonic() < deadline + 10.0:
             time.sleep(0.01)
@@ -85,5 +85,16 @@ def test_states_not_later_than_the_last_taken_and_a_non_finite_t_are_skipped(tmp
         close_session(simulator, ())
         close_session(bridge, entities)
     assert [t for t in chain.times if t >= 1.0] == [1.0, 2.0, 3.0]
-    assert result["refused"] == 1 and result["stale"] == 2 and result["dropped"] == 0
+    assert result["refused"] == 1 and result["stale"] == 2 and result["jump"] == 1
+    assert result["dropped"] == 0
     assert result["frames"] == len(chain.times)
+
+
+def test_a_clock_started_again_is_followed_after_a_second_off_it():
+    """A state far ahead is a jump, one behind is stale; a second of states in a row off
+    the clock (a simulator restarted at t = 0) and the chain follows the new clock."""
+    clock = StateClock(max_step=1.0, retime_after=60)
+    assert [clock.judge(t) for t in (10.0, 10.5, 1e9, 10.6)] == ["taken", "taken", "jump", "taken"]
+    restarted = [clock.judge(k / 60) for k in range(62)]
+    assert restarted[:60] == ["stale"] * 60
+    assert restarted[60:] == ["retimed", "taken"]
