@@ -12,18 +12,25 @@ from __future__ import annotations
 
 import os
 import socket
+import threading
 import time
 
 import numpy as np
 import pytest
 
+from aircraft.sample import AircraftSample, FlightPhase
+from pipeline.algorithms import make_stage
+from pipeline.chain import MotionChain
+from pipeline.cueing_config import load_config
+from pipeline.motion_service import serve_motion
 from robot.cell import load_cell
 from robot.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.collision import CollisionFilter
 from robot.egm import robot_bytes
 from robot.hil import HilCell
-from robot.link_messages import JointState, Stamper, decode, encode_joint_command
+from robot.link_messages import JointState, Stamper, decode, encode_aircraft_state, encode_joint_command
 from robot.model import RobotModel
+from robot.motion_stage import RobotMotionStage
 from robot.proto import link_pb2
 from robot.trajectory import JointCommand
 
@@ -38,12 +45,20 @@ class Delivered:
 
     def __init__(self):
         self.positions: list[np.ndarray] = []
+        self.feedback: list[tuple[float, np.ndarray]] = []
+        """(arrival [s, monotonic], feedback positions)."""
 
     def __call__(self, sample) -> None:
         state = decode(JointState, sample.payload.to_bytes())
         self.positions.append(np.array(state.positions))
+        self.feedback.append((time.monotonic(), self.positions[-1]))
         if len(state.planned) == 7:
             self.positions.append(np.array(state.planned))
+
+    def motion_since(self, start: float) -> float:
+        """The largest range [m, rad] of any axis's feedback since ``start`` [s, monotonic]."""
+        recent = np.array([q for t, q in self.feedback if t >= start])
+        return float(np.ptp(recent, axis=0).max()) if len(recent) else 0.0
 
 
 def _assert_inside_limits_and_margin(positions: list[np.ndarray]) -> None:
@@ -185,4 +200,115 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
     assert bridge_status.commands_late == sent["late"]
     assert bridge_status.commands == sent["legit"] + sent["taken"]
     assert bridge_status.dropped_foreign == sent["foreign"]
+    _assert_inside_limits_and_margin(delivered.positions)
+
+
+def _aircraft(t: float) -> AircraftSample:
+    """A gentle roll and pitch oscillation in level flight at time t [s]."""
+    w = 2 * np.pi * 0.3
+    phi, p = 0.2 * np.sin(w * t), 0.2 * w * np.cos(w * t)
+    theta, q = 0.05 * np.sin(0.5 * w * t), 0.025 * w * np.cos(0.5 * w * t)
+    return AircraftSample(t=t, fx=0.5 * np.sin(w * t), fy=0.0, fz=-9.81, p=p, q=q, r=0.0,
+                          pdot=-0.2 * w * w * np.sin(w * t), qdot=0.0, rdot=0.0, phi=phi,
+                          theta=theta, psi=1.4, lat=0.77, lon=0.45, alt_msl=400.0,
+                          alt_agl=300.0, climb_rate=0.0, airspeed=50.0, groundspeed=50.0,
+                          mach=0.15, nz=1.0, wow=False, phase=FlightPhase.CRUISE)
+
+
+def _hostile_state(rng, t: float, replay: list[bytes]) -> tuple[bytes, str]:
+    """One hostile aircraft state and what must become of it: 'refused', 'stale', 'jump' or
+    'taken' (finite or not, absurd values are the cueing stage's input guard's to hold)."""
+    kind = int(rng.integers(0, 8))
+    message = link_pb2.AircraftState()
+    message.ParseFromString(encode_aircraft_state(_aircraft(t), Stamper()))
+    if kind == 0:
+        return rng.bytes(int(rng.integers(1, 300))), "refused"
+    if kind == 1:
+        message.t = float(rng.choice([np.nan, np.inf, -np.inf]))
+        return message.SerializeToString(), "refused"
+    if kind == 2:
+        del message.specific_force[int(rng.integers(0, 3))]
+        return message.SerializeToString(), "refused"
+    if kind == 3:
+        message.phase, message.schema = "hovering", int(rng.choice([1, 7]))
+        return message.SerializeToString(), "refused"
+    if kind == 4 and replay:
+        return replay[int(rng.integers(0, len(replay)))], "stale"
+    if kind == 5:
+        message.t = t + float(rng.choice([5.0, 1e9, 1e300]))
+        return message.SerializeToString(), "jump"
+    # Absurd but decodable, a little later than the last legit state: the input guard holds.
+    message.t = t + 1e-4
+    vectors = ((message.specific_force, message.angular_velocity) if kind == 6
+               else (message.angular_acceleration, message.attitude))
+    vector = vectors[int(rng.integers(0, 2))]
+    vector[int(rng.integers(0, 3))] = float(rng.choice([np.nan, np.inf, 1e30, -1e12]))
+    return message.SerializeToString(), "taken"
+
+
+def test_hostile_aircraft_states_through_the_motion_chain_leave_the_robot_safe(tmp_path):
+    """Random, truncated, replayed, far-future and absurd aircraft states into the cueing and
+    robot-motion stages (``robocue motion`` in a thread), whose commands go to the bridge
+    and the mock controller: every state accounted for, no fault, nothing delivered outside
+    the limits or inside the margin."""
+    cell = load_cell()
+    rng = np.random.default_rng(1215)
+    delivered = Delivered()
+    sent = {"taken": 0, "refused": 0, "stale": 0, "jump": 0}
+    chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(cell)))
+    with HilCell(tmp_path) as hil:
+        hil.watch(hil.keys.joint_state, delivered)
+        stop, ready, result = threading.Event(), threading.Event(), {}
+        motion = threading.Thread(target=lambda: result.update(
+            serve_motion(hil.config, chain, stop, ready=ready.set)))
+        motion.start()
+        publisher = None
+        try:
+            assert ready.wait(20.0)
+            publisher = hil.session.declare_publisher(hil.keys.aircraft_state)
+            stamper, replay = Stamper(), []
+            # Until the subscription is known and a first command is back (1e-4 s apart,
+            # before the first state of the flight proper).
+            deadline = time.monotonic() + 20.0
+            while (hil.bridge_status is None or hil.bridge_status.commands == 0) and (
+                    time.monotonic() < deadline):
+                publisher.put(encode_aircraft_state(_aircraft(sent["taken"] * 1e-4), stamper))
+                sent["taken"] += 1
+                time.sleep(0.05)
+            assert sent["taken"] < 160
+            lost_in_warm_up = sent["taken"]
+            start, frames = time.monotonic(), int(SECONDS * 60)
+            for k in range(1, frames + 1):
+                t = k / 60
+                data = encode_aircraft_state(_aircraft(t), stamper)
+                publisher.put(data)
+                replay.append(data)
+                sent["taken"] += 1
+                if k == frames - 30:
+                    tail = time.monotonic()
+                # The last 1.5 s are clean: the input guard lets the flight through again.
+                if k < frames - 90 and rng.random() < 0.3:
+                    data, kind = _hostile_state(rng, t, replay[:-2])
+                    publisher.put(data)
+                    sent[kind] += 1
+                time.sleep(max(0.0, start + k / 60 - time.monotonic()))
+            expected = sent["taken"] - lost_in_warm_up
+            hil.wait_for(lambda h: h.bridge_status.commands >= expected, 20.0,
+                         "the chain's commands at the bridge")
+        finally:
+            stop.set()
+            motion.join(timeout=20.0)
+            if publisher is not None:
+                publisher.undeclare()
+        hil.wait_for(lambda h: h.bridge_status.commands == result["frames"], 10.0,
+                     "every joint command at the bridge")
+        bridge_status, controller_status = hil.bridge_status, hil.controller_status
+    # Warm-up states sent before the subscription was known never arrived: at most those.
+    assert sent["taken"] - lost_in_warm_up <= result["frames"] <= sent["taken"]
+    assert result["refused"] == sent["refused"] and result["jump"] == sent["jump"]
+    assert result["stale"] == sent["stale"] and result["retimed"] == 0
+    assert result["dropped"] == 0
+    assert controller_status.faults == 0, controller_status.fault
+    assert bridge_status.internal_errors == 0 and bridge_status.commands_refused == 0
+    assert delivered.motion_since(tail) > 1e-3  # the robot follows the flight again
     _assert_inside_limits_and_margin(delivered.positions)
