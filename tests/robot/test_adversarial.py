@@ -26,9 +26,11 @@ from pipeline.motion_service import serve_motion
 from robot.cell import load_cell
 from robot.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.collision import CollisionFilter
-from robot.egm import robot_bytes
-from robot.hil import HilCell
+from robot.egm import robot_bytes, sensor_bytes
+from robot.hil import HilCell, free_port, link_toml
+from robot.link_config import load_link
 from robot.link_messages import JointState, Stamper, decode, encode_aircraft_state, encode_joint_command
+from robot.mock_controller import MockController
 from robot.model import RobotModel
 from robot.motion_stage import RobotMotionStage
 from robot.proto import link_pb2
@@ -312,3 +314,55 @@ def test_hostile_aircraft_states_through_the_motion_chain_leave_the_robot_safe(t
     assert bridge_status.internal_errors == 0 and bridge_status.commands_refused == 0
     assert delivered.motion_since(tail) > 1e-3  # the robot follows the flight again
     _assert_inside_limits_and_margin(delivered.positions)
+
+
+def test_hostile_datagrams_at_the_mock_controller_are_dropped_and_counted(tmp_path):
+    """The mock IRC5 served by a well-behaved sensor while a stranger on another port sends it
+    well-formed references far off, random and truncated datagrams, and the sensor itself
+    now and then garbage: the stranger's are counted foreign, the garbage malformed, and
+    the robot neither moves nor faults."""
+    cell = load_cell()
+    rng = np.random.default_rng(4032)
+    sensor = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    stranger = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    mock = None
+    sent = {"foreign": 0, "malformed": 0}
+    try:
+        sensor.bind(("127.0.0.1", 0))
+        sensor.settimeout(2.0)
+        stranger.bind(("127.0.0.1", 0))
+        path = tmp_path / "link.toml"
+        path.write_text(link_toml(f"adv{os.getpid()}", free_port(), sensor.getsockname()[1],
+                                  free_port(socket.SOCK_DGRAM), "same", CYCLE, 0.1, priority=0))
+        mock = MockController(load_link(path), cell, with_zenoh=False)
+        mock.start()
+        seq, end = 0, time.monotonic() + SECONDS / 2
+        while time.monotonic() < end:
+            _, controller = sensor.recvfrom(65535)
+            seq += 1
+            sensor.sendto(sensor_bytes(seq, seq * 4, cell.neutral, np.zeros(7)), controller)
+            if rng.random() < 0.5:
+                off = cell.neutral + rng.normal(0.0, 0.5, 7)
+                data = sensor_bytes(int(rng.integers(seq, seq + 5)), 0, off, np.zeros(7))
+                choice = rng.random()
+                if choice < 0.3:
+                    data = rng.bytes(int(rng.integers(1, 200)))
+                elif choice < 0.6:
+                    data = data[:int(rng.integers(1, len(data)))]
+                stranger.sendto(data, controller)
+                sent["foreign"] += 1
+            if rng.random() < 0.05:
+                sensor.sendto(b"\xff" + rng.bytes(int(rng.integers(0, 100))), controller)
+                sent["malformed"] += 1
+        time.sleep(0.05)
+        status = mock.status()
+        position = mock.servo.position.copy()
+    finally:
+        if mock is not None:
+            mock.close()
+        sensor.close()
+        stranger.close()
+    assert status.faults == 0 and status.motors_on and status.mci_state == "running"
+    assert status.dropped_foreign == sent["foreign"]
+    assert status.malformed_replies == sent["malformed"]
+    assert np.abs(position - cell.neutral).max() < 1e-9
