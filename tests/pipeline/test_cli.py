@@ -72,7 +72,7 @@ def test_bad_arguments_exit_2():
 def test_malformed_scenario_names_the_line(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('name = "bad"\naircraft = "c172p"\nrunway = LROP\n')
-    assert_one_line_error(robocue("fly", str(path)), 2, "line 3")
+    assert_one_line_error(robocue("fly", str(path)), 2, "bad.toml:3:")
 
 
 SHORT = """\

@@ -66,7 +66,8 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
         listener.close()
 
     counts = json.loads(output.strip().splitlines()[-1])
-    assert counts == {"frames": len(samples), "refused": 0, "stale": 0, "dropped": 0}
+    assert counts == {"frames": len(samples), "refused": 0, "stale": 0, "jump": 0, "retimed": 0,
+                      "dropped": 0}
     assert len(received) == len(samples)
     distributed = np.vstack([decode_joint_command(m).command.positions for m in received])
     chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(load_cell())))
