@@ -37,10 +37,8 @@ class ClearanceGuard:
                    previous_velocity: np.ndarray) -> np.ndarray:
         """Where each axis comes to rest braking time-optimally from this reference (position
         [m, rad], velocity, the previous cycle's velocity for the acceleration)."""
-        acceleration = (velocity - previous_velocity) / self.limits.cycle
-        direction = np.sign(velocity)
-        distance = self.limits.stopping_distance(np.abs(velocity), acceleration * direction)
-        return position + direction * distance
+        return position + np.sign(velocity) * self.limits.braking_travel(velocity,
+                                                                         previous_velocity)
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:

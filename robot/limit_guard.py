@@ -24,12 +24,14 @@ class LimitGuard:
         self.j_max = np.array([a.jerk for a in cell.axes])
         self.step_max = self.v_max * cycle
         self.dv_max = self.a_max * tolerance * cycle
+        self._a_twice, self._j_twice = np.tile(self.a_max, 2), np.tile(self.j_max, 2)
+        self._last_travel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._tolerance = tolerance
 
     def _braking_distance(self, speed: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Distance of a time-optimal jerk-limited stop from ``speed`` (≥ 0) while already
-        decelerating at ``d`` (0 ≤ d ≤ a)."""
-        a, j = self.a_max, self.j_max
+        decelerating at ``d`` (0 ≤ d ≤ a); the axes twice over (2n values)."""
+        a, j = self._a_twice, self._j_twice
         # Fast: the deceleration grows from d to a, stays there, then eases off to zero.
         t1 = (a - d) / j
         v1 = speed - d * t1 - 0.5 * j * t1 * t1
@@ -60,17 +62,33 @@ class LimitGuard:
         ramp = speed * pushing / j + pushing**3 / (3 * j * j)
         faster = speed + pushing**2 / (2 * j)
         braking = np.minimum(np.maximum(-along, 0.0), self.a_max)
-        return np.where(along > 0, ramp + self._braking_distance(faster, np.zeros_like(speed)),
-                        self._braking_distance(speed, braking))
+        # Both cases in one evaluation (twice the axes): numpy's cost is per call, not per axis.
+        n = len(speed)
+        both = self._braking_distance(np.concatenate((faster, speed)),
+                                       np.concatenate((np.zeros(n), braking)))
+        return np.where(along > 0, ramp + both[:n], both[n:])
 
     def stoppable(self, position: np.ndarray, velocity: np.ndarray,
                   previous_velocity: np.ndarray, spare: float = 0.0) -> np.ndarray:
         """Per axis, whether it can still come to rest before the limit it moves toward, with
         ``spare`` [m or rad] left over. The acceleration is the mean over the last cycle."""
-        acceleration = (velocity - previous_velocity) / self.cycle
-        distance = self.stopping_distance(np.abs(velocity), acceleration * np.sign(velocity))
+        distance = self.braking_travel(velocity, previous_velocity)
         room = np.where(velocity >= 0, self.upper - position, position - self.lower)
         return distance + spare <= room + 1e-6
+
+    def braking_travel(self, velocity: np.ndarray, previous_velocity: np.ndarray) -> np.ndarray:
+        """Per axis, how far [m, rad, ≥ 0] a time-optimal stop from ``velocity`` goes, the
+        acceleration being the mean over the last cycle. The last answer is kept: the limit
+        and the clearance guard ask it of the same reference."""
+        last = self._last_travel
+        if (last is not None and np.array_equal(last[0], velocity)
+                and np.array_equal(last[1], previous_velocity)):
+            return last[2]
+        acceleration = (velocity - previous_velocity) / self.cycle
+        distance = self.stopping_distance(np.abs(velocity), acceleration * np.sign(velocity))
+        self._last_travel = (np.array(velocity, float), np.array(previous_velocity, float),
+                             distance)
+        return distance
 
     def admits(self, positions: np.ndarray, velocities: np.ndarray) -> str | None:
         """None when every setpoint (n×7 positions [m, rad] and velocities) lies inside the
