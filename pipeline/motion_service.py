@@ -16,12 +16,14 @@ clock again, and the chain follows it from there (counted as retimed).
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 
 import zenoh
 
 from aircraft.flight_model import FRAME_RATE
 from pipeline.chain import MotionChain
+from robot.command_publisher import source_id
 from robot.errors import MessageError
 from robot.link_config import LinkConfig
 from robot.link_messages import Stamper, decode_aircraft_state, encode_joint_command
@@ -55,25 +57,30 @@ class FrameQueue:
 
 class StateClock:
     """Which aircraft states the chain takes, by their time t [s]: later than the last one
-    taken, by at most ``max_step``; ``retime_after`` states in a row that are not make the
-    next one the start of a new clock."""
+    taken, by at most ``max_step`` more than the wall time since it was taken (a network
+    outage lets the flight's clock run on); ``retime_after`` states in a row that are not
+    make the next one the start of a new clock."""
 
     def __init__(self, max_step: float = 1.0, retime_after: int = FRAME_RATE):
         self.max_step = max_step
         self.retime_after = retime_after
         self.last: float | None = None
+        self._taken_at = 0.0
         self._off = 0
 
-    def judge(self, t: float) -> str:
-        """'taken', 'retimed' (taken, as the start of a new clock), 'stale' or 'jump'."""
+    def judge(self, t: float, now: float | None = None) -> str:
+        """'taken', 'retimed' (taken, as the start of a new clock), 'stale' or 'jump'; now
+        [s, monotonic] is when the state arrived."""
+        now = time.monotonic() if now is None else now
         verdict = "taken"
-        if self.last is not None and not self.last < t <= self.last + self.max_step:
+        if self.last is not None and not (
+                self.last < t <= self.last + self.max_step + (now - self._taken_at)):
             self._off += 1
             if self._off <= self.retime_after:
                 return "stale" if t <= self.last else "jump"
             verdict = "retimed"
         self._off = 0
-        self.last = t
+        self.last, self._taken_at = t, now
         return verdict
 
 
@@ -93,7 +100,7 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
     publisher = session.declare_publisher(keys.joint_command, express=True,
                                           congestion_control=zenoh.CongestionControl.BLOCK)
     subscriber = session.declare_subscriber(keys.aircraft_state, on_state)
-    stamper, source = Stamper(), f"motion-{id(chain)}"
+    stamper, source = Stamper(), f"motion-{source_id()}"
     clock = StateClock()
     if ready is not None:
         ready()

@@ -33,7 +33,7 @@ import zenoh
 
 from robot.cell import Cell
 from robot.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
-from robot.errors import MessageError, RobotError
+from robot.errors import MessageError, RefusedCommand, RobotError
 from robot.latency import LatencyHistogram
 from robot.link_config import LinkConfig
 from robot.link_messages import BridgeStatus, JointState, Stamper, decode_joint_command
@@ -54,8 +54,11 @@ STALE_RUN = 25
 controller's numbering started again."""
 PEER_SILENCE = 1.0
 """A channel bound to a controller's port is taken over by another port of the controller's
-address only after this long without a datagram from the bound one [s, wall clock] (a
+address only after this long without a datagram from the bound one [s, monotonic clock] (a
 controller that restarted with a new port)."""
+FAILURES_TO_END = 250
+"""This many failed rounds of the EGM thread in a row (a cycle's wait apart: about a second)
+end it: the fault is not passing, and ``robocue bridge`` exits on it."""
 
 
 def _udp_server(address: str, port: int) -> socket.socket:
@@ -101,7 +104,10 @@ class EgmBridge:
         self._seq = {ROBOT: 0, TRACK: 0}
         self._feedback = np.full(7, math.nan)
         self._references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self._prepared: dict[str, bytes] = {}
+        self._prepared: dict[str, tuple[bytes, np.ndarray, np.ndarray]] = {}
+        """Per channel, the next reply and the reference (positions, speeds) it carries."""
+        self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        """Per channel, the reference of the last reply sent."""
         self._controller_seq: dict[str, int] = {}
         self._stale_run = 0
         self._session: zenoh.Session | None = None
@@ -161,13 +167,17 @@ class EgmBridge:
     def _take_command(self, data: bytes) -> None:
         try:
             received = decode_joint_command(data)
+        except RefusedCommand as exc:
+            self._refuse(str(exc), exc.source, exc.seq)
+            return
         except MessageError as exc:
             self._refuse(str(exc))
             return
         command = received.command
         problem = self.player.guard.admits(command.positions, command.velocities)
         if problem is not None:
-            self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}")
+            self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}",
+                         received.source, received.seq)
             return
         with self._lock:
             now = time.monotonic()
@@ -175,15 +185,21 @@ class EgmBridge:
                 player.add(received, now)
             self._arrived.notify_all()
 
-    def _refuse(self, why: str) -> None:
+    def _refuse(self, why: str, source: str = "", seq: int = 0) -> None:
+        """Counts a refused command; one whose publisher and number are known has its number
+        taken, so the publisher's next command does not count as following a loss."""
         with self._lock:
             self.counts["commands_refused"] += 1
             self.player.events.append(f"refused a joint command: {why}")
+            if seq:
+                for player in self.players.values():
+                    player.refused(source, seq)
 
     def _fail(self, exc: BaseException, what: str, egm_thread: bool = True) -> None:
         """An exception caught while serving ``what``: counted, kept as the fault, and every
         player stopped (the robot comes to rest and holds until fresh commands). On the EGM
-        thread, the next reply of each channel is made ready without the planner."""
+        thread, the next reply of each channel is made ready without the planner, braking
+        from the last reference the controller was sent (the player may be a cycle ahead)."""
         why = f"internal error serving {what}: {type(exc).__name__}: {exc}"
         with self._lock:
             self.counts["internal_errors"] += 1
@@ -191,12 +207,11 @@ class EgmBridge:
             references = {}
             for channel, player in self.players.items():
                 player.fail(why)
-                if egm_thread:
-                    references[channel] = player.brake_reference()
+                if egm_thread and channel in self._sent:
+                    references[channel] = player.brake_from(*self._sent[channel])
         for channel, reference in references.items():
-            if reference is not None:
-                self._references[channel] = (reference.positions, reference.velocities)
-                self._prepared[channel] = self._prepare(channel)
+            self._references[channel] = (reference.positions, reference.velocities)
+            self._prepared[channel] = self._prepare(channel)
 
     # -- EGM side -------------------------------------------------------------------------
 
@@ -206,6 +221,7 @@ class EgmBridge:
         period = 1.0 / self.config.bridge.status_hz
         next_status = time.monotonic()
         by_socket = {sock: channel for channel, sock in self._sockets.items()}
+        failures = 0
         while not self._stop.is_set():
             try:
                 readable, _, _ = select.select(list(by_socket), [], [], 0.02)
@@ -215,8 +231,15 @@ class EgmBridge:
                 if now >= next_status:
                     next_status = now + period
                     self._publish_status()
+                failures = 0
             except Exception as exc:
                 self._fail(exc, "the controller")
+                failures += 1
+                if failures >= FAILURES_TO_END:
+                    self.fault = f"the EGM thread ended after {failures} failures in a row: " + (
+                        self.fault)
+                    return
+                self._stop.wait(self.config.egm.cycle)
 
     def _drain(self, sock: socket.socket, channel: str) -> None:
         while True:
@@ -274,7 +297,7 @@ class EgmBridge:
                 self._arrived.wait_for(player.covers_next, timeout=LOCKSTEP_WAIT)
             reply = None
         if reply is None:
-            # The first message of this channel: the reply is built from its own feedback.
+            # The first message of this channel (or lockstep): the reply is built now.
             try:
                 message = robot_values(decoded)
             except MessageError:
@@ -284,10 +307,12 @@ class EgmBridge:
             if channel in self.players:
                 self._advance(channel)
             reply = self._prepare(channel)
+        data, positions, speeds = reply
         try:
-            sock.sendto(reply, address)
+            sock.sendto(data, address)
         except OSError:
             return
+        self._sent[channel] = (positions, speeds)
         self.counts["replies"] += 1
         self.latency.add((time.time_ns() - received_ns) * 1e-9)
         if message is None:
@@ -329,6 +354,7 @@ class EgmBridge:
 
     def _restart(self) -> None:
         self._prepared.clear()
+        self._sent.clear()
         self._references.clear()
         self._feedback[:] = math.nan
         with self._lock:
@@ -351,18 +377,19 @@ class EgmBridge:
                                                        self._feedback)
             self._references[channel] = (reference.positions, reference.velocities)
 
-    def _prepare(self, channel: str) -> bytes:
-        """The next reply of ``channel``: the current reference, or, before there is one (the
-        first message, or the track's channel not heard from yet), the reported position at
-        rest."""
+    def _prepare(self, channel: str) -> tuple[bytes, np.ndarray, np.ndarray]:
+        """The next reply of ``channel`` and the reference it carries: the current reference,
+        or, before there is one (the first message, or the track's channel not heard from
+        yet), the reported position at rest."""
         reference = self._references.get(channel)
         if reference is None:
             positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
         else:
             positions, speeds = reference
         self._seq[channel] += 1
-        return sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
+        data = sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
                             self.config.egm.track)
+        return data, positions, speeds
 
     def _clock_ms(self) -> int:
         return int((time.monotonic() - self._t0) * 1000)

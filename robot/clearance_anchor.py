@@ -54,8 +54,6 @@ class ClearanceAnchor:
     """Certifies configurations near a measured one for ``collision``'s cell; levers: per
     axis, the chain lever [m per m of track, m per rad of joint]."""
 
-    TOLERANCE = 1e-3
-    """Taken off every measured distance [m], for FCL's distance accuracy."""
 
     def __init__(self, collision: CollisionFilter, levers: np.ndarray):
         self.collision = collision
@@ -75,7 +73,7 @@ class ClearanceAnchor:
         """Makes q the anchor: one distance query per pair."""
         scene, own = self.collision.distances(q)
         distances = np.array([scene.distance, *(c.distance for c in own)])
-        self._room = distances - self.collision.margin - self.TOLERANCE
+        self._room = distances - self.collision.margin - self.collision.DISTANCE_TOLERANCE
         self.q = np.array(q, dtype=float)
         self.measurements += 1
 

@@ -2,16 +2,18 @@
 motion stage (the last layer before the controller, beside the limit guard).
 
 A joint-command stream that keeps every limit can still put the cabin into the track: a
-publisher other than the motion stage, or a motion stage with a wrong cell. So each
-reference must keep the cell's collision margin, and so must the point where the axes
-would come to rest braking from it at full deceleration (the stop the bridge can still
-make), and the point halfway between. Most cycles are vouched for by a clearance anchor
-(one distance query per pair at an anchor configuration, the chain levers bounding what a
-motion can have used of it); near an obstacle each point gets its own collision query.
+publisher other than the motion stage, or a motion stage with a wrong cell. So the motion of
+each reference must keep the cell's collision margin: the step from the last reference and
+the stop the bridge can still make from it, braking every axis at full deceleration. The
+axes brake each on their own schedule, so that path can lie anywhere in the per-axis box
+between the reference and its braking point: a clearance anchor (one distance query per
+pair at the box's centre, the chain levers bounding every configuration in the box)
+certifies the whole box, previous reference included. A box it cannot certify is refused,
+and the robot brakes along the last certified one.
 
-A reference inside the margin passes only when it does not come closer than the last
-reference did: a robot that is already too close (started there, or pushed there) may
-still move away, and may hold where it is.
+A robot already inside the margin (started there, or pushed there) may still move away: a
+reference passes when, at it and at its braking point, no pair inside the margin is closer
+than at the last reference, and nothing is in contact.
 """
 
 from __future__ import annotations
@@ -42,20 +44,32 @@ class ClearanceGuard:
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:
-        """None when the reference keeps the margin (or comes no closer than the last one),
-        else why not (one line, naming the pair and the distance)."""
+        """None when the step from the previous reference and the braking from this one keep
+        the margin (or, inside it already, come no closer), else why not (one line, naming
+        the closest pair and its distance [m])."""
         stop = self.stop_point(position, velocity, previous_velocity)
         if not np.isfinite(stop).all():
             return "non-finite reference"
         if self.anchor.cover(np.vstack((previous_position, position, stop))):
             return None
-        points = (position, 0.5 * (position + stop), stop)
-        if all(self.collision.safe(q) for q in points):
-            return None
-        closest = min((self.collision.clearance(q) for q in points), key=lambda c: c.distance)
-        before = self.collision.clearance(previous_position)
-        if closest.distance >= before.distance:
-            return None
-        where = "the reference" if not self.collision.safe(position) else "its braking path"
-        return (f"{where} would come inside the {self.margin:.3f} m margin (closest: "
-                f"{closest.pair[0]} and {closest.pair[1]}, {closest.distance:.3f} m)")
+        before = self._pairs(previous_position)
+        inside = self.margin + self.collision.DISTANCE_TOLERANCE
+        if (before >= inside).all():
+            return self._refusal("its braking path is not certified clear", position, stop)
+        for q in (position, stop):
+            pairs = self._pairs(q)
+            if (pairs < 0).any() or ((pairs < inside) & (pairs < before)).any():
+                return self._refusal("inside the margin, it would come closer", position, stop)
+        return None
+
+    def _pairs(self, q: np.ndarray) -> np.ndarray:
+        """Distances [m] at q: the closest scene pair, then the cabin to each robot link it is
+        checked against (FCL: -1 in contact)."""
+        scene, own = self.collision.distances(q)
+        return np.array([scene.distance, *(c.distance for c in own)])
+
+    def _refusal(self, why: str, position: np.ndarray, stop: np.ndarray) -> str:
+        closest = min((self.collision.clearance(q) for q in (position, stop)),
+                      key=lambda c: c.distance)
+        return (f"{why} (margin {self.margin:.3f} m; closest at the reference or its braking "
+                f"point: {closest.pair[0]} and {closest.pair[1]}, {closest.distance:.3f} m)")

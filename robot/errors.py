@@ -22,3 +22,13 @@ class LinkConfigError(RobotError):
 
 class MessageError(RobotError):
     """A message from the network could not be decoded or carries values out of range."""
+
+
+class RefusedCommand(MessageError):
+    """A joint command that decoded but whose values are refused: ``source`` and ``seq`` as
+    its publisher stamped them, so its number is not taken for a loss."""
+
+    def __init__(self, message: str, source: str, seq: int):
+        super().__init__(message)
+        self.source = source
+        self.seq = seq

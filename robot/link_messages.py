@@ -17,7 +17,7 @@ from typing import TypeVar
 import numpy as np
 from google.protobuf.message import DecodeError, Message
 
-from robot.errors import MessageError
+from robot.errors import MessageError, RefusedCommand
 from robot.proto import link_pb2
 from robot.trajectory import JointCommand
 
@@ -97,7 +97,7 @@ def decode_joint_command(data: bytes) -> ReceivedCommand:
     positions = np.array(message.positions).reshape(-1, AXES)
     velocities = np.array(message.velocities).reshape(-1, AXES)
     if not (np.isfinite(positions).all() and np.isfinite(velocities).all()):
-        raise MessageError("JointCommand: non-finite setpoint")
+        raise RefusedCommand("JointCommand: non-finite setpoint", message.source, message.seq)
     command = JointCommand(message.t, message.cycle, positions, velocities, np.zeros_like(positions))
     return ReceivedCommand(command, message.seq, message.sent_ns, message.source)
 

@@ -25,7 +25,10 @@ a lost frame costs nothing but the points it carried.
 
 Every reference passes :class:`robot.limit_guard.LimitGuard` (and, when the player has one,
 :class:`robot.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
-replaced by the start of a stop from the last good one.
+replaced by the start of a stop from the last good one. A stop itself is the last resort:
+it is sent clipped to the working limits even if the limit guard finds fault with it
+(counted as ``braking_faults``; the checks on the references before it keep this from
+happening).
 """
 
 from __future__ import annotations
@@ -123,7 +126,9 @@ class ReferencePlayer:
         self._otg = Ruckig(7, cycle)
         self._inp = InputParameter(7)
         self._out = OutputParameter(7)
-        self._planned: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        """The Ruckig steps (position, velocity, acceleration) planned in the last cycle."""
+        self._start_acceleration = np.zeros(7)
         self._v_max = np.array([a.speed for a in cell.axes])
         self._inp.max_velocity = self._v_max.tolist()
         self._inp.max_acceleration = [a.acceleration for a in cell.axes]
@@ -145,10 +150,7 @@ class ReferencePlayer:
                 return False
             if received.source == self._source and newest is not None:
                 lost = max(received.seq - last - 1, 0)
-        self._seqs.pop(received.source, None)
-        self._seqs[received.source] = received.seq
-        if len(self._seqs) > SOURCES:
-            del self._seqs[next(iter(self._seqs))]  # the publisher heard from longest ago
+        self._remember(received.source, received.seq)
         # A gap its numbering explains (commands lost on the way) is bridged up to the
         # watchdog's age; a larger one, or a jump in the publisher's clock, is a new stream.
         span = len(command) * command.cycle
@@ -180,6 +182,19 @@ class ReferencePlayer:
         self.counts["commands"] += 1
         return True
 
+    def refused(self, source: str, seq: int) -> None:
+        """Command ``seq`` of publisher ``source`` was refused by the bridge: its number is
+        taken, so the next one is not counted as following a loss."""
+        last = self._seqs.get(source)
+        if seq and (last is None or seq > last):
+            self._remember(source, seq)
+
+    def _remember(self, source: str, seq: int) -> None:
+        self._seqs.pop(source, None)
+        self._seqs[source] = seq
+        if len(self._seqs) > SOURCES:
+            del self._seqs[next(iter(self._seqs))]  # the publisher heard from longest ago
+
     # -- output (the EGM thread, once per controller cycle) ---------------------------------
 
     def next(self, now: float, feedback: np.ndarray | None) -> Reference:
@@ -200,12 +215,20 @@ class ReferencePlayer:
         if self.state == RESUMING and math.isnan(self._tau) and self._ready():
             self._tau = (self._stream[0][0] - self.cycle if self.lockstep
                          else self._stream[-1][0] - self.settings.lead)
+        self._start_acceleration = self._profile_acceleration()
+        self._profiles = []
         position, velocity = self._advance()
-        # A stop already under way is the best the player can do: it stands (inside the
-        # working limits); planning it again would step its profile twice in one cycle.
+        # A stop (already under way, or started in this cycle) is the best the player can do:
+        # it stands, clipped to the working limits, and is counted if the limit guard finds
+        # fault with it. Planning it again would advance Ruckig's profile a second cycle (its
+        # input unchanged).
         braking = self.state in (STOPPING, HOLDING)
         problem = self.guard.check(position, velocity, self._position, self._velocity)
-        if problem is not None:
+        if problem is not None and braking:
+            self.counts["braking_faults"] += 1
+            if self.counts["braking_faults"] == 1:
+                self._event(f"limit guard on a stop (sent clipped): {problem}")
+        elif problem is not None:
             self._start_stop(f"limit guard: {problem}", "limit_stops")
         elif self.clearance is not None and not braking:
             problem = self.clearance.check(position, velocity, self._position, self._velocity)
@@ -217,6 +240,17 @@ class ReferencePlayer:
             position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
         return self._take(position, velocity)
 
+    def _profile_acceleration(self) -> np.ndarray:
+        """The acceleration this cycle starts from: on an axis whose last reference was a
+        Ruckig step, that step's own acceleration; the mean over the last cycle lags it by
+        half a cycle of jerk, which, fed back every cycle, halves the jerk of a stop's
+        easing-off and makes it overshoot rest."""
+        acceleration = self._acceleration
+        for position, velocity, planned in self._profiles:
+            taken = (position == self._position) & (velocity == self._velocity)
+            acceleration = np.where(taken, planned, acceleration)
+        return acceleration
+
     def _take(self, position: np.ndarray, velocity: np.ndarray) -> Reference:
         self._acceleration = (velocity - self._velocity) / self.cycle
         self._position, self._velocity = position, velocity
@@ -225,15 +259,15 @@ class ReferencePlayer:
     def fail(self, why: str) -> None:
         """Something around the player failed (an exception on a thread of the bridge): a
         stop from the last reference; fresh commands are joined again afterwards."""
-        self._start_stop(why, "failure_stops")
+        self._start_stop(why, "failure_stops")  # the bridge counts them as internal errors
         self._stream.clear()
 
-    def brake_reference(self) -> Reference | None:
-        """This cycle's reference made without the planner, braking from the last one at full
-        deceleration (None before the first reference): for a cycle whose :meth:`next`
-        failed."""
-        if self._position is None:
-            return None
+    def brake_from(self, position: np.ndarray, velocity: np.ndarray) -> Reference:
+        """A reference made without the planner, braking at full deceleration from the one
+        the controller was last sent (position [m, rad], velocity), which becomes the
+        player's last reference: for a cycle whose work failed."""
+        self._position, self._velocity = np.array(position, float), np.array(velocity, float)
+        self._profiles = []
         position, velocity = brake(self._position, self._velocity, self.guard.a_max, self.cycle)
         position = np.minimum(np.maximum(position, self.guard.lower), self.guard.upper)
         return self._take(position, velocity)
@@ -244,6 +278,7 @@ class ReferencePlayer:
         self._position = None
         self._velocity = np.zeros(7)
         self._acceleration = np.zeros(7)
+        self._profiles = []
         self.state = WAITING
         self._event("controller restarted: starting from its feedback")
 
@@ -320,14 +355,7 @@ class ReferencePlayer:
         inp, out = self._inp, self._out
         inp.current_position = self._position.tolist()
         inp.current_velocity = self._velocity.tolist()
-        # An axis still on Ruckig's last profile starts from that profile's acceleration: the
-        # mean over the last cycle lags it by half a cycle of jerk, which, fed back every
-        # cycle, halves the jerk of a stop's easing-off and makes it overshoot rest.
-        acceleration = self._acceleration
-        if self._planned is not None:
-            on_profile = (self._planned[0] == self._position) & (self._planned[1] == self._velocity)
-            acceleration = np.where(on_profile, self._planned[2], acceleration)
-        inp.current_acceleration = acceleration.tolist()
+        inp.current_acceleration = self._start_acceleration.tolist()
         if target is None:
             # A stop uses the axes' whole speed range: a join's narrowed window may no longer
             # hold the current speed, and Ruckig would chase the window instead of rest.
@@ -343,7 +371,7 @@ class ReferencePlayer:
             ahead = LOOK_AHEAD
             travel = (np.abs(self._velocity) * ahead + 0.5 * guard.a_max * ahead**2).tolist()
             up, down = velocity_window(
-                self._position.tolist(), self._velocity.tolist(), self._acceleration.tolist(),
+                self._position.tolist(), self._velocity.tolist(), self._start_acceleration.tolist(),
                 travel, guard.lower.tolist(), guard.upper.tolist(),
                 (self._v_max * RESUME_SPEED).tolist(), (guard.a_max * 0.8).tolist(),
                 (guard.j_max * 0.8).tolist())
@@ -363,9 +391,10 @@ class ReferencePlayer:
             # No profile (should not happen inside the limits): brake at full deceleration.
             self.counts["ruckig_errors"] += 1
             return brake(self._position, self._velocity, self.guard.a_max, self.cycle)
-        self._planned = (np.array(out.new_position), np.array(out.new_velocity),
-                         np.array(out.new_acceleration))
-        return self._planned[0].copy(), self._planned[1].copy()
+        step = (np.array(out.new_position), np.array(out.new_velocity),
+                np.array(out.new_acceleration))
+        self._profiles.append(step)
+        return step[0].copy(), step[1].copy()
 
     def _advance(self) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity of this cycle in the current state."""

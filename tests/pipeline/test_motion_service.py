@@ -94,7 +94,17 @@ def test_a_clock_started_again_is_followed_after_a_second_off_it():
     """A state far ahead is a jump, one behind is stale; a second of states in a row off
     the clock (a simulator restarted at t = 0) and the chain follows the new clock."""
     clock = StateClock(max_step=1.0, retime_after=60)
-    assert [clock.judge(t) for t in (10.0, 10.5, 1e9, 10.6)] == ["taken", "taken", "jump", "taken"]
-    restarted = [clock.judge(k / 60) for k in range(62)]
+    assert [clock.judge(t, 0.0) for t in (10.0, 10.5, 1e9, 10.6)] == [
+        "taken", "taken", "jump", "taken"]
+    restarted = [clock.judge(k / 60, 0.0) for k in range(62)]
     assert restarted[:60] == ["stale"] * 60
     assert restarted[60:] == ["retimed", "taken"]
+
+
+def test_after_a_network_outage_the_flight_clock_has_run_on():
+    """Five seconds without a state: the next one, five seconds later in flight time, is
+    taken; one further ahead than the outage explains is a jump."""
+    clock = StateClock(max_step=1.0)
+    assert clock.judge(10.0, now=100.0) == "taken"
+    assert clock.judge(15.0, now=105.0) == "taken"
+    assert clock.judge(30.0, now=105.1) == "jump"

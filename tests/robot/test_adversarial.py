@@ -108,7 +108,7 @@ def _hostile(cell, rng, n: int, stamper: Stamper, replay: list[bytes]) -> tuple[
     if kind == 0:
         return rng.bytes(int(rng.integers(1, 400))), "refused"
     if kind == 1:
-        data = encode_joint_command(command, stamper, "legit")
+        data = encode_joint_command(command, Stamper(), "legit")
         return data[:int(rng.integers(1, len(data) - 1))], "refused"
     if kind == 2:
         positions[int(rng.integers(0, 4)), int(rng.integers(0, 7))] = rng.choice(
@@ -119,7 +119,7 @@ def _hostile(cell, rng, n: int, stamper: Stamper, replay: list[bytes]) -> tuple[
         velocities = command.velocities.copy()
         velocities[:, int(rng.integers(0, 7))] = 50.0  # far above any axis's speed
         absurd = JointCommand(command.t, CYCLE, positions, velocities, command.accelerations)
-        return encode_joint_command(absurd, Stamper(), "absurd"), "refused"
+        return encode_joint_command(absurd, stamper, "legit"), "refused"
     elif kind == 5:
         message = link_pb2.JointCommand(schema=int(rng.choice([0, 2, 99])), seq=n, axes=7,
                                         t=command.t, cycle=CYCLE)
@@ -135,8 +135,9 @@ def _hostile(cell, rng, n: int, stamper: Stamper, replay: list[bytes]) -> tuple[
         return replay[int(rng.integers(0, len(replay)))], "late"
     else:
         return rng.bytes(int(rng.integers(1, 40))), "refused"
+    # In the legitimate publisher's numbering: refused, and not counted as a loss after.
     absurd = JointCommand(command.t, CYCLE, positions, command.velocities, command.accelerations)
-    return encode_joint_command(absurd, Stamper(), "absurd"), "refused"
+    return encode_joint_command(absurd, stamper, "legit"), "refused"
 
 
 def _foreign_egm(cell, rng) -> bytes:
@@ -201,6 +202,7 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
     assert bridge_status.commands_refused == sent["refused"]
     assert bridge_status.commands_late == sent["late"]
     assert bridge_status.commands == sent["legit"] + sent["taken"]
+    assert bridge_status.commands_lost == 0
     assert bridge_status.dropped_foreign == sent["foreign"]
     _assert_inside_limits_and_margin(delivered.positions)
 

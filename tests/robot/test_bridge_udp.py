@@ -176,27 +176,33 @@ def test_commands_outside_the_working_limits_are_refused_before_the_player(bridg
     assert bridge.status().fault == "" and bridge.counts["internal_errors"] == 0
 
 
-def test_an_exception_on_the_egm_thread_is_a_safe_stop_and_a_visible_fault(bridge):
-    """The player raises once while the robot moves: the bridge goes on answering, brakes the
-    robot to rest within the acceleration limit and says why in its status (fresh commands
-    are then joined again, as after any stop)."""
+@pytest.mark.parametrize("where", ["player.next", "_publish_state", "_publish_status"])
+def test_an_exception_on_the_egm_thread_is_a_safe_stop_and_a_visible_fault(bridge, where):
+    """Something on the EGM thread raises once while the robot moves (the player, or the
+    publications before and after the next reference is made): the bridge goes on
+    answering, brakes the robot to rest from the last reference sent, within the
+    acceleration limit, and says why in its status (fresh commands are then joined again,
+    as after any stop)."""
     cell = load_cell()
-    player = bridge.player
-    real_next, calls = player.next, []
+    owner = bridge.player if where == "player.next" else bridge
+    name = where.split(".")[-1]
+    real, failed_at = getattr(owner, name), []
 
-    def failing_next(*args, **kwargs):
-        calls.append(1)
-        if len(calls) == 300:
+    def failing(*args, **kwargs):
+        # Once, the first time it runs with joint 3 well under way (300 cycles in).
+        if not failed_at and bridge.counts["replies"] >= 300:
+            failed_at.append(bridge.counts["replies"])
             raise RuntimeError("deliberate failure")
-        return real_next(*args, **kwargs)
+        return real(*args, **kwargs)
 
-    player.next = failing_next
+    setattr(owner, name, failing)
     replies = _drive(bridge, 500, _walk(cell, 3, 0.3, cell.upper[3] - 0.05))
     assert sum(r is None for r in replies) <= 1  # at most the cycle that failed
     joint = np.array([math.nan if r is None else r.joints[2] for r in replies])
     speeds = np.diff(joint) / 0.004
-    assert np.nanmin(speeds[250:290]) > 0.2  # it was moving
-    assert np.nanmin(abs(speeds[300:450])) < 1e-6  # and came to rest
+    k = failed_at[0]
+    assert np.nanmin(speeds[k - 20:k - 2]) > 0.2  # it was moving
+    assert np.nanmin(abs(speeds[k:k + 150])) < 1e-6  # and came to rest
     assert np.nanmax(np.abs(np.diff(speeds))) / 0.004 <= cell.axes[3].acceleration * 1.05
     status = bridge.status()
     assert status.internal_errors == 1 and "deliberate failure" in status.fault
@@ -246,3 +252,48 @@ def test_an_in_limit_stream_into_the_track_is_stopped_short_of_the_margin(bridge
                   for q in joints)
     assert closest >= cell.collision.margin - 1e-3  # FCL's distance tolerance
     assert bridge.status().clearance_stops >= 1
+
+
+def test_a_fault_that_does_not_pass_ends_the_egm_thread(bridge):
+    """Every round of the EGM thread fails: it waits a cycle between tries, then ends (so
+    ``robocue bridge`` exits on it) and says why."""
+    def broken(*args):
+        raise OSError("deliberate failure")
+
+    bridge._drain = broken
+    cell = load_cell()
+    good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
+    with _controller() as sock:
+        deadline = time.monotonic() + 20.0
+        while bridge.serving and time.monotonic() < deadline:
+            sock.sendto(good, (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port))
+            time.sleep(0.004)
+    assert not bridge.serving
+    assert bridge.counts["internal_errors"] >= 250
+    assert "ended after" in bridge.status().fault and "deliberate failure" in bridge.status().fault
+
+
+def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge, monkeypatch):
+    """The bound port falls silent for longer than PEER_SILENCE; the controller comes back
+    from another port: served from where it reports the robot, as a new session. Before the
+    silence is over the new port is foreign."""
+    import robot.bridge
+
+    monkeypatch.setattr(robot.bridge, "PEER_SILENCE", 0.3)
+    cell = load_cell()
+    moved = cell.neutral.copy()
+    moved[1] += 0.1
+    with _controller() as first, _controller() as second:
+        for n in range(20):
+            data = robot_bytes(n + 1, n * 4, cell.neutral, cell.neutral, True, "running",
+                               "running", n * 0.004)
+            assert _exchange(first, bridge, data) is not None
+        early = robot_bytes(1, 0, moved, moved, True, "running", "running", 0.0)
+        assert _exchange(second, bridge, early) is None  # still foreign
+        time.sleep(0.4)
+        replies = [_exchange(second, bridge, robot_bytes(n + 1, n * 4, moved, moved, True,
+                                                         "running", "running", n * 0.004))
+                   for n in range(1, 20)]
+    assert all(r is not None for r in replies)
+    assert parse_sensor(replies[-1]).joints == pytest.approx(moved[1:])
+    assert any("new session" in e for e in bridge.status().events)

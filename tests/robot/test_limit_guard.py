@@ -54,3 +54,23 @@ def test_refuses_what_breaks_a_limit(guard):
     toward[0] = 0.5  # 10 mm from the end of the track at 0.5 m/s: cannot stop in time
     assert "stop before the limit" in guard.check(near, toward, near - toward * 0.004, toward)
     assert "non-finite" in guard.check(q * np.nan, zero, q, zero)
+
+
+def test_a_command_is_admitted_only_inside_the_working_limits_and_below_the_speeds():
+    """One setpoint of one axis out of place refuses the whole command, naming the axis."""
+    cell = load_cell()
+    guard = LimitGuard(cell, 0.004)
+    positions = np.repeat(cell.neutral[None, :], 4, axis=0)
+    velocities = np.zeros_like(positions)
+    assert guard.admits(positions, velocities) is None
+    beyond = positions.copy()
+    beyond[2, 4] = cell.upper[4] + 1e-6
+    assert "axis 4 (joint 4): setpoint outside the working limits" == guard.admits(beyond, velocities)
+    fast = velocities.copy()
+    fast[1, 0] = -cell.axes[0].speed * 1.03  # beyond the speed tolerance
+    assert "axis 0 (track): setpoint speed above the limit" == guard.admits(positions, fast)
+    fast[1, 0] = -cell.axes[0].speed * 1.01  # within it
+    assert guard.admits(positions, fast) is None
+    nan = positions.copy()
+    nan[0, 6] = np.nan
+    assert guard.admits(nan, velocities) == "non-finite setpoint"

@@ -153,3 +153,24 @@ def test_from_inside_the_prediction_clearance_the_head_returns_to_neutral(model,
     head = model.pose(frames[-1].command.positions[-1], "head")
     assert np.linalg.norm(head[:3, 3] - stage.neutral_head[:3, 3]) < 1e-3
     assert stage.collision.clearance(frames[-1].command.positions[-1]).distance > 0.2
+
+
+def test_inside_the_prediction_clearance_only_a_path_that_keeps_the_margin_passes(model):
+    """0.064 m from the track at rest: a frame whose setpoints creep toward the track but
+    whose braking point would be inside the margin is refused; one that moves away passes;
+    and a step too long for its box to be certified is refused even between two clear
+    points (the path between them is what counts)."""
+    stage = RobotMotionStage(model)
+    start = _pose_at_clearance(stage.collision, 3, 1, 0.064)  # cabin to track
+    step = np.zeros(7)
+    step[3] = 0.0002  # [rad]: about 0.5 mm of clearance a step
+    toward = start + np.outer(np.arange(1, 5), step)
+    away = start - np.outer(np.arange(1, 5), step)
+    into = _pose_at_clearance(stage.collision, 3, 1, 0.03)
+    assert stage._path_keeps_margin(start, away, away[-1] - step)
+    assert stage._path_keeps_margin(start, toward, toward[-1] + step)
+    assert not stage._path_keeps_margin(start, toward, into)
+    assert not stage._path_keeps_margin(start, np.vstack((toward[:2], into)), into)
+    far = start - 100 * step
+    assert stage.collision.keeps_margin(far)
+    assert not stage._path_keeps_margin(start, far[None, :], far)

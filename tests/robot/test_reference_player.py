@@ -165,3 +165,15 @@ def test_an_absurd_stream_is_refused_by_the_guards_not_by_an_exception(cell, com
     velocities = np.array([r.velocities for r in references])
     _assert_within_limits(cell, positions, velocities)
     assert player.counts["ruckig_errors"] + player.counts["limit_stops"] >= 1
+
+
+def test_a_publisher_numbering_again_from_one_is_a_new_stream_not_late(cell, commands):
+    """Numbers far below the newest taken (SEQ_RESTART) are a publisher that started again
+    under the same name: taken. Numbers just below are late."""
+    player = ReferencePlayer(cell, load_link().bridge, 0.004)
+    for k in range(10):
+        assert player.add(ReceivedCommand(commands[k], 2000 + k, 0, "a"), k / 60)
+    assert not player.add(ReceivedCommand(commands[10], 1500, 0, "a"), 10 / 60)
+    assert player.counts["commands_late"] == 1
+    assert player.add(ReceivedCommand(commands[0], 1, 0, "a"), 11 / 60)
+    assert player.add(ReceivedCommand(commands[1], 2, 0, "a"), 12 / 60)
