@@ -355,6 +355,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"setpoints inside the margin {s['inside_collision_margin']}")
     print(f"  controller           {s['controller']['faults']} faults, "
           f"{s['controller']['missed_replies']} cycles without a reply of {s['controller']['cycles']}")
+    bridge = s["bridge"]
+    print(f"  bridge               {bridge['limit_stops']} limit and {bridge['clearance_stops']} "
+          f"clearance stops, {bridge['commands_refused']} commands refused, "
+          f"{bridge['commands_late']} late, {bridge['commands_lost']} lost, "
+          f"{bridge['internal_errors']} internal errors")
     print("  cost per frame p99   " + ", ".join(f"{name} {v['p99_us']:.0f} us"
                                                for name, v in latency.items()))
     print(f"  report               {report}")

@@ -87,9 +87,15 @@ class RunOutcome:
     def failures(self) -> list[str]:
         """Why the run failed, one phrase each (empty: it passed)."""
         s = self.summary
+        bridge = s["bridge"]
+        # The bridge's own guards stopping the robot mean the chain sent what it should not.
         counts = ((s["controller"]["faults"], "controller faults"),
                   (s["limit_violations"], "setpoints beyond a working limit"),
-                  (s["inside_collision_margin"], "setpoints inside the collision margin"))
+                  (s["inside_collision_margin"], "setpoints inside the collision margin"),
+                  (bridge["limit_stops"], "stops by the bridge's limit guard"),
+                  (bridge["clearance_stops"], "stops by the bridge's clearance guard"),
+                  (bridge["commands_refused"], "joint commands refused by the bridge"),
+                  (bridge["internal_errors"], "internal errors in the bridge"))
         return [f"{n} {what}" for n, what in counts if n]
 
 
@@ -230,8 +236,12 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
         "controller": {"faults": controller.faults, "fault": controller.fault,
                        "missed_replies": controller.missed_replies, "cycles": controller.cycles},
-        "bridge": {"limit_stops": bridge.limit_stops, "watchdog_stops": bridge.watchdog_stops,
-                   "underruns": bridge.underruns, "reply_p99_us": bridge.reply_p99_us},
+        "bridge": {"limit_stops": bridge.limit_stops, "clearance_stops": bridge.clearance_stops,
+                   "watchdog_stops": bridge.watchdog_stops, "underruns": bridge.underruns,
+                   "commands_refused": bridge.commands_refused,
+                   "commands_late": bridge.commands_late, "commands_lost": bridge.commands_lost,
+                   "internal_errors": bridge.internal_errors, "fault": bridge.fault,
+                   "reply_p99_us": bridge.reply_p99_us},
         "stage_latency": {name: _percentiles(costs[:, k]) for k, name in enumerate(STAGES)}
         | {"end_to_end": _percentiles(costs.sum(axis=1))},
         "robot_events": len(chain.robot.events),

@@ -4,12 +4,15 @@ motion stage (the last layer before the controller, beside the limit guard).
 A joint-command stream that keeps every limit can still put the cabin into the track: a
 publisher other than the motion stage, or a motion stage with a wrong cell. So the motion of
 each reference must keep the cell's collision margin: the step from the last reference and
-the stop the bridge can still make from it, braking every axis at full deceleration. The
-axes brake each on their own schedule, so that path can lie anywhere in the per-axis box
-between the reference and its braking point: a clearance anchor (one distance query per
-pair at the box's centre, the chain levers bounding every configuration in the box)
-certifies the whole box, previous reference included. A box it cannot certify is refused,
-and the robot brakes along the last certified one.
+the stop the bridge can still make from it, braking every axis at full deceleration. A
+clearance anchor (one distance query per pair at a box's centre, the chain levers bounding
+every configuration in the box) certifies the per-axis box around the previous reference,
+the reference and its braking point, which holds the whole path whatever each axis does.
+Where that box is too large for the room left, the braking path itself is followed: the
+stop as Ruckig plans it (each axis on its own schedule), sampled at ``BRAKING_SAMPLES``
+instants, each piece between two samples certified by its own box (each axis moves one way
+only between them). A reference whose path cannot be certified is refused, and the robot
+brakes along the last certified one.
 
 A robot already inside the margin (started there, or pushed there) may still move away: a
 reference passes when, at it and at its braking point, no pair inside the margin is closer
@@ -19,11 +22,16 @@ than at the last reference, and nothing is in contact.
 from __future__ import annotations
 
 import numpy as np
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization, Trajectory
 
 from robot.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.collision import CollisionFilter
 from robot.limit_guard import LimitGuard
 from robot.model import RobotModel
+
+BRAKING_SAMPLES = 8
+"""Instants at which a braking path too long for one box is followed (from the reference to
+rest)."""
 
 
 class ClearanceGuard:
@@ -34,6 +42,36 @@ class ClearanceGuard:
         self.anchor = ClearanceAnchor(self.collision, chain_levers(model))
         self.limits = limits
         self.margin = self.collision.margin
+        axes = len(limits.a_max)
+        self._otg, self._stop, self._trajectory = Ruckig(axes), InputParameter(axes), Trajectory(axes)
+        self._stop.control_interface = ControlInterface.Velocity
+        self._stop.synchronization = Synchronization.No
+        self._stop.max_velocity = (limits.v_max * 10).tolist()  # a stop is never speed-bound
+        self._stop.max_acceleration = limits.a_max.tolist()
+        self._stop.max_jerk = limits.j_max.tolist()
+        self._stop.target_velocity = [0.0] * axes
+        self._stop.target_acceleration = [0.0] * axes
+
+    def braking_path(self, position: np.ndarray, velocity: np.ndarray,
+                     previous_velocity: np.ndarray) -> np.ndarray | None:
+        """The configurations a time-optimal stop from this reference passes through, at
+        BRAKING_SAMPLES + 1 instants from the reference to rest (None if no stop could be
+        planned)."""
+        acceleration = (velocity - previous_velocity) / self.limits.cycle
+        stop = self._stop
+        stop.current_position = position.tolist()
+        stop.current_velocity = velocity.tolist()
+        stop.current_acceleration = np.clip(acceleration, -self.limits.a_max,
+                                            self.limits.a_max).tolist()
+        try:
+            result = self._otg.calculate(stop, self._trajectory)
+        except Exception:  # ruckig.RuckigError derives from Exception alone
+            return None
+        if result not in (Result.Working, Result.Finished):
+            return None
+        duration = self._trajectory.duration
+        return np.array([self._trajectory.at_time(duration * k / BRAKING_SAMPLES)[0]
+                         for k in range(BRAKING_SAMPLES + 1)])
 
     def stop_point(self, position: np.ndarray, velocity: np.ndarray,
                    previous_velocity: np.ndarray) -> np.ndarray:
@@ -52,6 +90,11 @@ class ClearanceGuard:
             return "non-finite reference"
         if self.anchor.cover(np.vstack((previous_position, position, stop))):
             return None
+        path = self.braking_path(position, velocity, previous_velocity)
+        if path is not None:
+            path = np.vstack((previous_position, path))
+            if all(self.anchor.cover(path[k:k + 2]) for k in range(len(path) - 1)):
+                return None
         before = self._pairs(previous_position)
         inside = self.margin + self.collision.DISTANCE_TOLERANCE
         if (before >= inside).all():

@@ -75,3 +75,16 @@ def test_in_contact_no_motion_passes(guard):
     assert guard.collision.clearance(q).distance < 0
     assert guard.check(*_moving(q, 0.02)) is not None
     assert guard.check(*_moving(q, -0.02)) is not None
+
+
+def test_a_brisk_start_well_clear_passes_on_its_braking_path(guard):
+    """Three axes speeding up at neutral (0.27 m from anything): the box around the
+    reference and its braking point is too large for the chain levers' bound, the braking
+    path itself is certified, and the reference passes."""
+    neutral = guard.collision.model.cell.neutral
+    velocity = np.array([0.0, 0.0, 0.15, 0.12, 0.0, -0.3, 0.0])
+    previous_velocity = velocity * 0.96  # speeding up hard: 1.2 to 3 rad/s²
+    position = neutral + velocity * CYCLE
+    stop = guard.stop_point(position, velocity, previous_velocity)
+    assert not guard.anchor.cover(np.vstack((neutral, position, stop)))
+    assert guard.check(position, velocity, neutral, previous_velocity) is None
