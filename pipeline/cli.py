@@ -263,9 +263,9 @@ def _cmd_cue(args: argparse.Namespace) -> int:
         raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
     filters = None
     if args.filter:
-        from pipeline.filter_set import load_filter_set
+        from pipeline.tuned import load_tuned_filters
 
-        filters = load_filter_set(Path(args.filter))
+        filters = load_tuned_filters(Path(args.filter))
     elif args.algo == "ga":
         raise CueInputError("--algo ga needs --filter FILTER.toml (written by robocue tune)")
     stage = make_stage(args.algo, config, filters=filters)
@@ -313,19 +313,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pipeline.cueing_config import load_config
     from pipeline.run import run
     from pipeline.run_report import write_run_report
-    from robot.cell import load_cell
+    from robot.neutral_check import load_checked_cell
 
     config = load_config(Path(args.config) if args.config else None)
     filters = None
     if args.filter:
-        from pipeline.filter_set import load_filter_set
+        from pipeline.tuned import load_tuned_filters
 
-        filters = load_filter_set(Path(args.filter))
+        filters = load_tuned_filters(Path(args.filter))
     elif args.algo == "ga":
         from pipeline.errors import CueInputError
 
         raise CueInputError("--algo ga needs --filter FILTER.toml (written by robocue tune)")
-    cell = load_cell(args.cell)
+    cell = load_checked_cell(args.cell)
     scenario = load_scenario(args.scenario)
     out = Path(args.out) if args.out else _default_database(args.scenario)
     report_path = Path(args.report) if args.report else out.with_suffix(".html")
@@ -368,9 +368,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_tune(args: argparse.Namespace) -> int:
     from pipeline.cueing_config import load_config
-    from pipeline.filter_set import FilterSet, load_filter_set
+    from pipeline.filter_set import FilterSet
     from pipeline.ga_objective import INFEASIBLE
     from pipeline.optimal import OptimalWashout
+    from pipeline.tuned import load_tuned_filters
     from pipeline.tuning import settling_time, tune, tuning_input
     from pipeline.tuning_config import load_tuning
 
@@ -384,7 +385,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         from dataclasses import replace
 
         tuning = replace(tuning, ga=replace(tuning.ga, **overrides))
-    base = (load_filter_set(Path(args.filter)) if args.filter
+    base = (load_tuned_filters(Path(args.filter)) if args.filter
             else FilterSet.from_optimal(OptimalWashout(config.optimal)))
     minimum = settling_time(base)
     inputs = [tuning_input(label, samples, config, minimum)
@@ -429,10 +430,10 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 def _cmd_robot_fk(args: argparse.Namespace) -> int:
     from scipy.spatial.transform import Rotation
 
-    from robot.cell import load_cell
     from robot.model import RobotModel
+    from robot.neutral_check import load_checked_cell
 
-    cell = load_cell(args.cell)
+    cell = load_checked_cell(args.cell)
     track = cell.track_neutral if args.track is None else args.track / 1000
     q = np.array([track, *(math.radians(v) for v in args.joints)])
     pose = RobotModel(cell).pose(q, args.frame)
@@ -453,12 +454,12 @@ def _cmd_robot_fk(args: argparse.Namespace) -> int:
 def _cmd_robot_ik(args: argparse.Namespace) -> int:
     from scipy.spatial.transform import Rotation
 
-    from robot.cell import load_cell
     from robot.errors import UnreachablePose
     from robot.ik import HeadIK
     from robot.model import RobotModel
+    from robot.neutral_check import load_checked_cell
 
-    cell = load_cell(args.cell)
+    cell = load_checked_cell(args.cell)
     x, y, z, roll, pitch, yaw = args.pose
     target = np.eye(4)
     target[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix()
@@ -492,6 +493,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     )
 
     check_outputs([args.cell], dirs=[args.out])
+    # Unchecked: the workspace is where a new neutral pose is looked for.
     cell = load_cell(args.cell)
     model = RobotModel(cell)
     budget_cfg = load_config().budget

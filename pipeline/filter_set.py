@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from aircraft.flight_model import FRAME_DT, FRAME_RATE
 from aircraft.toml_table import Table, read_toml
 from pipeline.errors import CueingConfigError, FilterDesignError
 
@@ -165,8 +164,9 @@ def _transfer_function(entry: Table) -> TransferFunction:
 
 
 def load_filter_set(path: Path) -> FilterSet:
-    """A filter file written by ``robocue tune``; a malformed, duplicated, unstable or
-    unrealisable one raises :class:`CueingConfigError` naming the file and the entry."""
+    """A filter file written by ``robocue tune``; a malformed, duplicated or unstable one
+    raises :class:`CueingConfigError` naming the file and the entry (whether the set can run
+    as a washout: :func:`pipeline.tuned.load_tuned_filters`)."""
     data, text = read_toml(path, CueingConfigError)
     root = Table(data, str(path), "", text.splitlines(), error=CueingConfigError)
     root.integer("format", FORMAT, FORMAT)
@@ -194,34 +194,4 @@ def load_filter_set(path: Path) -> FilterSet:
                 row.append(found[(channel, output, source)])
             rows.append(tuple(row))
         filters[channel] = tuple(rows)
-    result = FilterSet(filters)
-    _check_realisation(path, result)
-    return result
-
-
-def _check_realisation(path: Path, filters: FilterSet) -> None:
-    """Refuses filters that are stable one by one but cannot be run as a washout: a matrix
-    that is not finite once discretised, a pole on or outside the unit circle (an integrator
-    that no zero at the origin cancels, so the platform never returns to neutral and the steady
-    state of the first sample does not exist)."""
-    from pipeline.tuned import TunedWashout  # the realisation (it imports this module)
-
-    with np.errstate(all="ignore"):
-        try:
-            system = TunedWashout(filters).system(FRAME_DT)
-            matrices = (system.a, system.b, system.c, system.d)
-            finite = all(np.isfinite(m).all() for m in matrices)
-            radius = float(np.abs(np.linalg.eigvals(system.a)).max()) if finite else math.inf
-            gain = system.dc_gain() if radius < 1 else None
-        except (ValueError, np.linalg.LinAlgError):
-            finite, radius, gain = False, math.inf, None
-    if not finite:
-        raise CueingConfigError(f"{path}: the filters are not finite once discretised at "
-                                f"{FRAME_RATE} Hz (coefficients too extreme)")
-    if radius >= 1:
-        raise CueingConfigError(f"{path}: the washout does not return to neutral: a platform "
-                                "state integrates without a zero at the origin to cancel it "
-                                "(or a pole is too close to the origin to discretise)")
-    if not np.isfinite(gain).all():
-        raise CueingConfigError(f"{path}: the washout's steady-state gain is not finite "
-                                "(coefficients too extreme)")
+    return FilterSet(filters)

@@ -10,11 +10,16 @@ downstream (as for :class:`pipeline.optimal.OptimalWashout`).
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
 import numpy as np
 from scipy.linalg import block_diag
 from scipy.signal import tf2ss
 
-from pipeline.filter_set import INPUTS, FilterSet
+from aircraft.flight_model import FRAME_DT, FRAME_RATE
+from pipeline.errors import CueingConfigError
+from pipeline.filter_set import INPUTS, FilterSet, load_filter_set
 from pipeline.lti import DiscreteLTI
 from pipeline.washout import OUTPUTS, PITCH_TILT, ROLL_TILT, Washout
 
@@ -89,3 +94,37 @@ class TunedWashout(Washout):
 
     def system(self, dt: float) -> DiscreteLTI:
         return DiscreteLTI.from_continuous(*self.continuous(), dt)
+
+
+def load_tuned_filters(path: Path) -> FilterSet:
+    """The filter file at ``path`` (:func:`pipeline.filter_set.load_filter_set`), refused
+    with :class:`CueingConfigError` if it cannot be run as a washout."""
+    filters = load_filter_set(path)
+    _check_realisation(path, filters)
+    return filters
+
+
+def _check_realisation(path: Path, filters: FilterSet) -> None:
+    """Refuses filters that are stable one by one but cannot be run as a washout: a matrix
+    that is not finite once discretised, a pole on or outside the unit circle (an integrator
+    that no zero at the origin cancels, so the platform never returns to neutral and the steady
+    state of the first sample does not exist)."""
+    with np.errstate(all="ignore"):
+        try:
+            system = TunedWashout(filters).system(FRAME_DT)
+            matrices = (system.a, system.b, system.c, system.d)
+            finite = all(np.isfinite(m).all() for m in matrices)
+            radius = float(np.abs(np.linalg.eigvals(system.a)).max()) if finite else math.inf
+            gain = system.dc_gain() if radius < 1 else None
+        except (ValueError, np.linalg.LinAlgError):
+            finite, radius, gain = False, math.inf, None
+    if not finite:
+        raise CueingConfigError(f"{path}: the filters are not finite once discretised at "
+                                f"{FRAME_RATE} Hz (coefficients too extreme)")
+    if radius >= 1:
+        raise CueingConfigError(f"{path}: the washout does not return to neutral: a platform "
+                                "state integrates without a zero at the origin to cancel it "
+                                "(or a pole is too close to the origin to discretise)")
+    if not np.isfinite(gain).all():
+        raise CueingConfigError(f"{path}: the washout's steady-state gain is not finite "
+                                "(coefficients too extreme)")

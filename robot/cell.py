@@ -8,6 +8,7 @@ with errors that name the file, the key and the line. Inside the program angles 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -139,8 +140,12 @@ def _pairs(t: Table, key: str, n: int, lo: float, hi: float) -> list[tuple[float
     return [_check_pair(t, key, pair, lo, hi) for pair in value]
 
 
-def load_cell(path: Path | None = None) -> Cell:
-    """The cell described by the TOML file at ``path`` (the shipped cell by default)."""
+def load_cell(path: Path | None = None,
+              check_neutral: Callable[[Cell], str | None] | None = None) -> Cell:
+    """The cell described by the TOML file at ``path`` (the shipped cell by default).
+    ``check_neutral`` judges the neutral pose of the cell (None when it is fine, else why
+    not): its answer is reported against the file's ``neutral.joints_deg`` line
+    (:func:`robot.neutral_check.load_checked_cell` checks it against the collision model)."""
     path = Path(path) if path is not None else DEFAULT_CELL
     root = load_toml(path, error=CellConfigError)
     rad = math.radians
@@ -224,25 +229,7 @@ def load_cell(path: Path | None = None) -> Cell:
     root.finish()
     cell = Cell(name, tuple(rows), axes, neutral_mm / 1000, neutral, mount, head, geometry,
                 str(path))
-    _check_neutral_clearance(cell, neu)
+    problem = check_neutral(cell) if check_neutral is not None else None
+    if problem is not None:
+        raise neu.error("joints_deg", problem)
     return cell
-
-
-def _check_neutral_clearance(cell: Cell, neutral: Table) -> None:
-    """Refuses a neutral pose that collides or comes inside the collision margin: every
-    motion starts and ends there, and the collision filter takes it as its first safe
-    configuration (a filter started in collision holds the robot where it is)."""
-    # Imported here: the robot model and the collision filter are built from a Cell.
-    from robot.collision import CollisionFilter
-    from robot.model import RobotModel
-
-    clearance = CollisionFilter(RobotModel(cell)).clearance(cell.neutral)
-    margin = cell.collision.margin
-    if clearance.distance >= margin:
-        return
-    first, second = clearance.pair
-    # FCL reports objects in contact as -1, without a penetration depth.
-    where = ("intersect" if clearance.distance < 0 else
-             f"are {clearance.distance:.3f} m apart, inside the {margin:g} m margin")
-    raise neutral.error("joints_deg", f"the neutral pose is in collision: {first} and {second} "
-                        f"{where}")

@@ -16,8 +16,8 @@ import threading
 
 from google.protobuf.json_format import MessageToDict
 
-from robot.cell import load_cell
 from robot.link_config import load_link
+from robot.neutral_check import load_checked_cell
 
 
 def _realtime_process() -> None:
@@ -56,7 +56,7 @@ def _serve_until_stopped(service, stop: threading.Event) -> int:
 def cmd_bridge(args: argparse.Namespace) -> int:
     from robot.bridge import EgmBridge
 
-    config, cell = load_link(args.config), load_cell(args.cell)
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
     stop = _stop_on_signals()
     bridge = EgmBridge(config, cell)
     _realtime_process()
@@ -71,7 +71,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
 def cmd_mock_robot(args: argparse.Namespace) -> int:
     from robot.mock_controller import MockController
 
-    config, cell = load_link(args.config), load_cell(args.cell)
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
     stop = _stop_on_signals()
     mock = MockController(config, cell)
     _realtime_process()
@@ -84,7 +84,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
 def cmd_publish_joints(args: argparse.Namespace) -> int:
     from robot.command_publisher import publish_synthetic
 
-    config, cell = load_link(args.config), load_cell(args.cell)
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
     stop = _stop_on_signals()
     print(f"publish-joints: synthetic motion on {config.prefix}/{config.cell}/joints/command",
           flush=True)
@@ -101,12 +101,12 @@ def cmd_motion(args: argparse.Namespace) -> int:
     from robot.model import RobotModel
     from robot.motion_stage import RobotMotionStage
 
-    config, cell = load_link(args.config), load_cell(args.cell)
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
     filters = None
     if args.filter:
-        from pipeline.filter_set import load_filter_set
+        from pipeline.tuned import load_tuned_filters
 
-        filters = load_filter_set(args.filter)
+        filters = load_tuned_filters(args.filter)
     cueing = load_config(args.cueing)
     chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
                         RobotMotionStage(RobotModel(cell)))
@@ -130,7 +130,7 @@ def cmd_live(args: argparse.Namespace) -> int:
     from robot.model import RobotModel
     from robot.motion_stage import RobotMotionStage
 
-    cell = load_cell(args.cell)
+    cell = load_checked_cell(args.cell)
     profile = aircraft_profile(args.aircraft)
     chain = MotionChain(make_stage(args.algo, load_config(args.cueing)),
                         RobotMotionStage(RobotModel(cell)))

@@ -9,7 +9,7 @@ from pipeline.errors import CueingConfigError
 from pipeline.filter_set import FilterSet, load_filter_set
 from pipeline.ga_objective import _filter_batch, _sections
 from pipeline.optimal import OptimalWashout
-from pipeline.tuned import TunedWashout
+from pipeline.tuned import TunedWashout, load_tuned_filters
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,7 @@ def test_filter_files_that_cannot_run_are_refused(filters, tmp_path, edit, messa
     path = tmp_path / "bad.toml"
     path.write_text(edit(filters.to_toml()))
     with pytest.raises(CueingConfigError, match=message):
-        load_filter_set(path)
+        load_tuned_filters(path)
 
 
 def test_a_filter_file_that_is_not_utf8_is_refused(filters, tmp_path):

@@ -6,6 +6,7 @@ import pytest
 
 from robot.cell import DEFAULT_CELL, load_cell
 from robot.errors import CellConfigError
+from robot.neutral_check import load_checked_cell
 
 
 def test_shipped_cell():
@@ -49,5 +50,5 @@ def test_neutral_pose_in_collision_names_the_pair(tmp_path, q2, message):
     path = tmp_path / "cell.toml"
     path.write_text(DEFAULT_CELL.read_text().replace(old, old.replace("10.0,", f"{q2},", 1)))
     with pytest.raises(CellConfigError, match=message) as info:
-        load_cell(path)
+        load_checked_cell(path)
     assert str(info.value).startswith(f"{path}:") and "\n" not in str(info.value)
