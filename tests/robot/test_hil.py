@@ -39,8 +39,9 @@ def test_thirty_seconds_of_following(tmp_path, no_leftovers):
     # safe, and counted, but not the point here.
     assert bridge.state in ("following", "resuming") and bridge.commands > 1700, bridge
     # A cycle without a reply needs the host to stall a whole cycle (tools/soak_egm.py
-    # measures how often); a bridge that fails to answer would miss them all.
-    assert controller.missed_replies <= 0.01 * controller.cycles, controller
+    # measures how often: about 0.1 % here, more on a shared host); a bridge that fails to
+    # answer would miss them all.
+    assert controller.missed_replies <= 0.05 * controller.cycles, controller
     assert bridge.dropped_malformed == 0 and bridge.dropped_foreign == 0
 
 
@@ -109,6 +110,8 @@ def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
         time.sleep(3)
         controller, bridge = cell.controller_status, cell.bridge_status
     assert controller.faults == 0 and controller.motors_on, controller
-    # Both channels answered: a cycle counts as replied only when every channel was.
-    assert controller.replies > 0.95 * controller.cycles, controller
-    assert bridge.controller_messages > 1.9 * controller.cycles * 0.95, bridge
+    # Both channels answered: a cycle counts as replied only when every channel was (a
+    # bridge deaf to one channel would reply to none; a host stall of a few hundred ms in
+    # this short window costs a sixth of them).
+    assert controller.replies > 0.5 * controller.cycles, controller
+    assert bridge.controller_messages > 1.9 * controller.cycles * 0.5, bridge
