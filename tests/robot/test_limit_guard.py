@@ -74,3 +74,37 @@ def test_a_command_is_admitted_only_inside_the_working_limits_and_below_the_spee
     nan = positions.copy()
     nan[0, 6] = np.nan
     assert guard.admits(nan, velocities) == "non-finite setpoint"
+
+
+@pytest.mark.parametrize("axis", range(7))
+def test_an_axis_speeding_toward_either_limit_is_refused_alike(guard, axis):
+    """Per axis, a reference that speeds up toward a limit, with less room than the stop
+    from there (Ruckig) needs but more than a stop already braking needs: refused toward
+    the upper limit and toward the lower one, and so is the mirror image of any reference
+    the guard refuses (the limits are met the same way in both directions)."""
+    cell = load_cell()
+    a, j, cycle = guard.a_max[axis], guard.j_max[axis], guard.cycle
+    speed, push = 0.5 * cell.axes[axis].speed, 0.5 * a
+    speeding = _furthest(speed, push, a, j)
+    braking = _furthest(speed, -push, a, j)
+    room = (speeding + braking) / 2
+    assert braking + 1e-3 < room < speeding - 1e-3
+    for sign, limit in ((1.0, cell.upper[axis]), (-1.0, cell.lower[axis])):
+        q, v, previous = cell.neutral.copy(), np.zeros(7), np.zeros(7)
+        q[axis] = limit - sign * room
+        v[axis] = sign * speed
+        previous[axis] = sign * (speed - push * cycle)  # faster than a cycle ago
+        assert "stop before the limit" in guard.check(q, v, q - v * cycle, previous)
+        previous[axis] = sign * (speed + push * cycle)  # braking: the room suffices
+        assert guard.check(q, v, q - v * cycle, previous) is None
+    rng = np.random.default_rng(40 + axis)
+    middle = (cell.lower + cell.upper) / 2
+    for _ in range(300):
+        q = cell.neutral.copy()
+        q[axis] = cell.upper[axis] - rng.uniform(0.0, 2 * speeding)
+        v, previous = np.zeros(7), np.zeros(7)
+        v[axis] = rng.uniform(0.0, cell.axes[axis].speed)
+        previous[axis] = v[axis] + rng.uniform(-1, 1) * a * cycle
+        mirrored = [2 * middle - x if k == 0 else -x for k, x in enumerate((q, v, previous))]
+        assert (guard.stoppable(q, v, previous)[axis]
+                == guard.stoppable(*mirrored)[axis])
