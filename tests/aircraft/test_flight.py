@@ -66,3 +66,28 @@ def test_nan_mid_flight_stops_with_a_valid_partial_recording(tmp_path):
 def test_timeout(tmp_path):
     with pytest.raises(ScenarioTimeout, match="did not finish within 2 s"):
         fly(_scenario(tmp_path, max_duration=2), lambda n: MockFlightModel(MotionScript.level()))
+
+
+@pytest.mark.parametrize("axis, signal", [(0, "pdot"), (1, "qdot"), (2, "rdot")])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_angular_acceleration_beyond_200_ends_the_flight(tmp_path, axis, signal, sign):
+    """A body rate that jumps by 3.4 rad/s in one frame at t = 2 s (±204 rad/s², the rate
+    itself well inside its 10 rad/s bound) ends the flight with a one-line error naming the
+    time and the angular acceleration; 3.3 rad/s (±198 rad/s²) flies to the end."""
+
+    def jump(size):
+        def script(t):
+            rates = [0.0, 0.0, 0.0]
+            rates[axis] = sign * size if t >= 2.0 - 1e-9 else 0.0
+            return ((0.0, 0.0, -9.80665), tuple(rates))
+        return MotionScript(script)
+
+    assert fly(_scenario(tmp_path), lambda name: MockFlightModel(jump(3.3))).duration == 5.0
+    with RunRecorder(tmp_path / "run.db") as rec:
+        with pytest.raises(FlightDiverged) as info:
+            fly(_scenario(tmp_path), lambda name: MockFlightModel(jump(3.4)), recorder=rec)
+    message = str(info.value)
+    assert info.value.signal == signal and "\n" not in message
+    assert message.startswith(f"flight diverged at t=2.000 s: {signal} = {sign * 204:g} ")
+    run, samples = read_run(tmp_path / "run.db")
+    assert run.status == "diverged" and signal in run.message and len(samples) == 120

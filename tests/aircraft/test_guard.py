@@ -49,3 +49,42 @@ def test_absurd_rate_and_below_terrain():
         SampleGuard().check(level(p=12.0))
     with pytest.raises(FlightDiverged, match="below the terrain"):
         SampleGuard().check(level(alt_agl=-50.0))
+
+
+G = 9.80665
+# Each bound of GuardLimits with a value just beyond it and one just inside it, on one field
+# at a time; the specific force is put on one axis alone (the others zero), so |f| is that
+# value. (field, beyond, inside, the signal the error names)
+BOUNDS = [
+    *[(field, sign * (15 * G + 1e-6), sign * (15 * G - 1e-6), "|f|")
+      for field in ("fx", "fy", "fz") for sign in (1.0, -1.0)],
+    *[(field, sign * 10.001, sign * 9.999, field)
+      for field in ("p", "q", "r") for sign in (1.0, -1.0)],
+    *[(field, sign * 200.001, sign * 199.999, field)
+      for field in ("pdot", "qdot", "rdot") for sign in (1.0, -1.0)],
+    ("alt_agl", -10.001, -9.999, "alt_agl"),
+    ("airspeed", 1200.001, 1199.999, "airspeed"),
+]
+
+
+def _alone(field: str, value: float) -> AircraftSample:
+    """A level sample with ``field`` set to ``value`` (and no other specific force when the
+    field is one of its axes)."""
+    if field in ("fx", "fy", "fz"):
+        return level(**{"fx": 0.0, "fy": 0.0, "fz": 0.0, field: value})
+    return level(**{field: value})
+
+
+@pytest.mark.parametrize("field, beyond, inside, signal", BOUNDS,
+                         ids=[f"{b[0]}={b[1]:+g}" for b in BOUNDS])
+def test_each_bound_alone_stops_just_beyond_and_passes_just_inside(field, beyond, inside, signal):
+    """Every check works on its own: a value just beyond its bound stops the flight with a
+    one-line error naming the time and the signal; the same field just inside passes."""
+    inside_sample = _alone(field, inside)
+    assert SampleGuard().check(inside_sample) is inside_sample
+    with pytest.raises(FlightDiverged) as info:
+        SampleGuard().check(_alone(field, beyond))
+    message = str(info.value)
+    assert info.value.signal == signal and info.value.t == 12.5
+    assert "\n" not in message
+    assert message.startswith(f"flight diverged at t=12.500 s: {signal} = ")
