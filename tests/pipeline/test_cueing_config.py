@@ -1,11 +1,20 @@
-"""The cueing configuration: defaults, partial overrides, errors naming file, key and line."""
+"""The cueing configuration: defaults, partial overrides, errors naming file, key and line;
+the shipped values against their published sources, and the code defaults against the file."""
 
+import inspect
 import math
 
 import pytest
 
+from pipeline.classical import ClassicalParams
 from pipeline.cueing_config import load_config
+from pipeline.cueing_stage import CueingStage
 from pipeline.errors import CueingConfigError
+from pipeline.ga_objective import PopulationObjective
+from pipeline.metrics import WorkspaceBudget
+from pipeline.optimal import OptimalParams
+from pipeline.tilt import TiltCoordinator
+from pipeline.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 
 
 def test_defaults():
@@ -37,3 +46,108 @@ def test_errors(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(CueingConfigError, match=message):
         load_config(path)
+
+
+# What the pipeline reads (load_config() of the shipped pipeline/data/cueing.toml) against the
+# published values, written out here as numbers with their sources, so that a changed value in
+# the shipped file fails.
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return load_config()
+
+
+def test_otoliths_are_telban_and_cardullo(shipped):
+    """Otolith x, y, z: K = 0.4, τ_1 = 5 s, τ_2 = 0.016 s, τ_L = 10 s; thresholds 0.17,
+    0.17, 0.28 m/s² (Telban & Cardullo, NASA CR-2005-213747; thesis Tables 6.1, 6.2; the
+    corrected form of REFERENCE.md §3, steady-state gain K = 0.4)."""
+    otoliths = shipped.vestibular.otoliths
+    assert [(o.gain, o.tau_1, o.tau_2, o.tau_l) for o in otoliths] == [(0.4, 5.0, 0.016, 10.0)] * 3
+    assert [o.threshold for o in otoliths] == [0.17, 0.17, 0.28]
+    for o in otoliths:
+        num, den = o.transfer_function()
+        assert num[-1] / den[-1] == pytest.approx(0.4)  # steady state K, not the inverted form
+
+
+def test_canals_are_telban_and_cardullo(shipped):
+    """Canals roll, pitch, yaw: τ_a = 80 s, τ_1 = 5.73 s, τ_2 = 0.005 s, τ_L = 0.06 s;
+    k_sc = 28.6479, 28.6479, 35.8099 (= 0.5·180/π, 0.625·180/π); thresholds 2.0, 2.0, 1.6
+    sensed deg/s (Telban & Cardullo; thesis Tables 6.1, 6.2; REFERENCE.md §3)."""
+    canals = shipped.vestibular.canals
+    assert [(c.tau_a, c.tau_1, c.tau_2, c.tau_l) for c in canals] == [(80.0, 5.73, 0.005, 0.06)] * 3
+    assert [c.gain for c in canals] == [28.6479, 28.6479, 35.8099]
+    assert [c.gain for c in canals] == pytest.approx(
+        [0.5 * 180 / math.pi, 0.5 * 180 / math.pi, 0.625 * 180 / math.pi], abs=5e-5)
+    assert [c.threshold for c in canals] == [2.0, 2.0, 1.6]
+    assert shipped.vestibular.thresholds.tolist() == [0.17, 0.17, 0.28, 2.0, 2.0, 1.6]
+
+
+def test_tilt_rate_limit_is_3_deg_per_s(shipped):
+    """3°/s, below the canal threshold (REFERENCE.md §4; SIMONA set, §7)."""
+    assert shipped.tilt_rate_limit == pytest.approx(math.radians(3.0), rel=1e-15)
+
+
+def test_scaling_is_the_thesis_set(shipped):
+    """(x_amax, x_zmax, s0, s1) per axis (thesis §5.2; REFERENCE.md §2): X 6, 6, 1, 0.1;
+    Y, Z 6, 0.8, 0.2, 0.1; roll, pitch, yaw 3.14, 1.57, 0.785, 0.1; and the worked
+    coefficients p2 = 0.15, p3 = -0.025 (X), p2 = -0.016667, p3 = 0.000926 (Y, Z)."""
+    axes = [(a.x_amax, a.x_zmax, a.s0, a.s1) for a in shipped.scaling.axes]
+    assert axes == [(6.0, 6.0, 1.0, 0.1), (6.0, 0.8, 0.2, 0.1), (6.0, 0.8, 0.2, 0.1),
+                    (3.14, 1.57, 0.785, 0.1), (3.14, 1.57, 0.785, 0.1), (3.14, 1.57, 0.785, 0.1)]
+    x, y, z = shipped.scaling.axes[:3]
+    assert x.coefficients == pytest.approx((0.0, 1.0, 0.15, -0.025))
+    for axis in (y, z):
+        assert axis.coefficients == pytest.approx((0.0, 0.2, -0.016667, 0.000926), abs=1e-6)
+
+
+def test_classical_is_the_simona_set(shipped):
+    """TU Delft SIMONA (REFERENCE.md §7): gains 0.6, 0.6, 0.5 (f) and 0.6 (p, q, r); ω_n 0.8,
+    1.0, 1.0 (x, y, z) and 1.0, 0.8, 1.0 (roll, pitch, yaw) rad/s; first-order 0.2 rad/s on
+    z (0.3 on x and y is this project's choice); tilt low-pass 2.0 rad/s; damping 1.0."""
+    c = shipped.classical
+    assert c.translational_gain == (0.6, 0.6, 0.5)
+    assert c.rotational_gain == (0.6, 0.6, 0.6)
+    assert c.translational_wn == (0.8, 1.0, 1.0)
+    assert c.rotational_wn == (1.0, 0.8, 1.0)
+    assert c.translational_wb == (0.3, 0.3, 0.2)
+    assert c.translational_zeta == c.rotational_zeta == (1.0, 1.0, 1.0)
+    assert (c.tilt_wn, c.tilt_zeta) == (2.0, 1.0)
+
+
+def test_optimal_weights_are_inverse_square_thresholds(shipped):
+    """The LQR weights of the sensed errors are 1/threshold² (REFERENCE.md §5): canal roll,
+    pitch 1/2.0², otolith x, y 1/0.17², heave 1/0.28², yaw 1/1.6² (the file rounds them)."""
+    w = shipped.optimal.weights
+    for channel in ("surge-pitch", "sway-roll"):
+        assert w[channel].q == pytest.approx((1 / 2.0**2, 1 / 0.17**2), rel=1e-5)
+    assert w["heave"].q == pytest.approx((1 / 0.28**2,), rel=1e-5)
+    assert w["yaw"].q == pytest.approx((1 / 1.6**2,), rel=1e-5)
+    assert shipped.optimal.vestibular == shipped.vestibular
+
+
+def test_code_defaults_equal_the_shipped_file(shipped):
+    """The defaults written in the code (used where no configuration is passed: the vestibular
+    model, the classical washout, the budget, the LQR weights, the tilt coordinator, the
+    cueing stage's conditioning, the GA objective) are the shipped file's values."""
+    assert VestibularParams() == DEFAULT_VESTIBULAR == shipped.vestibular
+    assert ClassicalParams() == shipped.classical
+    assert WorkspaceBudget().displacement == shipped.budget.displacement
+    assert WorkspaceBudget().rotation == pytest.approx(shipped.budget.rotation, rel=1e-15)
+    defaults = OptimalParams()
+    assert defaults.weights.keys() == shipped.optimal.weights.keys()
+    for channel, weights in defaults.weights.items():
+        loaded = shipped.optimal.weights[channel]
+        # The file writes 1/threshold² rounded to five significant digits.
+        assert weights.q == pytest.approx(loaded.q, rel=1e-5), channel
+        assert (weights.r_d, weights.r, weights.gamma, weights.rotation_q_scale) == \
+            (loaded.r_d, loaded.r, loaded.gamma, loaded.rotation_q_scale), channel
+    assert defaults.vestibular == shipped.vestibular
+    assert TiltCoordinator().rate_limit == pytest.approx(shipped.tilt_rate_limit, rel=1e-15)
+    stage = inspect.signature(CueingStage).parameters
+    objective = inspect.signature(PopulationObjective).parameters
+    assert stage["tilt_rate_limit"].default == pytest.approx(shipped.tilt_rate_limit, rel=1e-15)
+    assert objective["tilt_rate_limit"].default == pytest.approx(shipped.tilt_rate_limit, rel=1e-15)
+    assert (stage["hold_s"].default, stage["recover_frames"].default,
+            stage["spike_threshold"].default) == (shipped.hold_s, shipped.recover_frames,
+                                                  shipped.spike_threshold)
