@@ -174,3 +174,53 @@ def test_inside_the_prediction_clearance_only_a_path_that_keeps_the_margin_passe
     far = start - 100 * step
     assert stage.collision.keeps_margin(far)
     assert not stage._path_keeps_margin(start, far[None, :], far)
+
+
+def _rest(cell, command):
+    """The configurations [every 12 ms] of a time-optimal jerk-limited stop (Ruckig, each
+    axis on its own) from the last setpoint of ``command``, its point of rest last."""
+    from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
+
+    otg, inp, out = Ruckig(7, CONTROLLER_CYCLE), InputParameter(7), OutputParameter(7)
+    inp.control_interface, inp.synchronization = ControlInterface.Velocity, Synchronization.No
+    inp.current_position = command.positions[-1].tolist()
+    inp.current_velocity = command.velocities[-1].tolist()
+    inp.current_acceleration = command.accelerations[-1].tolist()
+    inp.target_velocity, inp.target_acceleration = [0.0] * 7, [0.0] * 7
+    inp.max_velocity = [10.0] * 7
+    inp.max_acceleration = [a.acceleration for a in cell.axes]
+    inp.max_jerk = [a.jerk for a in cell.axes]
+    path = []
+    while otg.update(inp, out) == Result.Working:
+        out.pass_to_input(inp)
+        path.append(np.array(out.new_position))
+    path.append(np.array(out.new_position))
+    return path[::3] + [path[-1]]
+
+
+@pytest.mark.parametrize("direction, speed", [((0.0, 0.0, -1.0), 1.0), ((0.0, 0.0, -1.0), 2.0),
+                                              ((0.7, 0.0, -0.7), 1.0), ((0.7, 0.0, -0.7), 2.0)],
+                         ids=["down-1", "down-2", "forward-down-1", "forward-down-2"])
+def test_driven_at_the_floor_every_frame_can_still_brake_outside_the_margin(model, direction, speed):
+    """The head driven 1.5 m at the floor at 1 or 2 m/s from neutral (far outside margin +
+    prediction clearance): braking to rest from the end of any frame (Ruckig from its last
+    setpoint) keeps the prediction clearance besides the margin all the way, and every frame
+    the stage plans without braking leaves the point where the limiter says its axes would
+    come to rest outside the margin."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    margin, extra = stage.collision.margin, stage.PREDICTION_CLEARANCE
+    planned = 0
+    for k in range(150):
+        depth = min(1.5, speed * k / 60)
+        n_events = len(stage.events)
+        frame = stage.step(k / 60, depth * np.array(direction), np.eye(3))
+        for q in frame.command.positions:
+            assert stage.collision.clearance(q).distance >= margin, k
+        for q in _rest(model.cell, frame.command):
+            assert stage.collision.clearance(q).distance >= margin + extra, k
+        if len(stage.events) == n_events:
+            planned += 1
+            stop = stage.limiter.stop_point()
+            assert stage.collision.clearance(stop).distance >= margin, k
+    assert planned > 30 and any(e.layer == "collision" for e in stage.events)
