@@ -128,3 +128,48 @@ def test_a_target_too_far_for_finite_arithmetic_is_not_reached(setup):
     result = ik.solve(target)
     assert not result.reached and result.position_error_mm == math.inf
     assert np.array_equal(result.q, cell.neutral)
+
+
+def _residual(model, q, target):
+    """Position [m] and rotation [rad] of the head at q from ``target`` (forward kinematics)."""
+    pose = model.pose(q)
+    relative = pose[:3, :3].T @ target[:3, :3]
+    angle = math.acos(min(1.0, max(-1.0, (np.trace(relative) - 1) / 2)))
+    return float(np.linalg.norm(pose[:3, 3] - target[:3, 3])), angle
+
+
+def test_a_pose_just_beyond_reach_is_not_reached_and_a_reached_pose_is_exact(setup):
+    """Toward a point far out in a random direction, head poses pushed out 3 mm at a time
+    from the closest the arm and track get (in the orientation the head has there) until
+    one is reported not reached: there is always one, 3 mm beyond a reached pose, and its
+    residual is real; and every pose reported reached, out there or random ones inside the
+    working limits, is within 0.01 mm and 0.001° by forward kinematics."""
+    cell, model, ik = setup
+    rng = np.random.default_rng(17)
+    tolerance_m, tolerance_rad = 1e-5, math.radians(0.001)
+    beyond = 0
+    for _ in range(12):
+        direction = rng.normal(0.0, 1.0, 3)
+        direction /= np.linalg.norm(direction)
+        far = model.pose(cell.neutral)
+        far[:3, 3] += 4.0 * direction
+        q = ik.solve(far).q
+        for _ in range(100):
+            target = model.pose(q)
+            edge = target[:3, 3].copy()
+            target[:3, 3] = edge + 0.003 * (far[:3, 3] - edge) / np.linalg.norm(far[:3, 3] - edge)
+            result = ik.solve(target, q)
+            position, rotation = _residual(model, result.q, target)
+            if not result.reached:
+                assert position > tolerance_m or rotation > tolerance_rad
+                beyond += 1
+                break
+            assert position <= tolerance_m and rotation <= tolerance_rad
+            q = result.q
+    assert beyond == 12
+    for _ in range(30):
+        q = rng.uniform(cell.lower, cell.upper)
+        target = model.pose(q)
+        result = ik.solve(target, np.clip(q + rng.normal(0.0, 0.05, 7), cell.lower, cell.upper))
+        position, rotation = _residual(model, result.q, target)
+        assert result.reached == (position <= tolerance_m and rotation <= tolerance_rad)
