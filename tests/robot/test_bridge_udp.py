@@ -297,3 +297,28 @@ def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge
     assert all(r is not None for r in replies)
     assert parse_sensor(replies[-1]).joints == pytest.approx(moved[1:])
     assert any("new session" in e for e in bridge.status().events)
+
+
+def test_a_repeated_or_overtaken_egm_message_is_not_answered(bridge):
+    """A controller that sends every datagram twice (same sequence number) gets one reply per
+    number; an older one arriving after newer ones gets none; both are counted as stale."""
+    cell = load_cell()
+
+    def message(n):
+        return robot_bytes(n, n * 4, cell.neutral, cell.neutral, True, "running", "running",
+                           n * 0.004)
+
+    unanswered = 0
+    with _controller() as sock:
+        for n in range(1, 11):
+            assert _exchange(sock, bridge, message(n)) is not None
+            sock.settimeout(0.05)
+            unanswered += _exchange(sock, bridge, message(n)) is None
+            sock.settimeout(0.3)
+        sock.settimeout(0.05)
+        late = _exchange(sock, bridge, message(5))
+        sock.settimeout(0.3)
+        assert _exchange(sock, bridge, message(11)) is not None  # the stream goes on
+    time.sleep(0.05)  # the bridge counts a reply just after sending it
+    assert unanswered == 10 and late is None
+    assert bridge.counts["dropped_stale"] == 11 and bridge.counts["replies"] == 11
