@@ -42,7 +42,8 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
         recorder: RunRecorder | None = None, realtime: bool = False,
         on_frame: Callable[[AircraftSample, str], None] | None = None,
         until: float | None = None,
-        integration_rate: float = 2 * FRAME_RATE) -> FlightResult:
+        integration_rate: float = 2 * FRAME_RATE,
+        clock: FrameClock | None = None) -> FlightResult:
     """Flies ``scenario`` to the end of its last phase.
 
     model_factory: makes the flight model for an aircraft name (JSBSim or a mock).
@@ -50,13 +51,15 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
     realtime: pace frames at 60 Hz of wall time instead of as fast as possible.
     on_frame: called after each frame with the sample and the active phase name.
     until: stop after this much simulated time [s] (the run is still 'completed').
+    clock: the frame pacing, ``FrameClock(FRAME_DT, realtime)`` when None (a caller that
+    times the frames passes its own, to tell the pacing wait from the work).
 
     Raises :class:`FlightDiverged` (after recording every valid frame) when a sample fails
     the input guard, :class:`ScenarioTimeout` when the phases do not finish in time.
     """
     profile = aircraft_profile(scenario.aircraft)
     guard = SampleGuard()
-    clock = FrameClock(FRAME_DT, realtime)
+    clock = clock if clock is not None else FrameClock(FRAME_DT, realtime)
     samples: list[AircraftSample] = []
     with model_factory(scenario.aircraft) as model:
         sample = guard.check(model.start(scenario.initial))

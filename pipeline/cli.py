@@ -360,7 +360,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"clearance stops, {bridge['commands_refused']} commands refused, "
           f"{bridge['commands_late']} late, {bridge['commands_lost']} lost, "
           f"{bridge['internal_errors']} internal errors")
-    print("  cost per frame p99   " + ", ".join(f"{name} {v['p99_us']:.0f} us"
+    print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v['p99_us']:.0f} us"
                                                for name, v in latency.items()))
     print(f"  report               {report}")
     return EXIT_RUN_FAILED if outcome.failures else 0

@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.flight import fly
+from aircraft.flight_model import FRAME_DT
+from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.recording import RunRecorder
 from aircraft.scenario import load_scenario
@@ -70,6 +72,20 @@ class _TimedModel:
         return self._model.__exit__(*exc)
 
 
+class _PacedClock(FrameClock):
+    """The frame pacing with the wall time of its last wait kept [s]: a frame's idle time,
+    none offline."""
+
+    def __init__(self, realtime: bool):
+        super().__init__(FRAME_DT, realtime)
+        self.waited = 0.0
+
+    def wait(self) -> None:
+        start = time.perf_counter()
+        super().wait()
+        self.waited = time.perf_counter() - start
+
+
 DRAIN_TIMEOUT = 120.0
 """Longest the run waits [s] for the controller to play the last commands."""
 
@@ -80,6 +96,7 @@ class RunOutcome:
     database: Path
     summary: dict
     frames: list = field(default_factory=list, repr=False)
+    frame_costs: np.ndarray | None = field(default=None, repr=False)
     series: object = field(default=None, repr=False)
     feedback: np.ndarray | None = field(default=None, repr=False)
 
@@ -108,15 +125,22 @@ def _percentiles(values: np.ndarray) -> dict:
 def _near_obstacles(collision: CollisionFilter, levers: np.ndarray,
                     frames: list) -> tuple[int, float]:
     """The setpoints of the frames' commands that come inside the collision margin, and the
-    smallest distance measured [m] (inf if none was): a clearance anchor vouches for most
-    frames at once, the others, those near an obstacle, are measured setpoint by setpoint."""
+    closest approach of any of them to an obstacle [m] (inf if none was measured), to within
+    the filter's distance tolerance. A clearance anchor vouches for most setpoints at once,
+    both that they keep the margin and that none comes closer than the closest distance
+    measured so far; the others are measured one by one."""
     anchor, inside, closest = ClearanceAnchor(collision, levers), 0, math.inf
+    tolerance = collision.DISTANCE_TOLERANCE
     for frame in frames:
         positions = frame.motion.command.positions
-        if not anchor.cover(positions):
-            distances = [collision.clearance(q).distance for q in positions]
+        # Certified with ``extra``: every setpoint keeps the margin plus the tolerance plus
+        # extra, that is more than the margin and more than closest less the tolerance.
+        extra = max(0.0, closest - collision.margin - 2 * tolerance)
+        if not anchor.cover(positions, extra):
+            distances = [collision.clearance(q).distance for q in positions
+                         if not anchor.certifies(np.abs(q - anchor.q), extra)]
             inside += sum(d < collision.margin for d in distances)
-            closest = min(closest, *distances)
+            closest = min((closest, *distances))
     return inside, closest
 
 
@@ -159,12 +183,19 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                                                                                source)))
         frames = []
         timed: list[_TimedModel] = []
+        # Wall time of each whole frame [s], from the second on: from the end of one on_frame
+        # to the end of the next (the autopilot, the flight model, the input guard, the
+        # aircraft recording, cueing, robot, publish, the motion recording), less the pacing.
+        frame_costs: list[float] = []
+        pacing = _PacedClock(realtime)
+        last_end: float | None = None
 
         def model_factory(name: str) -> _TimedModel:
             timed.append(_TimedModel(JSBSimFlightModel(name)))
             return timed[-1]
 
         def on_frame(sample, _phase) -> None:
+            nonlocal last_end
             if motion.run_id < 0:
                 motion.run_id = recorder.run_id
             frame = chain.step(sample, timed[-1].last_step if timed else 0.0)
@@ -175,11 +206,15 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             for process in (link.bridge, link.controller):
                 if process.popen.poll() is not None:
                     raise RunError(f"the {process.name} process ended during the run")
+            end = time.perf_counter()
+            if last_end is not None:
+                frame_costs.append(end - last_end - pacing.waited)
+            last_end = end
 
         try:
             try:
                 result = fly(scenario, model_factory, recorder=recorder, realtime=realtime,
-                             on_frame=on_frame)
+                             on_frame=on_frame, clock=pacing)
             except RunError as exc:
                 t = frames[-1].sample.t if frames else 0.0
                 recorder.event(t, "run", str(exc))
@@ -218,8 +253,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     margin = np.minimum(positions - cell.lower, cell.upper - positions) / span
     closest_limit = int(np.argmin(margin.min(axis=0)))
     collision = CollisionFilter(model)
-    inside_margin, closest_measured = _near_obstacles(collision, chain_levers(model), frames)
-    clearances = [closest_measured, *(collision.clearance(q).distance for q in positions[::50])]
+    inside_margin, closest_obstacle = _near_obstacles(collision, chain_levers(model), frames)
     costs = np.array([f.costs for f in frames])
     summary = {
         "scenario": scenario_name, "algorithm": algo, "run_id": run_id, "frames": len(frames),
@@ -231,7 +265,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         "workspace": metrics["workspace"],
         "closest_to_a_limit": {"axis": closest_limit,
                                "fraction_of_range": float(margin.min())},
-        "closest_to_an_obstacle_m": float(min(clearances)),
+        "closest_to_an_obstacle_m": float(closest_obstacle),
         "inside_collision_margin": inside_margin,
         "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
         "controller": {"faults": controller.faults, "fault": controller.fault,
@@ -243,8 +277,9 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                    "internal_errors": bridge.internal_errors, "fault": bridge.fault,
                    "reply_p99_us": bridge.reply_p99_us},
         "stage_latency": {name: _percentiles(costs[:, k]) for k, name in enumerate(STAGES)}
-        | {"end_to_end": _percentiles(costs.sum(axis=1))},
+        | {"whole_frame": _percentiles(frame_costs)},
         "robot_events": len(chain.robot.events),
     }
     feedback = np.array(feedback_rows) if feedback_rows else None
-    return RunOutcome(run_id, out, summary, frames, series, feedback)
+    return RunOutcome(run_id, out, summary, frames, frame_costs=np.array(frame_costs),
+                      series=series, feedback=feedback)

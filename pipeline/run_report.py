@@ -3,7 +3,7 @@
 
 Figures: aircraft against simulator sensed signals per channel; the head pose (displacement
 and rotation) against the workspace budget; every axis's setpoints against its limits with
-the controller's feedback; the per-stage latency histograms.
+the controller's feedback; the latency histograms per stage and of the whole frame.
 """
 
 from __future__ import annotations
@@ -91,8 +91,8 @@ def _figures(outcome, cell: Cell) -> list[tuple[str, str]]:
     bins = np.logspace(0, 5, 60)
     for k, name in enumerate(STAGES):
         ax.hist(np.maximum(costs[:, k], 1.0), bins=bins, histtype="step", label=name)
-    ax.hist(np.maximum(costs.sum(axis=1), 1.0), bins=bins, histtype="step", color="black",
-            lw=1.5, label="end to end")
+    ax.hist(np.maximum(outcome.frame_costs * 1e6, 1.0), bins=bins, histtype="step",
+            color="black", lw=1.5, label="whole frame")
     ax.set_xscale("log")
     ax.set_xlabel("cost per frame [us]")
     ax.set_ylabel("frames")
@@ -117,7 +117,7 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
         ("closest approach to an obstacle", f"{summary['closest_to_an_obstacle_m']:.3f} m"),
         ("limit violations", str(summary["limit_violations"])),
         ("controller faults", str(summary["controller"]["faults"])),
-        ("end-to-end cost p99", f"{summary['stage_latency']['end_to_end']['p99_us']:.0f} us"),
+        ("whole-frame cost p99", f"{summary['stage_latency']['whole_frame']['p99_us']:.0f} us"),
     ]
     table = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
                       for k, v in rows)
