@@ -2,8 +2,10 @@
 
 Flies cruise-1c with JSBSim (50 s, not timed), then:
 
-- runs the whole tuning in one process and split over two, and prints the wall times
-  (target 10 s or less on this 2-core machine);
+- runs the whole tuning in one process and split over two, and prints the wall times of
+  the genetic algorithm (target 10 s or less on this 2-core machine) and of the whole
+  ``tune()`` (besides the GA: the objectives and their start, and the check of the best
+  candidates with the cueing stage itself);
 - times one generation evaluated the way a python-control user would (every candidate's
   W_ij, and the vestibular models, through ``control.forced_response``) against the
   project's vectorised evaluation of the same generation, and prints the ratio (target at
@@ -76,10 +78,13 @@ def main() -> None:
     ga = replace(tuning.ga, generations=args.generations)
     tuning = replace(tuning, ga=ga)
     for workers in (1, 2):
+        began = time.perf_counter()
         outcome = tune([item], base, config, tuning, workers=workers)
+        whole = time.perf_counter() - began
         result = outcome.result
         print(f"tuning, {workers} process{'es' if workers > 1 else '  '} {ga.population} x "
-              f"{result.generations} generations in {outcome.seconds:.2f} s (target 10 s); "
+              f"{result.generations} generations: GA {outcome.seconds:.2f} s (target 10 s), "
+              f"whole tune() {whole:.2f} s; "
               f"objective {outcome.start_objective:.5f} -> {result.objective:.5f}")
     rng = np.random.default_rng(7)
     population = np.clip(np.exp(rng.normal(0.0, 0.05, (ga.population, base.genes))),
