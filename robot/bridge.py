@@ -10,9 +10,11 @@ Malformed or foreign datagrams are dropped and counted. Joint commands outside t
 working or speed limits are refused whole; every reference passes the player's limit guard
 and the clearance guard (the cell's collision model).
 
-No thread of the bridge dies of an exception: one caught while serving a datagram or a
-command is an event, a counted internal error, the reason in the status's ``fault``, and a
-stop of every player (the reference of that cycle made without the planner).
+No thread of the bridge dies of an exception unseen: one caught while serving a datagram or
+a command is an event, a counted internal error, the reason in the status's ``fault``, and a
+stop of every player (the reference of that cycle made without the planner, braking from the
+last one sent). A fault that does not pass (``FAILURES_TO_END`` rounds in a row) ends the EGM
+thread, and ``robocue bridge`` exits on it.
 
 It publishes the controller's feedback (``joints/state``) after each reply and its status
 (``bridge/status``: state, counters, reply latency from the kernel's receipt of the datagram
