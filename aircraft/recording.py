@@ -187,20 +187,22 @@ class RunRecorder:
         self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)", (self._run_id, t, kind, message))
 
     def flush(self) -> None:
-        if self._pending:
-            self._db.executemany(self._insert, self._pending)
-            self._pending.clear()
-        self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
-                         (self._frames, self._last_t, self._run_id))
-        self._db.commit()
+        # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back and
+        # leaves the samples to be written whole by the flush of the clean stop.
+        with self._db:
+            if self._pending:
+                self._db.executemany(self._insert, self._pending)
+            self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
+                             (self._frames, self._last_t, self._run_id))
+        self._pending.clear()
 
     def finish(self, status: str, message: str = "", late_frames: int = 0) -> None:
         """Closes the run with ``status`` ('completed', 'diverged', 'failed', 'interrupted')."""
         self.flush()
-        self._db.execute(
-            "UPDATE runs SET status = ?, message = ?, late_frames = ?, ended_utc = ? WHERE id = ?",
-            (status, message, late_frames, _utc_now(), self._run_id))
-        self._db.commit()
+        with self._db:
+            self._db.execute(
+                "UPDATE runs SET status = ?, message = ?, late_frames = ?, ended_utc = ? "
+                "WHERE id = ?", (status, message, late_frames, _utc_now(), self._run_id))
 
     def close(self) -> None:
         if self._db is not None:

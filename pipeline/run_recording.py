@@ -75,12 +75,19 @@ class MotionRecorder:
             return  # no run begun: nothing to attach the controller's messages to
         feedback, self._feedback = self._feedback, []
         db = self._db
-        db.executemany(f"INSERT INTO cues VALUES ({', '.join('?' * 21)})", self._cues)
-        db.executemany(f"INSERT INTO joint_commands VALUES ({', '.join('?' * 9)})", self._commands)
-        db.executemany(f"INSERT INTO controller_feedback VALUES ({', '.join('?' * 11)})",
-                       [(self.run_id, *row) for row in feedback])
-        db.executemany("INSERT INTO stage_costs VALUES (?, ?, ?, ?, ?, ?)", self._costs)
-        db.commit()
+        try:
+            # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back
+            # and leaves the batch to be written whole by the flush of the clean stop.
+            with db:
+                db.executemany(f"INSERT INTO cues VALUES ({', '.join('?' * 21)})", self._cues)
+                db.executemany(f"INSERT INTO joint_commands VALUES ({', '.join('?' * 9)})",
+                               self._commands)
+                db.executemany(f"INSERT INTO controller_feedback VALUES ({', '.join('?' * 11)})",
+                               [(self.run_id, *row) for row in feedback])
+                db.executemany("INSERT INTO stage_costs VALUES (?, ?, ?, ?, ?, ?)", self._costs)
+        except BaseException:
+            self._feedback[:0] = feedback
+            raise
         self._cues.clear()
         self._commands.clear()
         self._costs.clear()

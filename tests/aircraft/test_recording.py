@@ -175,3 +175,56 @@ def test_a_database_without_writer_columns_reads_and_gains_them(tmp_path):
         rec.begin("new", "mock", 60, 120, False)
         rec.finish("completed")
     assert [(r.scenario, r.pid) for r in list_runs(path)] == [("old", None), ("new", os.getpid())]
+
+
+class _InterruptedOnce:
+    """A database connection whose ``at``-th execute or executemany raises
+    KeyboardInterrupt, as Ctrl-C or SIGTERM arriving in the middle of a write does."""
+
+    def __init__(self, db, at: int):
+        self._db, self._left = db, at
+
+    def _tick(self) -> None:
+        self._left -= 1
+        if self._left == 0:
+            raise KeyboardInterrupt
+
+    def execute(self, *args):
+        self._tick()
+        return self._db.execute(*args)
+
+    def executemany(self, *args):
+        self._tick()
+        return self._db.executemany(*args)
+
+    def __enter__(self):
+        return self._db.__enter__()
+
+    def __exit__(self, *exc):
+        return self._db.__exit__(*exc)
+
+    def __getattr__(self, name):
+        return getattr(self._db, name)
+
+
+def test_an_interrupt_in_the_middle_of_a_batch_loses_nothing_and_locks_nothing(tmp_path):
+    """Interrupted between the batch's samples and its run update: the half-written batch is
+    rolled back, the clean stop writes it whole (no duplicate), and another writer of the
+    same file is not locked out."""
+    path = tmp_path / "run.db"
+    rec = RunRecorder(path, batch=60)
+    rec.begin("test", "mock", 60, 120, False)
+    real = rec._db
+    rec._db = _InterruptedOnce(real, at=2)
+    with pytest.raises(KeyboardInterrupt):
+        for s in _samples(90):
+            rec.append(s)
+    rec._db = real
+    other = sqlite3.connect(path, timeout=1)
+    other.execute("CREATE TABLE IF NOT EXISTS probe (x)")  # not locked by the writer
+    other.commit()
+    other.close()
+    rec.finish("interrupted", "stopped")
+    rec.close()
+    info, back = read_run(path)
+    assert info.status == "interrupted" and len(back) == 60 == info.frames
