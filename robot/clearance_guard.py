@@ -77,8 +77,7 @@ class ClearanceGuard:
                    previous_velocity: np.ndarray) -> np.ndarray:
         """Where each axis comes to rest braking time-optimally from this reference (position
         [m, rad], velocity, the previous cycle's velocity for the acceleration)."""
-        return position + np.sign(velocity) * self.limits.braking_travel(velocity,
-                                                                         previous_velocity)
+        return position + self.limits.braking_travel(velocity, previous_velocity)
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:

@@ -72,23 +72,26 @@ class LimitGuard:
                   previous_velocity: np.ndarray, spare: float = 0.0) -> np.ndarray:
         """Per axis, whether it can still come to rest before the limit it moves toward, with
         ``spare`` [m or rad] left over. The acceleration is the mean over the last cycle."""
-        distance = self.braking_travel(velocity, previous_velocity)
-        room = np.where(velocity >= 0, self.upper - position, position - self.lower)
-        return distance + spare <= room + 1e-6
+        travel = self.braking_travel(velocity, previous_velocity)
+        room = np.where(travel >= 0, self.upper - position, position - self.lower)
+        return np.abs(travel) + spare <= room + 1e-6
 
     def braking_travel(self, velocity: np.ndarray, previous_velocity: np.ndarray) -> np.ndarray:
-        """Per axis, how far [m, rad, ≥ 0] a time-optimal stop from ``velocity`` goes, the
-        acceleration being the mean over the last cycle. The last answer is kept: the limit
-        and the clearance guard ask it of the same reference."""
+        """Per axis, the signed displacement [m, rad] of a time-optimal stop from
+        ``velocity`` to rest, the acceleration being the mean over the last cycle: in the
+        direction of motion, or, for an axis at rest that is accelerating, in the direction
+        of its acceleration. The last answer is kept: the limit and the clearance guard ask
+        it of the same reference."""
         last = self._last_travel
         if (last is not None and np.array_equal(last[0], velocity)
                 and np.array_equal(last[1], previous_velocity)):
             return last[2]
         acceleration = (velocity - previous_velocity) / self.cycle
-        distance = self.stopping_distance(np.abs(velocity), acceleration * np.sign(velocity))
+        direction = np.where(velocity != 0, np.sign(velocity), np.sign(acceleration))
+        travel = direction * self.stopping_distance(np.abs(velocity), acceleration * direction)
         self._last_travel = (np.array(velocity, float), np.array(previous_velocity, float),
-                             distance)
-        return distance
+                             travel)
+        return travel
 
     def admits(self, positions: np.ndarray, velocities: np.ndarray) -> str | None:
         """None when every setpoint (n×7 positions [m, rad] and velocities) lies inside the

@@ -3,6 +3,8 @@ covers (Ruckig as the reference), and it refuses what it should."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
 
 from robot.cell import load_cell
@@ -108,3 +110,38 @@ def test_an_axis_speeding_toward_either_limit_is_refused_alike(guard, axis):
         mirrored = [2 * middle - x if k == 0 else -x for k, x in enumerate((q, v, previous))]
         assert (guard.stoppable(q, v, previous)[axis]
                 == guard.stoppable(*mirrored)[axis])
+
+
+def _rest(v0, a0, a, j):
+    """Where a time-optimal jerk-limited stop from speed v0 and acceleration a0 comes to
+    rest, and the furthest it goes either way on the way (Ruckig, 0.5 ms steps)."""
+    otg, inp, out = Ruckig(1, 0.0005), InputParameter(1), OutputParameter(1)
+    inp.control_interface = ControlInterface.Velocity
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [v0], [a0]
+    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [100.0], [a], [j]
+    low = high = 0.0
+    while otg.update(inp, out) == Result.Working:
+        out.pass_to_input(inp)
+        low, high = min(low, out.new_position[0]), max(high, out.new_position[0])
+    return out.new_position[0], min(low, out.new_position[0]), max(high, out.new_position[0])
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(axis=st.integers(0, 6), speed=st.floats(-1.0, 1.0), push=st.floats(-1.0, 1.0))
+def test_braking_travel_is_where_ruckig_comes_to_rest_in_either_direction(axis, speed, push):
+    """Any axis, moving either way or at rest, speeding up or already braking (within its
+    limits): the braking travel the guards use is how far Ruckig's stop goes in the
+    direction of motion (of the acceleration, from rest)."""
+    guard = LimitGuard(load_cell(), 0.004)
+    a, j, v_max = guard.a_max[axis], guard.j_max[axis], guard.v_max[axis] / 1.02
+    v0, a0 = speed * v_max, push * a
+    previous = np.zeros(7)
+    velocity = np.zeros(7)
+    velocity[axis] = v0
+    previous[axis] = v0 - a0 * guard.cycle  # the mean acceleration over the last cycle is a0
+    _, low, high = _rest(v0, a0, a, j)
+    travel = guard.braking_travel(velocity, previous)[axis]
+    direction = np.sign(v0) if v0 != 0 else np.sign(a0)
+    furthest = high if direction > 0 else low if direction < 0 else 0.0
+    assert travel == pytest.approx(furthest, abs=2e-5 + 1e-4 * abs(furthest))
