@@ -11,8 +11,8 @@ on its own 4 ms clock, as on the real cell.
 Everything goes into the run database as it happens (aircraft samples and events, cues,
 joint commands, controller feedback, stage costs: a batch a second, so a killed run loses at
 most about that); the summary and the HTML report are made from it. A run fails (exit 1)
-when the controller faulted or the delivered setpoints left the working limits or came
-inside the collision margin.
+when the controller faulted, the delivered setpoints left the working limits or came inside
+the collision margin, or the bridge's guards had to stop the robot or refuse a command.
 """
 
 from __future__ import annotations

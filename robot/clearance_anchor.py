@@ -71,8 +71,7 @@ class ClearanceAnchor:
 
     def measure(self, q: np.ndarray) -> None:
         """Makes q the anchor: one distance query per pair."""
-        scene, own = self.collision.distances(q)
-        distances = np.array([scene.distance, *(c.distance for c in own)])
+        distances = self.collision.pair_distances(q)
         self._room = distances - self.collision.margin - self.collision.DISTANCE_TOLERANCE
         self.q = np.array(q, dtype=float)
         self.measurements += 1

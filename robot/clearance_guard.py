@@ -94,21 +94,15 @@ class ClearanceGuard:
             path = np.vstack((previous_position, path))
             if all(self.anchor.cover(path[k:k + 2]) for k in range(len(path) - 1)):
                 return None
-        before = self._pairs(previous_position)
+        before = self.collision.pair_distances(previous_position)
         inside = self.margin + self.collision.DISTANCE_TOLERANCE
         if (before >= inside).all():
             return self._refusal("its braking path is not certified clear", position, stop)
         for q in (position, stop):
-            pairs = self._pairs(q)
+            pairs = self.collision.pair_distances(q)
             if (pairs < 0).any() or ((pairs < inside) & (pairs < before)).any():
                 return self._refusal("inside the margin, it would come closer", position, stop)
         return None
-
-    def _pairs(self, q: np.ndarray) -> np.ndarray:
-        """Distances [m] at q: the closest scene pair, then the cabin to each robot link it is
-        checked against (FCL: -1 in contact)."""
-        scene, own = self.collision.distances(q)
-        return np.array([scene.distance, *(c.distance for c in own)])
 
     def _refusal(self, why: str, position: np.ndarray, stop: np.ndarray) -> str:
         closest = min((self.collision.clearance(q) for q in (position, stop)),

@@ -218,6 +218,12 @@ class CollisionFilter:
             own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
         return scene, own
 
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """The distances of :meth:`distances` as one vector [m]: the closest scene pair, then
+        the cabin to each robot link of :attr:`SELF_CARRIERS` (FCL: -1 in contact)."""
+        scene, own = self.distances(q)
+        return np.array([scene.distance, *(c.distance for c in own)])
+
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""
         scene, own = self.distances(q)

@@ -15,6 +15,15 @@ import numpy as np
 from robot.cell import Cell
 
 
+def _first_problem(problems) -> str | None:
+    """The first of (per-axis flags, message) that flags an axis, as one line naming it."""
+    for bad, message in problems:
+        if bad.any():
+            axis = int(np.argmax(bad))
+            return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'}): {message}"
+    return None
+
+
 class LimitGuard:
     def __init__(self, cell: Cell, cycle: float, tolerance: float = 1.02):
         self.cycle = cycle
@@ -100,14 +109,10 @@ class LimitGuard:
         positions, velocities = np.atleast_2d(positions), np.atleast_2d(velocities)
         if not (np.isfinite(positions).all() and np.isfinite(velocities).all()):
             return "non-finite setpoint"
-        for bad, message in (
-                (((positions < self.lower) | (positions > self.upper)).any(axis=0),
-                 "setpoint outside the working limits"),
-                ((np.abs(velocities) > self.v_max).any(axis=0), "setpoint speed above the limit")):
-            if bad.any():
-                axis = int(np.argmax(bad))
-                return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'}): {message}"
-        return None
+        return _first_problem((
+            (((positions < self.lower) | (positions > self.upper)).any(axis=0),
+             "setpoint outside the working limits"),
+            ((np.abs(velocities) > self.v_max).any(axis=0), "setpoint speed above the limit")))
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
               previous_velocity: np.ndarray) -> str | None:
@@ -122,8 +127,4 @@ class LimitGuard:
             (np.abs(v - previous_velocity) > self.dv_max, "speed change above the acceleration limit"),
             (~self.stoppable(p, v, previous_velocity), "too fast to stop before the limit"),
         )
-        for bad, message in problems:
-            if bad.any():
-                axis = int(np.argmax(bad))
-                return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'}): {message}"
-        return None
+        return _first_problem(problems)
