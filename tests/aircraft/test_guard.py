@@ -88,3 +88,19 @@ def test_each_bound_alone_stops_just_beyond_and_passes_just_inside(field, beyond
     assert info.value.signal == signal and info.value.t == 12.5
     assert "\n" not in message
     assert message.startswith(f"flight diverged at t=12.500 s: {signal} = ")
+
+
+# Each bound's value itself: the limits are inclusive (a sample exactly at a bound passes).
+AT_BOUNDS = [
+    *[(field, sign * 15 * G) for field in ("fx", "fy", "fz") for sign in (1.0, -1.0)],
+    *[(field, sign * 10.0) for field in ("p", "q", "r") for sign in (1.0, -1.0)],
+    *[(field, sign * 200.0) for field in ("pdot", "qdot", "rdot") for sign in (1.0, -1.0)],
+    ("alt_agl", -10.0),
+    ("airspeed", 1200.0),
+]
+
+
+@pytest.mark.parametrize("field, value", AT_BOUNDS, ids=[f"{b[0]}={b[1]:+g}" for b in AT_BOUNDS])
+def test_a_value_exactly_at_its_bound_passes(field, value):
+    sample = _alone(field, value)
+    assert SampleGuard().check(sample) is sample

@@ -1,0 +1,274 @@
+"""Mutation testing of the safety modules with mutmut, one module at a time.
+
+Each module is mutated in a scratch copy of the project (the checkout is never touched) and
+each of its mutants is run against that module's own tests only, so a module takes minutes on
+two cores. Prints killed / total per module, the score, and every surviving mutant's diff;
+writes the same as JSON with ``--json``. Exit status 1 when a module scores below ``--floor``.
+
+    .venv/bin/python tools/mutation.py                      # every safety module
+    .venv/bin/python tools/mutation.py limit_guard tilt     # some of them
+    .venv/bin/python tools/mutation.py --list               # the modules and their tests
+
+Mutations of message text (strings inside ``raise ...(...)``, ``warnings.warn`` and f-strings
+that only describe) are not generated: a changed word in an error message is not a change of
+behaviour. Everything else mutmut generates is run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class SafetyModule:
+    """One module under mutation and the tests that speak for it."""
+
+    name: str
+    source: str
+    tests: tuple[str, ...]
+
+
+MODULES = (
+    SafetyModule(
+        "guard",
+        "aircraft/guard.py",
+        ("tests/aircraft/test_guard.py", "tests/aircraft/test_flight.py"),
+    ),
+    SafetyModule("tilt", "pipeline/tilt.py", ("tests/pipeline/test_tilt.py",)),
+    SafetyModule(
+        "cueing_config",
+        "pipeline/cueing_config.py",
+        ("tests/pipeline/test_cueing_config.py", "tests/pipeline/test_cli_cue.py"),
+    ),
+    SafetyModule(
+        "vestibular",
+        "pipeline/vestibular.py",
+        ("tests/pipeline/test_vestibular.py", "tests/pipeline/test_cueing_config.py"),
+    ),
+    SafetyModule("ik", "robot/ik.py", ("tests/robot/test_ik.py",)),
+    SafetyModule("collision", "robot/collision.py", ("tests/robot/test_collision.py",)),
+    SafetyModule(
+        "clearance_anchor",
+        "robot/clearance_anchor.py",
+        ("tests/robot/test_clearance_anchor.py",),
+    ),
+    SafetyModule(
+        "clearance_guard",
+        "robot/clearance_guard.py",
+        ("tests/robot/test_clearance_guard.py",),
+    ),
+    SafetyModule("motion_stage", "robot/motion_stage.py", ("tests/robot/test_motion_stage.py",)),
+    SafetyModule("trajectory", "robot/trajectory.py", ("tests/robot/test_trajectory.py",)),
+    SafetyModule("limit_guard", "robot/limit_guard.py", ("tests/robot/test_limit_guard.py",)),
+    SafetyModule(
+        "reference_player",
+        "robot/reference_player.py",
+        ("tests/robot/test_reference_player.py",),
+    ),
+    SafetyModule("bridge", "robot/bridge.py", ("tests/robot/test_bridge_udp.py",)),
+    SafetyModule(
+        "servo_model",
+        "robot/servo_model.py",
+        ("tests/robot/test_servo_model.py", "tests/robot/test_mock_controller.py"),
+    ),
+)
+
+# Lines whose strings are only words for a person: not mutated.
+MESSAGE_PATTERNS = (
+    r"^\s*raise \w+\(",
+    r"^\s*warnings\.warn\(",
+    r"^\s*log(ger)?\.\w+\(",
+)
+
+COPIED = ("aircraft", "pipeline", "robot", "tests", "pyproject.toml", "README.md")
+
+
+def _mutmut_section(module: SafetyModule) -> str:
+    lines = [
+        "",
+        "[tool.mutmut]",
+        'source_paths = ["aircraft", "pipeline", "robot"]',
+        f'only_mutate = ["{module.source}"]',
+        f"pytest_add_cli_args_test_selection = {json.dumps(list(module.tests))}",
+        'pytest_add_cli_args = ["-q", "-p", "no:cacheprovider", "-p", "no:randomly"]',
+        f"do_not_mutate_patterns = {json.dumps(list(MESSAGE_PATTERNS))}",
+        "use_git_change_detection = false",
+        "track_dependencies = false",
+        'process_isolation = "forkserver"',
+        "timeout_multiplier = 5.0",
+        "timeout_constant = 10.0",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _scratch_copy(module: SafetyModule, where: Path) -> None:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.db", "*.db-wal", "*.db-shm")
+    for name in COPIED:
+        source = ROOT / name
+        if source.is_dir():
+            shutil.copytree(source, where / name, ignore=ignore)
+        else:
+            shutil.copy2(source, where / name)
+    with open(where / "pyproject.toml", "a", encoding="utf-8") as file:
+        file.write(_mutmut_section(module))
+
+
+@dataclass(frozen=True)
+class ModuleResult:
+    """Counts by mutmut status, and the surviving mutants with their diffs."""
+
+    name: str
+    source: str
+    counts: dict[str, int]
+    survivors: dict[str, str]
+    seconds: float
+
+    @property
+    def total(self) -> int:
+        return sum(self.counts.values())
+
+    @property
+    def killed(self) -> int:
+        return self.counts.get("killed", 0) + self.counts.get("timeout", 0)
+
+    @property
+    def score(self) -> float:
+        return self.killed / self.total if self.total else 0.0
+
+
+_RESULT = re.compile(r"^\s+(\S+__mutmut_\d+): (.+)$")
+
+
+def run_module(module: SafetyModule, max_children: int, keep: Path | None) -> ModuleResult:
+    """Mutate one module in a scratch copy and collect what mutmut found."""
+    scratch = Path(tempfile.mkdtemp(prefix=f"robocue-mutation-{module.name}-"))
+    started = time.monotonic()
+    try:
+        _scratch_copy(module, scratch)
+        env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        python = sys.executable
+        run = subprocess.run(
+            [python, "-m", "mutmut", "run", "--max-children", str(max_children)],
+            cwd=scratch,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+        if run.returncode != 0:
+            tail = (run.stdout + run.stderr).strip().splitlines()[-15:]
+            raise RuntimeError(f"mutmut run failed for {module.name}:\n" + "\n".join(tail))
+        listed = subprocess.run(
+            [python, "-m", "mutmut", "results", "--all", "true"],
+            cwd=scratch,
+            env=env,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        counts: dict[str, int] = {}
+        survivors: dict[str, str] = {}
+        for line in listed.stdout.splitlines():
+            match = _RESULT.match(line)
+            if not match:
+                continue
+            name, status = match.group(1), match.group(2).strip()
+            counts[status] = counts.get(status, 0) + 1
+            if status not in ("killed", "timeout"):
+                shown = subprocess.run(
+                    [python, "-m", "mutmut", "show", name],
+                    cwd=scratch,
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                )
+                survivors[name] = f"{status}\n{shown.stdout.strip()}"
+        return ModuleResult(module.name, module.source, counts, survivors, time.monotonic() - started)
+    finally:
+        if keep is not None:
+            target = keep / module.name
+            shutil.rmtree(target, ignore_errors=True)
+            shutil.copytree(scratch, target, symlinks=True)
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("modules", nargs="*", help="module names (default: all); see --list")
+    parser.add_argument("--list", action="store_true", help="print the modules and their tests")
+    parser.add_argument("--max-children", type=int, default=2, help="mutants run at once (default 2)")
+    parser.add_argument("--floor", type=float, default=0.90, help="lowest acceptable score (default 0.90)")
+    parser.add_argument("--json", type=Path, help="write the results here as JSON")
+    parser.add_argument("--keep", type=Path, help="keep each module's scratch copy under this directory")
+    parser.add_argument("--quiet", action="store_true", help="do not print the surviving mutants' diffs")
+    args = parser.parse_args(argv)
+
+    by_name = {module.name: module for module in MODULES}
+    if args.list:
+        for module in MODULES:
+            print(f"{module.name:18} {module.source:30} {' '.join(module.tests)}")
+        return 0
+    unknown = [name for name in args.modules if name not in by_name]
+    if unknown:
+        print(f"mutation: unknown module {unknown[0]!r}; known: {', '.join(by_name)}", file=sys.stderr)
+        return 2
+    chosen = [by_name[name] for name in args.modules] if args.modules else list(MODULES)
+
+    results = []
+    for module in chosen:
+        try:
+            result = run_module(module, args.max_children, args.keep)
+        except RuntimeError as error:
+            print(f"mutation: {error}", file=sys.stderr)
+            return 1
+        results.append(result)
+        others = {k: v for k, v in result.counts.items() if k not in ("killed", "timeout")}
+        print(
+            f"{result.name:18} {result.killed:4d} / {result.total:4d} killed  {result.score:6.1%}"
+            f"  {result.seconds:6.0f} s  {others if others else ''}",
+            flush=True,
+        )
+        if not args.quiet:
+            for name, diff in result.survivors.items():
+                print(f"  -- {name}: {diff}")
+
+    print()
+    print(f"{'module':18} {'killed':>6} {'total':>6} {'score':>7}")
+    for result in results:
+        print(f"{result.name:18} {result.killed:6d} {result.total:6d} {result.score:7.1%}")
+    if args.json:
+        payload = [
+            {
+                "module": r.name,
+                "source": r.source,
+                "counts": r.counts,
+                "killed": r.killed,
+                "total": r.total,
+                "score": r.score,
+                "seconds": r.seconds,
+                "survivors": r.survivors,
+            }
+            for r in results
+        ]
+        args.json.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+    low = [r.name for r in results if r.score < args.floor]
+    if low:
+        print(f"below {args.floor:.0%}: {', '.join(low)}")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
