@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
@@ -114,3 +116,35 @@ def test_cueing_stage_tilt_moves_no_faster_than_the_limit(axis, sign, form):
     assert rates.max() <= RATE_LIMIT + ROUNDING
     assert rates[:, axis].max() == pytest.approx(RATE_LIMIT)
     assert np.abs(angles[:, axis]).max() > math.radians(2.0)
+
+
+def _held_target_reference(start: float, target: float, frames: int, per_frame: float):
+    """The angle over ``frames`` frames of a held target, in closed form: it closes the gap
+    by ``per_frame`` a frame until it is there (written apart from the coordinator)."""
+    gap = start - target
+    k = np.arange(1, frames + 1)
+    return target + math.copysign(1.0, gap) * np.maximum(0.0, abs(gap) - k * per_frame)
+
+
+@given(start=st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)),
+       segments=st.lists(st.tuples(st.floats(-0.6, 0.6), st.floats(-0.6, 0.6),
+                                   st.integers(1, 240)), min_size=1, max_size=8),
+       rate_deg=st.floats(0.5, 10.0), streaming=st.booleans())
+@settings(max_examples=150, deadline=None)
+def test_any_held_targets_match_the_closed_form_streaming_or_batch(start, segments, rate_deg,
+                                                                    streaming):
+    """Targets held for a while each, from any tilted start, at any rate limit: streaming
+    and batch both give the closed-form angle of each axis (an independent reference)."""
+    dt = 1 / 60
+    per_frame = math.radians(rate_deg) * dt
+    tilt = TiltCoordinator(math.radians(rate_deg), dt)
+    tilt.reset(*start)
+    targets = np.vstack([np.tile([roll, pitch], (n, 1)) for roll, pitch, n in segments])
+    out = np.array([tilt.step(*t) for t in targets]) if streaming else tilt.run(targets)
+    expected, at = [], list(start)
+    for roll, pitch, n in segments:
+        piece = np.column_stack([_held_target_reference(at[0], roll, n, per_frame),
+                                 _held_target_reference(at[1], pitch, n, per_frame)])
+        expected.append(piece)
+        at = piece[-1].tolist()
+    assert np.abs(out[:, :2] - np.vstack(expected)).max() <= 1e-9

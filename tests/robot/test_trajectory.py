@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robot.cell import load_cell
 from robot.trajectory import CONTROLLER_CYCLE, TrajectoryLimiter, braking_speed
@@ -75,3 +77,66 @@ def test_braking_speed():
     v = braking_speed(0.5, 2.0, 10.0)
     assert v * v / 4.0 + v * 0.2 == pytest.approx(0.5)
     assert braking_speed(0.0, 2.0, 10.0) == 0.0 and braking_speed(-1.0, 2.0, 10.0) == 0.0
+
+
+def _rest_path_stays_inside(cell, position, velocity, acceleration):
+    """Brakes every axis from the given state to rest with Ruckig at the cell's acceleration
+    and jerk (an independent stop, not the limiter's own estimate): True when no axis passes
+    a position limit on the way."""
+    from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
+
+    _, a_max, j_max = _limits(cell)
+    otg, inp, out = Ruckig(7, 0.001), InputParameter(7), OutputParameter(7)
+    inp.control_interface = ControlInterface.Velocity
+    inp.current_position = list(position)
+    inp.current_velocity = list(velocity)
+    inp.current_acceleration = list(acceleration)
+    inp.target_velocity, inp.target_acceleration = [0.0] * 7, [0.0] * 7
+    inp.max_velocity = [10.0] * 7
+    inp.max_acceleration, inp.max_jerk = a_max.tolist(), j_max.tolist()
+    tolerance = 1e-9
+    while True:
+        result = otg.update(inp, out)
+        p = np.array(out.new_position)
+        if np.any(p < cell.lower - tolerance) or np.any(p > cell.upper + tolerance):
+            return False
+        if result != Result.Working:
+            return True
+        out.pass_to_input(inp)
+
+
+_FRAME_TARGETS = st.lists(
+    st.tuples(st.sampled_from(["random", "beyond", "hold", "nan", "jump"]),
+              st.integers(min_value=0, max_value=2**31 - 1)),
+    min_size=1, max_size=40)
+
+
+@given(start=st.integers(min_value=0, max_value=2**31 - 1), frames=_FRAME_TARGETS)
+@settings(max_examples=60, deadline=None)
+def test_from_any_reachable_state_no_limit_is_passed_and_rest_stays_inside(start, frames):
+    """From any start inside the working limits and any stream of targets (anywhere in or
+    far beyond the range, held, NaN, or jumping), every setpoint keeps every position,
+    velocity and acceleration limit, and from every frame's end the axes can still brake to
+    rest (as Ruckig brakes them) without passing a position limit, in either direction."""
+    cell = load_cell()
+    v_max, a_max, _ = _limits(cell)
+    span = cell.upper - cell.lower
+    rng = np.random.default_rng(start)
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.lower + span * rng.uniform(0.0, 1.0, 7))
+    target = limiter.state[0]
+    for kind, seed in frames:
+        pick = np.random.default_rng(seed)
+        if kind == "random":
+            target = cell.lower + span * pick.uniform(0.0, 1.0, 7)
+        elif kind == "beyond":
+            target = cell.lower + span * pick.choice([-3.0, -0.2, 1.2, 4.0], 7)
+        elif kind == "nan":
+            target = np.where(pick.uniform(size=7) < 0.5, math.nan, target)
+        elif kind == "jump":
+            target = np.where(pick.uniform(size=7) < 0.5, cell.upper, cell.lower)
+        command = limiter.step(target)
+        assert np.all(command.positions >= cell.lower) and np.all(command.positions <= cell.upper)
+        assert np.all(np.abs(command.velocities) <= v_max)
+        assert np.all(np.abs(command.accelerations) <= a_max)
+        assert _rest_path_stays_inside(cell, *limiter.state)
