@@ -76,10 +76,6 @@ class ClearanceAnchor:
         self.q = np.array(q, dtype=float)
         self.measurements += 1
 
-    def deviation(self, *configurations: np.ndarray) -> np.ndarray:
-        """Per axis, the largest distance of the given configurations from the anchor's."""
-        return np.abs(np.vstack(configurations) - self.q).max(axis=0)
-
     def cover(self, configurations: np.ndarray, extra: float = 0.0) -> bool:
         """True when every configuration in the per-axis box around ``configurations`` (n×7)
         keeps the margin plus ``extra`` [m]: with the current anchor if it can vouch for them,

@@ -35,7 +35,6 @@ class LimitGuard:
         self.dv_max = self.a_max * tolerance * cycle
         self._a_twice, self._j_twice = np.tile(self.a_max, 2), np.tile(self.j_max, 2)
         self._last_travel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._tolerance = tolerance
 
     def _braking_distance(self, speed: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Distance of a time-optimal jerk-limited stop from ``speed`` (≥ 0) while already

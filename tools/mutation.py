@@ -204,6 +204,24 @@ def run_module(module: SafetyModule, max_children: int, keep: Path | None) -> Mo
         shutil.rmtree(scratch, ignore_errors=True)
 
 
+def _write_json(path: Path, results: list[ModuleResult]) -> None:
+    """The results so far (written after each module, so a long run can be read as it goes)."""
+    payload = [
+        {
+            "module": r.name,
+            "source": r.source,
+            "counts": r.counts,
+            "killed": r.killed,
+            "total": r.total,
+            "score": r.score,
+            "seconds": round(r.seconds, 1),
+            "survivors": r.survivors,
+        }
+        for r in results
+    ]
+    path.write_text(json.dumps(payload, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="*", help="module names (default: all); see --list")
@@ -243,26 +261,13 @@ def main(argv: list[str] | None = None) -> int:
         if not args.quiet:
             for name, diff in result.survivors.items():
                 print(f"  -- {name}: {diff}")
+        if args.json:
+            _write_json(args.json, results)
 
     print()
     print(f"{'module':18} {'killed':>6} {'total':>6} {'score':>7}")
     for result in results:
         print(f"{result.name:18} {result.killed:6d} {result.total:6d} {result.score:7.1%}")
-    if args.json:
-        payload = [
-            {
-                "module": r.name,
-                "source": r.source,
-                "counts": r.counts,
-                "killed": r.killed,
-                "total": r.total,
-                "score": r.score,
-                "seconds": r.seconds,
-                "survivors": r.survivors,
-            }
-            for r in results
-        ]
-        args.json.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
     low = [r.name for r in results if r.score < args.floor]
     if low:
         print(f"below {args.floor:.0%}: {', '.join(low)}")

@@ -148,3 +148,25 @@ def test_any_held_targets_match_the_closed_form_streaming_or_batch(start, segmen
         expected.append(piece)
         at = piece[-1].tolist()
     assert np.abs(out[:, :2] - np.vstack(expected)).max() <= 1e-9
+
+
+@pytest.mark.parametrize("form", ["step", "run"])
+def test_the_reported_rates_are_the_angles_own_derivative(form):
+    """What the coordinator reports as its rates is what its angles do, frame by frame."""
+    dt = 1 / 60
+    tilt = TiltCoordinator(math.radians(4.0), dt)
+    assert tilt.rate_limit == math.radians(4.0)
+    tilt.reset(0.02, -0.03)
+    targets = np.random.default_rng(8).normal(0, 0.05, size=(300, 2))
+    out = np.array([tilt.step(*t) for t in targets]) if form == "step" else tilt.run(targets)
+    angles = np.vstack([[0.02, -0.03], out[:, :2]])
+    assert np.abs(np.diff(angles, axis=0) / dt - out[:, 2:]).max() < 1e-9
+    assert np.abs(out[:, 2:]).max() > 0.5 * math.radians(4.0)
+
+
+def test_reset_without_a_tilt_is_level():
+    tilt = TiltCoordinator()
+    tilt.reset(0.1, -0.2)
+    tilt.reset()
+    assert (tilt.roll, tilt.pitch) == (0.0, 0.0)
+    assert tilt.step(0.0, 0.0) == (0.0, 0.0, 0.0, 0.0)

@@ -156,3 +156,115 @@ def test_near_an_obstacle_certified_configurations_keep_the_margin_and_the_extra
                 q = np.clip(centre + signs * half, cell.lower, cell.upper)
                 assert collision.clearance(q).distance >= collision.margin + extra
     assert certified > 20
+
+
+def test_the_levers_are_the_chain_plus_the_farthest_point_of_cabin_and_pilot(parts):
+    """Per joint: the DH chain from that joint to the flange, plus the farthest cabin corner
+    or pilot surface from the flange (measured here on the placed frames of the model), plus
+    the thickest capsule; one per metre of track."""
+    import itertools
+
+    model, _, _ = parts
+    cell, geometry = model.cell, model.cell.collision
+    poses = model.poses(cell.neutral)
+    flange = poses["flange"][:3, 3]
+    cabin, head = poses["cabin"], poses["head"][:3, 3]
+    half, centre = np.array(geometry.cabin_size) / 2, np.array(geometry.cabin_center)
+    corners = [cabin[:3, :3] @ (centre + half * np.array(s)) + cabin[:3, 3]
+               for s in itertools.product((-1.0, 1.0), repeat=3)]
+    reach = max(max(np.linalg.norm(c - flange) for c in corners),
+                np.linalg.norm(head - flange) + geometry.pilot_radius)
+    links = [np.hypot(row.a, row.d) for row in cell.dh]
+    expected = [1.0] + [sum(links[j:]) + reach + max(geometry.link_radii) for j in range(6)]
+    assert chain_levers(model) == pytest.approx(expected, rel=1e-12)
+
+
+def _rule(collision, levers, q, deviation, extra):
+    """The certification rule as the module's docstring states it, evaluated apart: every
+    pair keeps more than margin + extra after the distance its moving axes can eat."""
+    room = collision.pair_distances(q) - collision.margin - collision.DISTANCE_TOLERANCE
+    axes = np.arange(7)
+    rows = [levers] + [np.where(axes > carrier, levers, 0.0)
+                       for carrier in CollisionFilter.SELF_CARRIERS]
+    return all(row @ deviation < r - extra for row, r in zip(rows, room, strict=True))
+
+
+def test_certification_follows_the_rule_pair_by_pair_near_its_edge(parts):
+    """Anchors all over the cell (near the floor, the track and the cabin's own links),
+    deviations scaled to either side of where the rule flips: certifies agrees with the rule
+    evaluated apart, each cabin-link pair counting only the axes after its carrier."""
+    model, collision, _ = parts
+    cell = model.cell
+    levers = chain_levers(model)
+    anchor = ClearanceAnchor(collision, levers)
+    rng = np.random.default_rng(11)
+    flips = 0
+    for _ in range(120):
+        q = cell.lower + (cell.upper - cell.lower) * rng.uniform(0.1, 0.9, 7)
+        if not collision.keeps_margin(q):
+            continue
+        anchor.measure(q)
+        direction = rng.uniform(0.0, 1.0, 7) * (rng.uniform(size=7) < 0.6)
+        if not direction.any():
+            continue
+        for scale in (1e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1):
+            extra = rng.choice([0.0, 0.02])
+            got = anchor.certifies(direction * scale, extra)
+            assert got == _rule(collision, levers, q, direction * scale, extra)
+            flips += got
+    assert flips > 30
+
+
+def test_exactly_no_room_left_certifies_nothing(parts):
+    model, collision, _ = parts
+    anchor = ClearanceAnchor(collision, chain_levers(model))
+    q = model.cell.neutral
+    anchor.measure(q)
+    room = collision.pair_distances(q) - collision.margin - collision.DISTANCE_TOLERANCE
+    assert anchor.certifies(np.zeros(7), float(room.min()) - 1e-9)
+    assert not anchor.certifies(np.zeros(7), float(room.min()))
+
+
+def test_a_fresh_anchor_vouches_for_nothing_until_it_has_measured(parts):
+    model, collision, _ = parts
+    anchor = ClearanceAnchor(collision, chain_levers(model))
+    assert anchor.q is None and anchor.measurements == 0
+    assert not anchor.certifies(np.zeros(7))
+    q = model.cell.neutral
+    assert anchor.cover(np.vstack((q, q)))
+    assert anchor.measurements == 1 and np.array_equal(anchor.q, q)
+    anchor.clear()
+    assert not anchor.certifies(np.zeros(7))
+
+
+def test_without_an_extra_only_the_margin_counts(parts):
+    """By default a box need keep only the margin: at neutral (tens of centimetres from
+    anything) a small box is covered, and it is not once the extra asked for exceeds the
+    room, whether the anchor vouches from before or is measured anew."""
+    model, collision, _ = parts
+    q = model.cell.neutral
+    room = collision.pair_distances(q) - collision.margin - collision.DISTANCE_TOLERANCE
+    assert 0.0 < room.min() < 1.0
+    box = np.vstack((q - 1e-4, q + 1e-4))
+    fresh = ClearanceAnchor(collision, chain_levers(model))
+    assert fresh.cover(box) and fresh.certifies(np.full(7, 1e-4))
+    assert not fresh.cover(box, float(room.min()) + 0.01)  # the anchor from before
+    fresh.clear()
+    assert not fresh.cover(box, float(room.min()) + 0.01)  # a new anchor
+
+
+def test_a_new_anchor_covers_a_box_by_its_half_width(parts):
+    """A box measured anew at its centre is certified for its half width: a box just
+    narrower than the room allows is covered, one just wider is not."""
+    model, collision, _ = parts
+    levers = chain_levers(model)
+    q = model.cell.neutral
+    room = collision.pair_distances(q) - collision.margin - collision.DISTANCE_TOLERANCE
+    # Along the track alone, only the scene row counts: its lever is 1 per metre.
+    limit = float(room[0])
+    for half, covered in ((0.98 * limit, True), (1.02 * limit, False)):
+        anchor = ClearanceAnchor(collision, levers)
+        step = np.zeros(7)
+        step[0] = half
+        assert anchor.cover(np.vstack((q - step, q + step))) is covered
+        assert np.array_equal(anchor.q, q)

@@ -11,8 +11,9 @@ from robot.cell import load_cell
 from robot.limit_guard import LimitGuard
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def guard():
+    """A fresh guard for each test (it keeps its last answer)."""
     return LimitGuard(load_cell(), 0.004)
 
 
@@ -145,3 +146,107 @@ def test_braking_travel_is_where_ruckig_comes_to_rest_in_either_direction(axis, 
     direction = np.sign(v0) if v0 != 0 else np.sign(a0)
     furthest = high if direction > 0 else low if direction < 0 else 0.0
     assert travel == pytest.approx(furthest, abs=2e-5 + 1e-4 * abs(furthest))
+
+
+def _names(axis: int) -> str:
+    return f"axis {axis} ({'track' if axis == 0 else f'joint {axis}'})"
+
+
+def _calm(cell):
+    """A reference at rest in the middle of every range, with its previous one the same."""
+    q = (cell.lower + cell.upper) / 2
+    return q.copy(), np.zeros(7), q.copy(), np.zeros(7)
+
+
+@pytest.mark.parametrize("axis", range(7))
+def test_each_check_alone_flags_its_axis_at_just_past_its_bound_and_passes_at_it(guard, axis):
+    """Every bound of :meth:`LimitGuard.check` on its own, on each axis and in both
+    directions: a reference exactly at the bound passes (the bounds are inclusive), one
+    just past it is refused with one line naming the axis and the bound."""
+    cell = load_cell()
+    assert guard.check(*_calm(cell)) is None
+    for sign in (1.0, -1.0):
+        # Position: exactly at the limit (at rest), then a micrometre past it.
+        p, v, p0, v0 = _calm(cell)
+        limit = cell.upper[axis] if sign > 0 else cell.lower[axis]
+        p[axis] = p0[axis] = limit
+        assert guard.check(p, v, p0, v0) is None
+        p[axis] = p0[axis] = limit + sign * 1e-6
+        assert guard.check(p, v, p0, v0) == f"{_names(axis)}: position outside the working limits"
+        # Speed: exactly the limit (no step, no change), then just past it, from the far
+        # end of the range (room to stop).
+        p, v, p0, v0 = _calm(cell)
+        p[axis] = p0[axis] = cell.lower[axis] if sign > 0 else cell.upper[axis]
+        v[axis] = v0[axis] = sign * guard.v_max[axis]
+        assert guard.check(p, v, p0, v0) is None
+        v[axis] = v0[axis] = sign * guard.v_max[axis] * (1 + 1e-9)
+        assert guard.check(p, v, p0, v0) == f"{_names(axis)}: speed above the limit"
+        # Step: exactly full speed for one cycle from zero, then just more.
+        p, v, p0, v0 = _calm(cell)
+        p[axis] = 0.0  # inside every axis's range; the step from 0 is exact
+        p0[axis] = p[axis] - sign * guard.step_max[axis]
+        assert abs(p[axis] - p0[axis]) == guard.step_max[axis]
+        assert guard.check(p, v, p0, v0) is None
+        p0[axis] = p[axis] - sign * guard.step_max[axis] * (1 + 1e-9)
+        assert guard.check(p, v, p0, v0) == f"{_names(axis)}: step larger than full speed allows"
+        # Speed change: exactly full acceleration for one cycle from rest, then just more.
+        p, v, p0, v0 = _calm(cell)
+        v[axis] = sign * guard.dv_max[axis]
+        assert guard.check(p, v, p0, v0) is None
+        v[axis] = sign * guard.dv_max[axis] * (1 + 1e-9)
+        assert (guard.check(p, v, p0, v0)
+                == f"{_names(axis)}: speed change above the acceleration limit")
+        # Too fast to stop: full speed, a centimetre from the limit it runs toward.
+        p, v, p0, v0 = _calm(cell)
+        p[axis] = p0[axis] = limit - sign * 0.01
+        v[axis] = v0[axis] = sign * guard.v_max[axis] / 1.02
+        assert guard.check(p, v, p0, v0) == f"{_names(axis)}: too fast to stop before the limit"
+    p, v, p0, v0 = _calm(cell)
+    v[axis] = np.inf
+    assert guard.check(p, v, p0, v0) == "non-finite reference"
+
+
+def test_the_speed_and_speed_change_bounds_are_the_cells_within_the_tolerance():
+    cell = load_cell()
+    guard = LimitGuard(cell, 0.004, tolerance=1.05)
+    speeds = np.array([a.speed for a in cell.axes])
+    accelerations = np.array([a.acceleration for a in cell.axes])
+    assert guard.v_max == pytest.approx(speeds * 1.05, rel=1e-15)
+    assert guard.step_max == pytest.approx(speeds * 1.05 * 0.004, rel=1e-15)
+    assert guard.dv_max == pytest.approx(accelerations * 1.05 * 0.004, rel=1e-15)
+
+
+@pytest.mark.parametrize("axis", range(7))
+def test_a_stop_that_ends_exactly_at_the_limit_is_allowed_and_spare_room_is_asked_for(guard, axis):
+    """An axis whose stop ends right at the limit it runs toward may go on; asked to keep
+    spare room, it must have that much more; an axis at rest may stand at a limit."""
+    cell = load_cell()
+    for sign, limit in ((1.0, cell.upper[axis]), (-1.0, cell.lower[axis])):
+        v, previous = np.zeros(7), np.zeros(7)
+        v[axis] = previous[axis] = sign * 0.5 * cell.axes[axis].speed
+        travel = guard.braking_travel(v, previous)[axis]
+        assert np.sign(travel) == sign
+        q = (cell.lower + cell.upper) / 2
+        q[axis] = limit - travel
+        assert guard.stoppable(q, v, previous)[axis]
+        assert not guard.stoppable(q, v, previous, spare=0.01)[axis]
+        q[axis] = limit - travel - sign * 0.011
+        assert guard.stoppable(q, v, previous, spare=0.01)[axis]
+        q[axis] = limit - travel + sign * 1e-5
+        assert not guard.stoppable(q, v, previous)[axis]
+
+
+def test_braking_travel_answers_the_same_reference_once_and_never_another_from_memory(guard):
+    """Asked twice of the same reference the guard answers from what it kept (the same
+    array); asked of any other, it works the answer out afresh."""
+    rng = np.random.default_rng(3)
+    cell = load_cell()
+    speeds = np.array([a.speed for a in cell.axes])
+    a = rng.uniform(-0.5, 0.5, 7) * speeds
+    b = rng.uniform(-0.5, 0.5, 7) * speeds
+    first = guard.braking_travel(a, b)
+    assert guard.braking_travel(a.copy(), b.copy()) is first
+    # Each sequence shares arrays with the one before, in every order.
+    for velocity, previous in ((b, b), (a, a), (b, a), (a, b), (b, b)):
+        fresh = LimitGuard(cell, 0.004).braking_travel(velocity, previous)
+        assert np.array_equal(guard.braking_travel(velocity, previous), fresh)
