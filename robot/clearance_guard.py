@@ -10,7 +10,7 @@ every configuration in the box) certifies the per-axis box around the previous r
 the reference and its braking point, which holds the whole path whatever each axis does.
 Where that box is too large for the room left, the braking path itself is followed: the
 stop as Ruckig plans it (each axis on its own schedule), sampled at ``BRAKING_SAMPLES``
-instants, each piece between two samples certified by its own box (each axis moves one way
+instants (by default), each piece between two samples certified by its own box (each axis moves one way
 only between them). A reference whose path cannot be certified is refused, and the robot
 brakes along the last certified one.
 
@@ -35,9 +35,11 @@ rest)."""
 
 
 class ClearanceGuard:
-    """Checks references for ``model``'s cell; ``limits`` gives the braking distances."""
+    """Checks references for ``model``'s cell; ``limits`` gives the braking distances;
+    ``samples``: the instants at which a braking path is followed (BRAKING_SAMPLES)."""
 
-    def __init__(self, model: RobotModel, limits: LimitGuard):
+    def __init__(self, model: RobotModel, limits: LimitGuard, samples: int = BRAKING_SAMPLES):
+        self.samples = samples
         self.collision = CollisionFilter(model)
         self.anchor = ClearanceAnchor(self.collision, chain_levers(model))
         self.limits = limits
@@ -55,7 +57,7 @@ class ClearanceGuard:
     def braking_path(self, position: np.ndarray, velocity: np.ndarray,
                      previous_velocity: np.ndarray) -> np.ndarray | None:
         """The configurations a time-optimal stop from this reference passes through, at
-        BRAKING_SAMPLES + 1 instants from the reference to rest (None if no stop could be
+        ``samples`` + 1 instants from the reference to rest (None if no stop could be
         planned)."""
         acceleration = (velocity - previous_velocity) / self.limits.cycle
         stop = self._stop
@@ -70,8 +72,8 @@ class ClearanceGuard:
         if result not in (Result.Working, Result.Finished):
             return None
         duration = self._trajectory.duration
-        return np.array([self._trajectory.at_time(duration * k / BRAKING_SAMPLES)[0]
-                         for k in range(BRAKING_SAMPLES + 1)])
+        return np.array([self._trajectory.at_time(duration * k / self.samples)[0]
+                         for k in range(self.samples + 1)])
 
     def stop_point(self, position: np.ndarray, velocity: np.ndarray,
                    previous_velocity: np.ndarray) -> np.ndarray:
