@@ -98,8 +98,7 @@ def test_a_brisk_start_well_clear_passes_on_its_braking_path(guard):
 def _independent_stop(limits, position, velocity, acceleration):
     """Where each axis comes to rest braking time-optimally on its own (Ruckig's online
     stepping at 0.5 ms, from the given acceleration): written apart from the guard."""
-    from ruckig import (ControlInterface, InputParameter, OutputParameter, Result, Ruckig,
-                        Synchronization)
+    from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
     otg, inp, out = Ruckig(7, 0.0005), InputParameter(7), OutputParameter(7)
     inp.control_interface = ControlInterface.Velocity
