@@ -224,3 +224,123 @@ def test_driven_at_the_floor_every_frame_can_still_brake_outside_the_margin(mode
             stop = stage.limiter.stop_point()
             assert stage.collision.clearance(stop).distance >= margin, k
     assert planned > 30 and any(e.layer == "collision" for e in stage.events)
+
+
+def _sway_and_roll(k):
+    """A cue well inside the workspace: 0.1 m of sway at 0.25 Hz, 0.05 m of heave at 0.2 Hz
+    and 4° of roll at 0.2 Hz, at frame k."""
+    t = k / 60
+    position = np.array([0.0, 0.1 * math.sin(2 * math.pi * 0.25 * t),
+                         0.05 * math.sin(2 * math.pi * 0.2 * t)])
+    return position, _rotation(math.radians(4) * math.sin(2 * math.pi * 0.2 * t), 0.0, 0.0)
+
+
+def test_the_head_follows_a_cue_inside_the_workspace(model):
+    """The head pose of each frame's target is the cue's (to IK precision), and the head at
+    each frame's last setpoint follows it within a few millimetres once under way."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    errors = []
+    for k in range(480):
+        position, rotation = _sway_and_roll(k)
+        frame = stage.step(k / 60, position, rotation)
+        wanted = stage.head_target(position, rotation)
+        assert frame.reached and np.isfinite(frame.target).all()
+        at_target = model.pose(frame.target, "head")
+        assert np.linalg.norm(at_target[:3, 3] - wanted[:3, 3]) < 1e-4
+        assert np.abs(at_target[:3, :3] - wanted[:3, :3]).max() < 1e-4
+        if k >= 60:
+            delivered = model.pose(frame.command.positions[-1], "head")
+            errors.append(np.linalg.norm(delivered[:3, 3] - wanted[:3, 3]))
+    assert np.median(errors) < 0.005 and max(errors) < 0.05
+    assert not stage.events
+
+
+def test_head_target_is_a_rigid_pose_moved_by_the_cue(model):
+    stage = RobotMotionStage(model)
+    neutral = stage.head_target(np.zeros(3), np.eye(3))
+    assert neutral.shape == (4, 4) and np.array_equal(neutral[3], [0.0, 0.0, 0.0, 1.0])
+    assert np.allclose(neutral, model.pose(model.cell.neutral, "head"), atol=1e-12)
+    rotation = _rotation(0.1, -0.05, 0.2)
+    moved = stage.head_target(np.array([0.1, -0.2, 0.3]), rotation)
+    assert np.allclose(moved[:3, 3], neutral[:3, 3] + [0.1, -0.2, 0.3], atol=1e-12)
+    assert np.allclose(moved[:3, :3], rotation @ neutral[:3, :3], atol=1e-12)
+
+
+def test_the_controller_cycle_and_the_frame_period_are_the_stages_own(model):
+    """Setpoints come on the cycle asked for (4.032 ms as on an IRC5), and a 50 Hz stage
+    covers its 20 ms frames: 5 setpoints a frame on the 4 ms grid."""
+    irc5 = RobotMotionStage(model, cycle=0.004032)
+    irc5.reset()
+    command = irc5.step(0.0, np.zeros(3), np.eye(3)).command
+    assert command.cycle == 0.004032 and irc5.limiter.frame == 1 / 60
+    fifty = RobotMotionStage(model, frame=1 / 50)
+    fifty.reset()
+    counts = [len(fifty.step(k / 50, np.zeros(3), np.eye(3)).command) for k in range(10)]
+    assert counts == [5] * 10 and fifty.limiter.cycle == CONTROLLER_CYCLE
+    both = RobotMotionStage(model, cycle=0.005, frame=1 / 40)
+    both.reset()
+    assert [len(both.step(k / 40, np.zeros(3), np.eye(3)).command) for k in range(4)] == [5] * 4
+
+
+def test_an_unreachable_cue_is_reported_once_per_episode_and_after_a_reset(model):
+    """From the first frame of a fresh or reset stage: one 'ik' event when the cue leaves
+    the reachable poses, at that frame's time, none while it stays out, another the next
+    time it goes out."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    far = np.array([0.0, 0.0, 5.0])
+    for k in range(20):
+        assert not stage.step(k / 60, far, np.eye(3)).reached
+    assert [(e.t, e.layer) for e in stage.events] == [(0.0, "ik")]
+    assert stage.events[0].message.startswith("t=0.000 s: head pose not reachable; closest ")
+    for k in range(20, 200):
+        stage.step(k / 60, np.zeros(3), np.eye(3))
+    assert stage.step(200 / 60, np.zeros(3), np.eye(3)).reached
+    stage.step(201 / 60, far, np.eye(3))
+    assert [e.t for e in stage.events if e.layer == "ik"] == [0.0, 201 / 60]
+    stage.reset()
+    assert stage.events == []
+    stage.step(0.5, far, np.eye(3))
+    assert [(e.t, e.layer) for e in stage.events] == [(0.5, "ik")]
+
+
+def test_a_reset_starts_the_setpoints_where_it_says(model):
+    stage = RobotMotionStage(model)
+    start = model.cell.neutral.copy()
+    start[[0, 1, 6]] += (0.2, 0.3, -0.4)
+    stage.reset(start)
+    command = stage.step(0.0, np.zeros(3), np.eye(3)).command
+    assert np.abs(command.positions[0] - start).max() < 1e-3
+
+
+def test_driven_slowly_into_the_floor_the_stage_keeps_its_bearings(model):
+    """The head lowered at 0.3 m/s to 1.5 m below neutral (the floor is nearer): every frame
+    target finite and keeping the margin, the head down to within 2 cm of the margin (the
+    filter stops it there, not further away), each collision the filter reports recorded
+    once with its frame's time, and a frame that brakes targets its own last setpoint."""
+    stage = RobotMotionStage(model)
+    stage.reset()
+    margin = stage.collision.margin
+    closest, braked = math.inf, 0
+    for k in range(600):
+        t = k / 60
+        frame = stage.step(t, np.array([0.0, 0.0, -min(1.5, 0.3 * t)]), np.eye(3))
+        assert np.isfinite(frame.target).all(), k
+        assert stage.collision.clearance(frame.target).distance >= margin, k
+        closest = min(closest, *(stage.collision.clearance(q).distance
+                                 for q in frame.command.positions))
+        new = [e for e in stage.events if e.t == t]
+        assert all(e.layer in ("ik", "collision") and e.message.startswith(f"t={t:.3f} s: ")
+                   for e in new)
+        if any(e.message.endswith("braking") for e in new):
+            braked += 1
+            assert np.array_equal(frame.target, frame.command.positions[-1])
+    assert margin <= closest < margin + 0.02
+    filtered = [e for e in stage.events
+                if e.layer == "collision" and not e.message.endswith("braking")]
+    assert len(filtered) == len(stage.collision.events) > 10
+    for event, reported in zip(filtered, stage.collision.events, strict=True):
+        assert f"{reported.pair[0]} and {reported.pair[1]} at {reported.distance:.3f} m" in event.message
+        assert reported.pair[0] != reported.pair[1]
+    assert braked > 10
