@@ -231,6 +231,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the results here as JSON")
     parser.add_argument("--keep", type=Path, help="keep each module's scratch copy under this directory")
     parser.add_argument("--quiet", action="store_true", help="do not print the surviving mutants' diffs")
+    parser.add_argument("--tests", nargs="+", metavar="PATH",
+                        help="run these tests against the mutants instead of the module's own (one module)")
     args = parser.parse_args(argv)
 
     by_name = {module.name: module for module in MODULES}
@@ -243,6 +245,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"mutation: unknown module {unknown[0]!r}; known: {', '.join(by_name)}", file=sys.stderr)
         return 2
     chosen = [by_name[name] for name in args.modules] if args.modules else list(MODULES)
+    if args.tests:
+        if len(chosen) != 1:
+            print("mutation: --tests needs exactly one module", file=sys.stderr)
+            return 2
+        missing = [path for path in args.tests if not (ROOT / path.split("::")[0]).exists()]
+        if missing:
+            print(f"mutation: no such test file: {missing[0]}", file=sys.stderr)
+            return 2
+        chosen = [SafetyModule(chosen[0].name, chosen[0].source, tuple(args.tests))]
 
     results = []
     for module in chosen:

@@ -140,3 +140,86 @@ def test_from_any_reachable_state_no_limit_is_passed_and_rest_stays_inside(start
         assert np.all(np.abs(command.velocities) <= v_max)
         assert np.all(np.abs(command.accelerations) <= a_max)
         assert _rest_path_stays_inside(cell, *limiter.state)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_stop_point_is_where_a_full_stop_rests_or_beyond_it(cell, seed):
+    """From the state after brisk random frames: per axis, the stop point lies in the
+    direction of motion no nearer than where a full stop (Ruckig, each axis on its own, at the
+    limiter's own acceleration and jerk) comes to rest, at the documented bound, and inside
+    the working limits; an axis at rest stops where it is."""
+    from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
+
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.neutral)
+    rng = np.random.default_rng(seed)
+    span = cell.upper - cell.lower
+    for _ in range(rng.integers(3, 30)):
+        limiter.step(cell.lower + span * rng.uniform(0, 1, 7))
+    position, velocity, acceleration = limiter.state
+    stop = limiter.stop_point()
+    otg, inp, out = Ruckig(7, 0.0005), InputParameter(7), OutputParameter(7)
+    inp.control_interface, inp.synchronization = ControlInterface.Velocity, Synchronization.No
+    inp.current_position, inp.current_velocity = position.tolist(), velocity.tolist()
+    inp.current_acceleration = acceleration.tolist()
+    inp.target_velocity, inp.target_acceleration = [0.0] * 7, [0.0] * 7
+    inp.max_velocity = [100.0] * 7
+    inp.max_acceleration, inp.max_jerk = limiter.a_max.tolist(), limiter.j_max.tolist()
+    while otg.update(inp, out) == Result.Working:
+        out.pass_to_input(inp)
+    rest = np.array(out.new_position)
+    moving = velocity != 0
+    direction = np.sign(velocity)
+    gone, planned = (rest - position) * direction, (stop - position) * direction
+    assert np.all(planned[moving] >= gone[moving] - 1e-6)
+    # The bound itself: easing off any push first (p/j s), then v²/2a + v·a/j.
+    a, j = limiter.a_max, limiter.j_max
+    push = np.maximum(acceleration * direction, 0.0)
+    speed = np.abs(velocity) + push**2 / (2 * j)
+    bound = (np.abs(velocity) * push / j + push**3 / (3 * j**2)
+             + speed**2 / (2 * a) + speed * a / j)
+    expected = np.clip(position + direction * bound, limiter.lower, limiter.upper)
+    assert np.allclose(stop[moving], expected[moving], rtol=0, atol=1e-12)
+    assert np.all((stop >= limiter.lower) & (stop <= limiter.upper))
+    assert np.all(stop[~moving] == position[~moving])
+    still = TrajectoryLimiter(cell)
+    still.reset(cell.neutral)
+    assert np.array_equal(still.stop_point(), np.clip(cell.neutral, still.lower, still.upper))
+
+
+def test_a_restored_snapshot_plans_the_same_frame_again(cell):
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.neutral)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        limiter.step(cell.neutral + rng.uniform(-0.3, 0.3, 7))
+    snapshot = limiter.snapshot()
+    target = cell.neutral + rng.uniform(-0.3, 0.3, 7)
+    first = limiter.step(target)
+    limiter.step(cell.neutral)  # something else happens meanwhile
+    limiter.restore(snapshot)
+    again = limiter.step(target)
+    assert again.t == first.t
+    for a, b in ((first.positions, again.positions), (first.velocities, again.velocities),
+                 (first.accelerations, again.accelerations)):
+        assert np.array_equal(a, b)
+
+
+def test_hold_brings_every_axis_to_rest_no_further_than_its_stop_point(cell):
+    """Held frame after frame from full motion, each axis goes no further than the stop point
+    said and comes to rest; setpoints keep every limit on the way."""
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.neutral)
+    for k in range(20):
+        limiter.step(cell.neutral + 0.5 * np.sin(0.3 * k + np.arange(7)))
+    position, velocity, _ = limiter.state
+    stop = limiter.stop_point()
+    direction = np.sign(velocity)
+    commands = [limiter.hold() for _ in range(240)]
+    p = np.vstack([c.positions for c in commands])
+    furthest = np.where(direction > 0, p.max(axis=0), np.where(direction < 0, p.min(axis=0), position))
+    assert np.all((furthest - stop) * direction <= 1e-9)
+    assert np.abs(commands[-1].velocities[-1]).max() < 1e-9
+    v_max, a_max, _ = _limits(cell)
+    assert np.all(np.abs(np.vstack([c.velocities for c in commands])) <= v_max)
+    assert np.all(np.abs(np.vstack([c.accelerations for c in commands])) <= a_max)
