@@ -121,7 +121,9 @@ class HeadIK:
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
         # A target whose error is not finite never improves on the start.
         best_q, best_cost, best = q.copy(), math.inf, (math.inf, math.inf)
-        for iteration in range(1, s.max_iterations + 1):
+        # Each pass measures the iterate; all but the last then step from it (so the last
+        # step taken is measured too).
+        for iteration in range(1, s.max_iterations + 2):
             error, relative = self._error(q, target_se3)
             e = error.tolist()
             pos = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
@@ -131,6 +133,8 @@ class HeadIK:
                 best_q, best_cost, best = q.copy(), cost, (pos, rot)
             if pos <= s.position_tolerance and rot <= s.rotation_tolerance:
                 return IKResult(q, True, pos * 1000, math.degrees(rot), iteration - 1)
+            if iteration > s.max_iterations:
+                break
             jac = self._jacobian(q, relative)
             wrist = abs(q[5])
             damping = s.damping
