@@ -75,10 +75,11 @@ def _scaling(t: Table) -> AxisScaling:
     axes = []
     for name in AXIS_NAMES:
         a = t.table(name)
+        numbers = (a.number("x_amax", 1e-6, 1e3), a.number("x_zmax", 1e-6, 1e3),
+                   a.number("s0", 0, 100), a.number("s1", 0, 100))
         try:
-            axes.append(PolynomialScaling(a.number("x_amax", 1e-6, 1e3), a.number("x_zmax", 1e-6, 1e3),
-                                          a.number("s0", 0, 100), a.number("s1", 0, 100)))
-        except CueingConfigError as exc:
+            axes.append(PolynomialScaling(*numbers))
+        except CueingConfigError as exc:  # the curve itself: named at its slope s0
             raise a.error("s0", str(exc)) from None
         a.finish()
     t.finish()

@@ -50,7 +50,7 @@ MODULES = (
     SafetyModule(
         "cueing_config",
         "pipeline/cueing_config.py",
-        ("tests/pipeline/test_cueing_config.py", "tests/pipeline/test_cli_cue.py"),
+        ("tests/pipeline/test_cueing_config.py",),
     ),
     SafetyModule(
         "vestibular",

@@ -151,3 +151,133 @@ def test_code_defaults_equal_the_shipped_file(shipped):
     assert (stage["hold_s"].default, stage["recover_frames"].default,
             stage["spike_threshold"].default) == (shipped.hold_s, shipped.recover_frames,
                                                   shipped.spike_threshold)
+
+
+# Every numeric key of the cueing file with the range it must keep, as the error states it.
+RANGES = [
+    *[(f"scaling.{axis}", key, None, text) for axis in ("x", "y", "z", "roll", "pitch", "yaw")
+      for key, text in (("x_amax", "[1e-06, 1000]"), ("x_zmax", "[1e-06, 1000]"),
+                        ("s0", "[0, 100]"), ("s1", "[0, 100]"))],
+    ("conditioning", "hold_s", None, "[0, 60]"),
+    ("conditioning", "recover_frames", None, "[1, 6000]"),
+    ("conditioning", "spike_threshold", None, "[0.1, 1000]"),
+    ("tilt", "rate_limit_dps", None, "[0.01, 90]"),
+    ("vestibular.otolith", "gain", None, "[1e-06, 100]"),
+    ("vestibular.otolith", "tau_1", None, "[0.0001, 1000]"),
+    ("vestibular.otolith", "tau_2", None, "[0.0001, 1000]"),
+    ("vestibular.otolith", "tau_l", None, "[0.0001, 1000]"),
+    ("vestibular.otolith", "thresholds", 3, "[1e-06, 100]"),
+    ("vestibular.canal", "gains", 3, "[1e-06, 1000]"),
+    ("vestibular.canal", "tau_a", None, "[0.001, 10000]"),
+    ("vestibular.canal", "tau_1", None, "[0.0001, 1000]"),
+    ("vestibular.canal", "tau_2", None, "[1e-05, 1000]"),
+    ("vestibular.canal", "tau_l", None, "[1e-05, 1000]"),
+    ("vestibular.canal", "thresholds", 3, "[1e-06, 100]"),
+    *[("classical", key, 3, text) for key, text in (
+        ("translational_gain", "[0, 10]"), ("translational_wn", "[0.001, 100]"),
+        ("translational_zeta", "[0.05, 10]"), ("translational_wb", "[0, 100]"),
+        ("rotational_gain", "[0, 10]"), ("rotational_wn", "[0.001, 100]"),
+        ("rotational_zeta", "[0.05, 10]"))],
+    ("classical", "tilt_wn", None, "[0.001, 100]"),
+    ("classical", "tilt_zeta", None, "[0.05, 10]"),
+    *[(f"optimal.{channel}", key, n, text)
+      for channel, sizes in (("surge-pitch", (2, 4, 2)), ("sway-roll", (2, 4, 2)),
+                             ("heave", (1, 3, 1)), ("yaw", (1, 2, 1)))
+      for key, n, text in (("q", sizes[0], "[0, 1e+09]"), ("r_d", sizes[1], "[0, 1e+09]"),
+                           ("r", sizes[2], "[1e-09, 1e+09]"), ("gamma", None, "[0.0001, 1000]"))],
+    *[(f"optimal.{channel}", "rotation_q_scale", None, "[1e-06, 1e+06]")
+      for channel in ("surge-pitch", "sway-roll")],
+    ("budget", "displacement_m", 3, "[0.001, 10]"),
+    ("budget", "rotation_deg", 3, "[0.1, 180]"),
+]
+
+
+@pytest.mark.parametrize("table, key, length, allowed", RANGES,
+                         ids=[f"{r[0]}.{r[1]}" for r in RANGES])
+def test_every_number_outside_its_range_is_refused_naming_the_range(tmp_path, table, key,
+                                                                     length, allowed):
+    """Far below and far above: one line naming the file, the line, the key and the range;
+    for arrays, one bad element among good ones is enough."""
+    for absurd in (-1e12, 1e12):
+        value = str(absurd) if length is None else str([1.0] * (length - 1) + [absurd])
+        if key == "recover_frames":
+            value = str(int(absurd))
+        path = tmp_path / "mine.toml"
+        path.write_text(f"[{table}]\n{key} = {value}\n")
+        with pytest.raises(CueingConfigError) as info:
+            load_config(path)
+        assert str(info.value) == (f"{path}:2: {table}.{key}: {int(absurd) if key == 'recover_frames' else absurd!r} "
+                                   f"is outside the allowed range {allowed}")
+
+
+def test_a_scaling_that_does_not_increase_is_refused_at_its_s0(tmp_path):
+    path = tmp_path / "mine.toml"
+    path.write_text("[scaling.pitch]\ns0 = 1.0\ns1 = 0.0\n")
+    with pytest.raises(CueingConfigError, match=rf"^{path}:2: scaling.pitch.s0: .*not increasing"):
+        load_config(path)
+
+
+def _floats(value):
+    """Every float in a configuration value, depth first (dataclasses, tuples, dicts)."""
+    import dataclasses
+
+    if isinstance(value, float):
+        yield value
+    elif dataclasses.is_dataclass(value):
+        for field in dataclasses.fields(value):
+            yield from _floats(getattr(value, field.name))
+    elif isinstance(value, dict):
+        for key in sorted(value):
+            yield from _floats(value[key])
+    elif isinstance(value, (tuple, list)):
+        for item in value:
+            yield from _floats(item)
+
+
+def test_every_value_of_a_user_file_reaches_the_configuration(tmp_path):
+    """A user file that changes every number of the vestibular, tilt, classical, optimal and
+    budget tables by 1 %: each of the configuration's numbers there changes by exactly that
+    (none keeps a code default, none is dropped)."""
+    import tomllib
+
+    from pipeline.cueing_config import DEFAULT_FILE
+
+    shipped = tomllib.loads(DEFAULT_FILE.read_text())
+    lines = []
+    for table in ("vestibular", "tilt", "classical", "optimal", "budget"):
+        stack = [(table, shipped[table])]
+        while stack:
+            name, content = stack.pop()
+            values = {k: v for k, v in content.items() if not isinstance(v, dict)}
+            if values:
+                lines.append(f"[{name}]")
+                for key, value in values.items():
+                    scaled = ([v * 1.01 for v in value] if isinstance(value, list)
+                              else value * 1.01)
+                    lines.append(f"{key} = {scaled}")
+            stack += [(f"{name}.{k}", v) for k, v in content.items() if isinstance(v, dict)]
+    path = tmp_path / "mine.toml"
+    path.write_text("\n".join(lines) + "\n")
+    default, mine = load_config(), load_config(path)
+    for field in ("tilt_rate_limit", "vestibular", "classical", "budget"):
+        before = list(_floats(getattr(default, field)))
+        after = list(_floats(getattr(mine, field)))
+        assert len(after) == len(before) > 0, field
+        assert after == pytest.approx([1.01 * v for v in before], rel=1e-12), field
+    for channel, weights in mine.optimal.weights.items():
+        base = default.optimal.weights[channel]
+        for name in ("q", "r_d", "r"):
+            assert getattr(weights, name) == pytest.approx([1.01 * v for v in getattr(base, name)])
+        assert weights.gamma == pytest.approx(1.01 * base.gamma)
+        # Only the two-column channels have a rotational column to scale; elsewhere 1.
+        two = channel in ("surge-pitch", "sway-roll")
+        assert weights.rotation_q_scale == pytest.approx(1.01 if two else 1.0)
+    assert mine.optimal.vestibular == mine.vestibular
+    assert mine.scaling == default.scaling and mine.hold_s == default.hold_s
+
+
+def test_a_default_file_alone_is_what_errors_name():
+    from pipeline.cueing_config import DEFAULT_FILE, merge_user_file
+
+    data, lines, file = merge_user_file(DEFAULT_FILE, None)
+    assert file == str(DEFAULT_FILE) and "tilt" in data and lines[0].startswith("#")
