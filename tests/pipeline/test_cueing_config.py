@@ -199,14 +199,14 @@ def test_every_number_outside_its_range_is_refused_naming_the_range(tmp_path, ta
     """Far below and far above: one line naming the file, the line, the key and the range;
     for arrays, one bad element among good ones is enough."""
     for absurd in (-1e12, 1e12):
-        value = str(absurd) if length is None else str([1.0] * (length - 1) + [absurd])
         if key == "recover_frames":
-            value = str(int(absurd))
+            absurd = int(absurd)
+        value = str(absurd) if length is None else str([1.0] * (length - 1) + [absurd])
         path = tmp_path / "mine.toml"
         path.write_text(f"[{table}]\n{key} = {value}\n")
         with pytest.raises(CueingConfigError) as info:
             load_config(path)
-        assert str(info.value) == (f"{path}:2: {table}.{key}: {int(absurd) if key == 'recover_frames' else absurd!r} "
+        assert str(info.value) == (f"{path}:2: {table}.{key}: {absurd!r} "
                                    f"is outside the allowed range {allowed}")
 
 
