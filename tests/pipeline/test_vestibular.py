@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 from scipy.signal import freqs
 
-from pipeline.vestibular import CanalParams, OtolithParams, VestibularModel, VestibularParams
+from pipeline.vestibular import (
+    DEFAULT_VESTIBULAR,
+    CanalParams,
+    OtolithParams,
+    VestibularModel,
+    VestibularParams,
+)
 
 
 def test_otolith_steady_state_gain_is_04():
@@ -44,3 +50,34 @@ def test_discrete_model_keeps_the_gains():
 
 def test_thresholds():
     assert VestibularParams().thresholds == pytest.approx([0.17, 0.17, 0.28, 2.0, 2.0, 1.6])
+
+
+@pytest.mark.parametrize("pilots", [1, 2, 3])
+def test_pilots_side_by_side_each_sense_as_one_alone(pilots):
+    """``pilots`` copies of the model, fed side by side (from rest, or from the steady state
+    of a first input), each give what one model alone gives on its part of the input,
+    streaming or in one batch."""
+    rng = np.random.default_rng(pilots)
+    u = rng.normal(0, 1, size=(300, 6 * pilots))
+    u0 = rng.normal(0, 1, 6 * pilots)
+    together = VestibularModel(DEFAULT_VESTIBULAR, 1 / 60, pilots=pilots)
+    assert together.params is DEFAULT_VESTIBULAR
+    together.reset(u0)
+    streamed = np.array([together.step(x) for x in u])
+    batch_model = VestibularModel(DEFAULT_VESTIBULAR, 1 / 60, pilots=pilots)
+    batch_model.reset(u0)
+    batch = batch_model.run(u)
+    assert streamed.shape == batch.shape == (300, 6 * pilots)
+    assert np.abs(streamed - batch).max() < 1e-9
+    for k in range(pilots):
+        alone = VestibularModel(DEFAULT_VESTIBULAR, 1 / 60)
+        alone.reset(u0[6 * k:6 * k + 6])
+        part = slice(6 * k, 6 * k + 6)
+        assert np.abs(alone.run(u[:, part]) - streamed[:, part]).max() < 1e-9
+    rest = VestibularModel(DEFAULT_VESTIBULAR, 1 / 60, pilots=pilots)
+    rest.reset()
+    assert np.abs(rest.run(np.zeros((10, 6 * pilots)))).max() == 0.0
+    steady = VestibularModel(DEFAULT_VESTIBULAR, 1 / 60, pilots=pilots)
+    steady.reset(u0)
+    held = steady.run(np.tile(u0, (50, 1)))
+    assert np.abs(held - held[0]).max() < 1e-9 and np.abs(held[0]).max() > 0
