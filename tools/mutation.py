@@ -92,6 +92,9 @@ MESSAGE_PATTERNS = (
     r"^\s*log(ger)?\.\w+\(",
 )
 
+# A mutant that fails a test, runs past its time, or crashes the test process is told apart.
+DETECTED = ("killed", "timeout", "segfault")
+
 COPIED = ("aircraft", "pipeline", "robot", "tests", "pyproject.toml", "README.md")
 
 
@@ -142,7 +145,8 @@ class ModuleResult:
 
     @property
     def killed(self) -> int:
-        return self.counts.get("killed", 0) + self.counts.get("timeout", 0)
+        """Mutants the tests told apart: failed, timed out or crashed the test process."""
+        return sum(self.counts.get(status, 0) for status in DETECTED)
 
     @property
     def score(self) -> float:
@@ -186,7 +190,7 @@ def run_module(module: SafetyModule, max_children: int, keep: Path | None) -> Mo
                 continue
             name, status = match.group(1), match.group(2).strip()
             counts[status] = counts.get(status, 0) + 1
-            if status not in ("killed", "timeout"):
+            if status not in DETECTED:
                 shown = subprocess.run(
                     [python, "-m", "mutmut", "show", name],
                     cwd=scratch,
@@ -263,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"mutation: {error}", file=sys.stderr)
             return 1
         results.append(result)
-        others = {k: v for k, v in result.counts.items() if k not in ("killed", "timeout")}
+        others = {k: v for k, v in result.counts.items() if k != "killed"}
         print(
             f"{result.name:18} {result.killed:4d} / {result.total:4d} killed  {result.score:6.1%}"
             f"  {result.seconds:6.0f} s  {others if others else ''}",

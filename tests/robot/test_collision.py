@@ -11,10 +11,14 @@ from robot.model import RobotModel
 
 
 @pytest.fixture(scope="module")
-def setup():
-    cell = load_cell()
-    model = RobotModel(cell)
-    return cell, model, CollisionFilter(model)
+def model():
+    return RobotModel(load_cell())
+
+
+@pytest.fixture
+def setup(model):
+    """The cell, its model and a fresh filter for each test."""
+    return model.cell, model, CollisionFilter(model)
 
 
 def test_neutral_keeps_the_margin(setup):
@@ -70,3 +74,130 @@ def test_random_walk_never_passes_an_unsafe_configuration(setup):
         refused += not np.array_equal(q, candidate)
         assert filt.clearance(q).distance >= filt.margin
     assert refused > 0
+
+
+# An independent geometric reference: the shapes the module docstring describes, placed from
+# the model's own frames, and every pair's distance found by convex minimisation (scipy) instead
+# of FCL.
+
+_NAMES = ("base", "upper-arm", "elbow", "forearm", "wrist")
+
+
+def _shapes(model, q):
+    """Capsules (name, a, b, radius), the cabin (rotation, centre, half sizes) and the pilot
+    (centre, radius) at q, from the model's frames."""
+    import pinocchio as pin
+
+    m, d = model.model, model.data
+    pin.framesForwardKinematics(m, d, q)
+    joints = [d.oMi[m.getJointId(f"joint_{k}")] for k in range(1, 7)]
+    origins = [j.translation.copy() for j in joints]
+    flange = d.oMf[model.frame_ids["flange"]].translation.copy()
+    ends = [(origins[0] + 0.5 * joints[0].rotation[:, 2], origins[1]), (origins[1], origins[2]),
+            (origins[2], origins[3]), (origins[3], origins[4]), (origins[4], flange)]
+    geometry = model.cell.collision
+    capsules = [(name, a, b, r) for name, (a, b), r in zip(_NAMES, ends, geometry.link_radii,
+                                                           strict=True)]
+    cabin = d.oMf[model.frame_ids["cabin"]]
+    box = (cabin.rotation.copy(), cabin.act(np.array(geometry.cabin_center)),
+           np.array(geometry.cabin_size) / 2)
+    pilot = (d.oMf[model.frame_ids["head"]].translation.copy(), geometry.pilot_radius)
+    return capsules, box, pilot
+
+
+def _minimise(f, n):
+    """The smallest value of f over [-1, 1]^n (f convex: one local search finds it)."""
+    from scipy.optimize import minimize, minimize_scalar
+
+    if n == 1:
+        return float(minimize_scalar(lambda t: f([t]), bounds=(-1.0, 1.0), method="bounded",
+                                     options={"xatol": 1e-7}).fun)
+    return float(minimize(f, np.zeros(n), method="L-BFGS-B", bounds=[(-1.0, 1.0)] * n,
+                          options={"ftol": 1e-15, "gtol": 1e-10}).fun)
+
+
+def _to_aabb(p, lo, hi):
+    return float(np.sum((p - np.clip(p, lo, hi)) ** 2))
+
+
+def _reference(model, q):
+    """(scene distances by pair, cabin-link distances in SELF_CARRIERS order) [m]; 0 for
+    shapes that overlap."""
+    capsules, (rotation, centre, half), (head, pilot_radius) = _shapes(model, q)
+    geometry = model.cell.collision
+    scene = {}
+    for obstacle in geometry.obstacles:
+        lo = np.array(obstacle.center) - np.array(obstacle.size) / 2
+        hi = np.array(obstacle.center) + np.array(obstacle.size) / 2
+        for name, a, b, r in capsules:
+            if name == "base" and obstacle.name in geometry.base_stands_on:
+                continue
+            d2 = _minimise(lambda u, a=a, b=b: _to_aabb(a + (u[0] + 1) / 2 * (b - a), lo, hi), 1)
+            scene[(obstacle.name, name)] = max(math.sqrt(d2) - r, 0.0)
+        d2 = _minimise(lambda u: _to_aabb(centre + rotation @ (half * u), lo, hi), 3)
+        scene[(obstacle.name, "cabin")] = math.sqrt(d2)
+        scene[(obstacle.name, "pilot")] = max(math.sqrt(_to_aabb(head, lo, hi)) - pilot_radius, 0.0)
+    own = []
+    for name, a, b, r in capsules[:4]:
+        def gap(u, a=a, b=b):
+            point = centre + rotation @ (half * u[:3])
+            return float(np.sum((point - (a + (u[3] + 1) / 2 * (b - a))) ** 2))
+        own.append(max(math.sqrt(_minimise(gap, 4)) - r, 0.0))
+    return scene, own
+
+
+def _configurations(cell, count, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        yield np.clip(cell.neutral + rng.normal(0, 0.5, 7) * [0.5, 1, 1, 1, 1, 1, 1],
+                      cell.lower, cell.upper)
+
+
+def test_distances_are_those_of_the_described_shapes(setup):
+    """Twenty-five configurations around neutral (many near or in contact with something): every
+    distance FCL reports, scene and cabin-link, is the distance between the shapes the module
+    describes, to a millimetre, and the closest scene pair is named as it is."""
+    cell, model, _ = setup
+    filt = CollisionFilter(model)
+    compared = 0
+    for q in _configurations(cell, 25, 3):
+        scene, own = filt.distances(q)
+        reference, reference_own = _reference(model, q)
+        closest = min(reference.values())
+        if closest > 2e-3:
+            assert scene.distance == pytest.approx(closest, abs=1e-3)
+            pair = min(reference, key=reference.get)
+            second = sorted(reference.values())[1]
+            if second - closest > 2e-3:
+                assert set(scene.pair) == set(pair), (scene, pair)
+            compared += 1
+        else:
+            assert scene.distance < 2e-3
+        for got, expected in zip(own, reference_own, strict=True):
+            if expected > 2e-3:
+                assert got.distance == pytest.approx(expected, abs=1e-3)
+            else:
+                assert got.distance < 2e-3
+    assert compared > 10
+
+
+@pytest.mark.parametrize("extra", [0.0, 0.05])
+def test_safe_means_the_margin_and_the_extra_are_kept(setup, extra):
+    """safe(q, extra) is never true when some pair is closer than margin + extra, and always
+    true when every pair is further than that by the grown box's corner excess."""
+    cell, model, _ = setup
+    filt = CollisionFilter(model, clearances=(0.05,))
+    wanted = filt.margin + extra
+    seen = {True: 0, False: 0}
+    for q in _configurations(cell, 25, 5):
+        scene, own = _reference(model, q)
+        closest = min(min(scene.values()), min(own))
+        safe = filt.safe(q, extra)
+        seen[safe] += 1
+        if safe:
+            assert closest >= wanted - 1e-3
+        if closest >= wanted * math.sqrt(3) + 1e-3:
+            assert safe
+        assert filt.keeps_margin(q) == (closest >= filt.margin + filt.DISTANCE_TOLERANCE) or (
+            abs(closest - filt.margin - filt.DISTANCE_TOLERANCE) < 1e-3)
+    assert seen[True] >= 5 and seen[False] >= 5
