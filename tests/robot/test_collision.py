@@ -132,13 +132,14 @@ def _reference(model, q):
         for name, a, b, r in capsules:
             if name == "base" and obstacle.name in geometry.base_stands_on:
                 continue
-            d2 = _minimise(lambda u, a=a, b=b: _to_aabb(a + (u[0] + 1) / 2 * (b - a), lo, hi), 1)
+            d2 = _minimise(lambda u, a=a, b=b, lo=lo, hi=hi:
+                           _to_aabb(a + (u[0] + 1) / 2 * (b - a), lo, hi), 1)
             scene[(obstacle.name, name)] = max(math.sqrt(d2) - r, 0.0)
-        d2 = _minimise(lambda u: _to_aabb(centre + rotation @ (half * u), lo, hi), 3)
+        d2 = _minimise(lambda u, lo=lo, hi=hi: _to_aabb(centre + rotation @ (half * u), lo, hi), 3)
         scene[(obstacle.name, "cabin")] = math.sqrt(d2)
         scene[(obstacle.name, "pilot")] = max(math.sqrt(_to_aabb(head, lo, hi)) - pilot_radius, 0.0)
     own = []
-    for name, a, b, r in capsules[:4]:
+    for _name, a, b, r in capsules[:4]:
         def gap(u, a=a, b=b):
             point = centre + rotation @ (half * u[:3])
             return float(np.sum((point - (a + (u[3] + 1) / 2 * (b - a))) ** 2))
