@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -153,7 +152,22 @@ class ModuleResult:
         return self.killed / self.total if self.total else 0.0
 
 
-_RESULT = re.compile(r"^\s+(\S+__mutmut_\d+): (.+)$")
+_READ_RESULTS = """
+import json
+from mutmut.mutation.data import SourceFileMutationData
+from mutmut.mutation.diff_apply import get_diff_for_mutant
+from mutmut.stats import status_by_exit_code
+from mutmut.utils.file_utils import walk_mutatable_files
+out = {}
+for path in walk_mutatable_files():
+    data = SourceFileMutationData(path=path)
+    data.load()
+    for name, code in data.exit_code_by_key.items():
+        status = status_by_exit_code[code]
+        diff = "" if status in ("killed", "timeout", "segfault") else get_diff_for_mutant(name, path=path)
+        out[name] = (status, diff)
+print(json.dumps(out))
+"""
 
 
 def run_module(module: SafetyModule, max_children: int, keep: Path | None) -> ModuleResult:
@@ -174,31 +188,19 @@ def run_module(module: SafetyModule, max_children: int, keep: Path | None) -> Mo
         if run.returncode != 0:
             tail = (run.stdout + run.stderr).strip().splitlines()[-15:]
             raise RuntimeError(f"mutmut run failed for {module.name}:\n" + "\n".join(tail))
+        # The statuses and the surviving mutants' diffs, read in one process.
         listed = subprocess.run(
-            [python, "-m", "mutmut", "results", "--all", "true"],
-            cwd=scratch,
-            env=env,
-            capture_output=True,
-            text=True,
-            check=True,
+            [python, "-c", _READ_RESULTS], cwd=scratch, env=env, capture_output=True, text=True,
         )
+        if listed.returncode != 0:
+            raise RuntimeError(f"reading mutmut's results failed for {module.name}:\n"
+                               + listed.stderr.strip()[-2000:])
         counts: dict[str, int] = {}
         survivors: dict[str, str] = {}
-        for line in listed.stdout.splitlines():
-            match = _RESULT.match(line)
-            if not match:
-                continue
-            name, status = match.group(1), match.group(2).strip()
+        for name, (status, diff) in json.loads(listed.stdout).items():
             counts[status] = counts.get(status, 0) + 1
             if status not in DETECTED:
-                shown = subprocess.run(
-                    [python, "-m", "mutmut", "show", name],
-                    cwd=scratch,
-                    env=env,
-                    capture_output=True,
-                    text=True,
-                )
-                survivors[name] = f"{status}\n{shown.stdout.strip()}"
+                survivors[name] = f"{status}\n{diff.strip()}"
         return ModuleResult(module.name, module.source, counts, survivors, time.monotonic() - started)
     finally:
         if keep is not None:
