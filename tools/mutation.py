@@ -9,9 +9,11 @@ writes the same as JSON with ``--json``. Exit status 1 when a module scores belo
     .venv/bin/python tools/mutation.py limit_guard tilt     # some of them
     .venv/bin/python tools/mutation.py --list               # the modules and their tests
 
-Mutations of message text (strings inside ``raise ...(...)``, ``warnings.warn`` and f-strings
-that only describe) are not generated: a changed word in an error message is not a change of
-behaviour. Everything else mutmut generates is run.
+Mutations of message text are not generated: the statements that raise an exception, warn,
+log or record a player event (``raise ...(...)``, ``warnings.warn``, ``log.*``,
+``self._event(...)``). A changed word in a message is not a change of behaviour; messages a
+caller acts on (the guards' reasons, the servo's faults) are returned values and are
+mutated. Everything else mutmut generates is run.
 """
 
 from __future__ import annotations
@@ -89,6 +91,7 @@ MESSAGE_PATTERNS = (
     r"^\s*raise \w+\(",
     r"^\s*warnings\.warn\(",
     r"^\s*log(ger)?\.\w+\(",
+    r"^\s*self\._event\(",
 )
 
 # A mutant that fails a test, runs past its time, or crashes the test process is told apart.
