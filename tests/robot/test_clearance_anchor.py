@@ -158,14 +158,30 @@ def test_near_an_obstacle_certified_configurations_keep_the_margin_and_the_extra
     assert certified > 20
 
 
-def test_the_levers_are_the_chain_plus_the_farthest_point_of_cabin_and_pilot(parts):
+def _variant(cell, cabin_center=None, head=None):
+    import dataclasses
+
+    geometry = cell.collision
+    if cabin_center is not None:
+        geometry = dataclasses.replace(geometry, cabin_center=cabin_center)
+    return dataclasses.replace(cell, collision=geometry,
+                               head=cell.head if head is None else np.array(head))
+
+
+@pytest.mark.parametrize("variant", ["shipped", "cabin below the flange", "head far out"])
+def test_the_levers_are_the_chain_plus_the_farthest_point_of_cabin_and_pilot(parts, variant):
     """Per joint: the DH chain from that joint to the flange, plus the farthest cabin corner
     or pilot surface from the flange (measured here on the placed frames of the model), plus
-    the thickest capsule; one per metre of track."""
+    the thickest capsule; one per metre of track. Also for a cabin hung the other way (its
+    farthest corner elsewhere) and a head far outside the cabin (the pilot the farthest)."""
     import itertools
 
-    model, _, _ = parts
-    cell, geometry = model.cell, model.cell.collision
+    shipped = parts[0].cell
+    cell = {"shipped": shipped,
+            "cabin below the flange": _variant(shipped, cabin_center=(0.9, 0.0, -0.6)),
+            "head far out": _variant(shipped, head=(2.5, -1.2, 0.4))}[variant]
+    model = RobotModel(cell)
+    geometry = cell.collision
     poses = model.poses(cell.neutral)
     flange = poses["flange"][:3, 3]
     cabin, head = poses["cabin"], poses["head"][:3, 3]

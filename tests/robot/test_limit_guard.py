@@ -250,3 +250,22 @@ def test_braking_travel_answers_the_same_reference_once_and_never_another_from_m
     for velocity, previous in ((b, b), (a, a), (b, a), (a, b), (b, b)):
         fresh = LimitGuard(cell, 0.004).braking_travel(velocity, previous)
         assert np.array_equal(guard.braking_travel(velocity, previous), fresh)
+
+
+@pytest.mark.parametrize("axis", range(7))
+def test_a_command_exactly_at_the_limits_is_admitted_and_just_past_is_refused_naming_its_axis(axis):
+    cell = load_cell()
+    guard = LimitGuard(cell, 0.004)
+    positions = np.repeat(cell.neutral[None, :], 3, axis=0)
+    velocities = np.zeros_like(positions)
+    for limit, sign in ((cell.upper[axis], 1.0), (cell.lower[axis], -1.0)):
+        at = positions.copy()
+        at[1, axis] = limit
+        assert guard.admits(at, velocities) is None
+        at[1, axis] = limit + sign * 1e-9
+        assert guard.admits(at, velocities) == f"{_names(axis)}: setpoint outside the working limits"
+        fast = velocities.copy()
+        fast[2, axis] = sign * guard.v_max[axis]
+        assert guard.admits(positions, fast) is None
+        fast[2, axis] = sign * guard.v_max[axis] * (1 + 1e-9)
+        assert guard.admits(positions, fast) == f"{_names(axis)}: setpoint speed above the limit"

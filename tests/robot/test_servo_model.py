@@ -246,3 +246,81 @@ def test_each_reference_check_trips_just_past_its_bound_and_not_at_it(axis):
     jump = v * cycle * settings.max_step_cycles * 3 * 0.999
     q[axis] += jump if q[axis] + jump <= cell.upper[axis] else -jump
     assert servo.set_reference(q, np.zeros(7), steps=3) is None
+
+
+def test_hold_brings_the_servo_to_rest_where_it_is():
+    """Held while moving (EGM stopped): the reference becomes where the axes are, with no
+    speed, and they come to rest there without a fault."""
+    cell, settings = load_cell(), load_link().mock
+    servo = ServoModel(cell, settings)
+    position, speed = cell.neutral.copy(), np.zeros(7)
+    for _ in range(100):  # joint 1 speeding up to 0.36 rad/s
+        speed[1] += 0.9 * cell.axes[1].acceleration * settings.cycle * 0.5
+        position[1] += speed[1] * settings.cycle
+        assert servo.set_reference(position.copy(), speed.copy()) is None
+        assert servo.step() is None
+    assert servo.velocity[1] > 0.1
+    servo.hold()
+    held = servo.position.copy()
+    assert np.array_equal(servo.reference, held) and not servo.speed_reference.any()
+    assert servo.speed_reference.shape == (7,)
+    for _ in range(1000):
+        assert servo.step() is None
+    assert servo.fault is None and np.abs(servo.velocity).max() < 1e-3
+    assert np.abs(servo.position - held).max() < 0.05
+
+
+@pytest.mark.parametrize("axis", range(7))
+def test_each_reference_bound_itself_is_accepted(axis):
+    """Exactly at each bound (the limit plus its micrometre, the speed and acceleration
+    tolerance, the jump threshold) a reference is taken."""
+    cell, settings = load_cell(), load_link().mock
+    tol = settings.speed_tolerance
+    servo = ServoModel(cell, settings)
+    q = servo.position.copy()
+    q[axis] = cell.upper[axis] + 1e-6
+    servo.reset(np.where(np.arange(7) == axis, cell.upper[axis], cell.neutral))
+    assert servo.set_reference(q, np.zeros(7)) is None
+    servo.reset(np.where(np.arange(7) == axis, cell.lower[axis], cell.neutral))
+    q[axis] = cell.lower[axis] - 1e-6
+    assert servo.set_reference(q, np.zeros(7)) is None
+    servo = ServoModel(cell, settings)
+    speed = np.zeros(7)
+    speed[axis] = servo.v_max[axis] * tol
+    servo.speed_reference = speed.copy()
+    assert servo.set_reference(servo.position.copy(), speed) is None
+    servo = ServoModel(cell, settings)
+    speed = servo.a_max * tol * servo.cycle * 1
+    assert servo.set_reference(servo.position.copy(), np.where(np.arange(7) == axis, speed, 0.0)) is None
+    start = np.where(np.arange(7) == axis, 0.0, cell.neutral)  # 0 is inside every range
+    servo.reset(start)
+    jump = servo.v_max * servo.cycle * 1 * settings.max_step_cycles
+    assert servo.set_reference(np.where(np.arange(7) == axis, jump, start), np.zeros(7)) is None
+
+
+@pytest.mark.parametrize("axis", [1, 3, 6])
+def test_a_lag_beyond_supervision_trips_the_servo_as_the_model_says(axis):
+    """A weak position gain and a wide tolerance: references speeding one axis up to 1.4
+    times its speed (allowed), the drive saturates at its speed, the lag grows past a tenth
+    of a second at full speed and the supervision trips, naming the axis, on the same cycle
+    as the documented model."""
+    cell = load_cell()
+    settings = dataclasses.replace(load_link().mock, position_gain=0.05, speed_tolerance=1.5)
+    start = cell.neutral.copy()
+    start[axis] = cell.lower[axis] + 0.05
+    servo, reference = ServoModel(cell, settings, start), _ReferenceServo(cell, settings, start)
+    v, a = cell.axes[axis].speed, cell.axes[axis].acceleration
+    position, speed = start.copy(), np.zeros(7)
+    fault = None
+    for k in range(2000):
+        previous = speed[axis]
+        speed[axis] = min(1.4 * v, previous + 1.2 * a * settings.cycle)
+        position[axis] += 0.5 * (previous + speed[axis]) * settings.cycle
+        assert _as_reference_fault(servo.set_reference(position.copy(), speed.copy())) == \
+            reference.set_reference(position.copy(), speed.copy())
+        fault = servo.step()
+        assert _as_reference_fault(fault) == reference.step(), k
+        if fault:
+            break
+    assert fault == f"{_AXES[axis]}: position deviation beyond supervision"
+    assert abs(servo.planned[axis] - servo.position[axis]) > 0.1 * v
