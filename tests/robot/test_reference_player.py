@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robot.cell import load_cell
 from robot.command_publisher import synthetic_head
@@ -469,3 +471,68 @@ def test_with_the_cell_model_a_stream_into_the_track_is_stopped_clear_of_it(cell
     closest = min(collision.clearance(r.positions).distance for r in references[::5])
     assert closest >= collision.margin
     assert any(e.startswith("stopping: clearance guard: ") for e in player.events)
+
+
+@given(seed=st.integers(0, 2**31 - 1),
+       kinds=st.lists(st.sampled_from(["smooth", "jump", "beyond", "fast", "stale", "nan"]),
+                      min_size=1, max_size=12),
+       lockstep=st.booleans())
+@settings(max_examples=60, deadline=None)
+def test_from_any_stream_every_reference_keeps_the_limits(seed, kinds, lockstep):
+    """Any sequence of command bursts (smooth, jumping, beyond the limits, too fast, late
+    in time, non-finite), in real time with gaps: every reference the player returns lies
+    inside the working limits and within the speed and acceleration the guard allows, and
+    passes the guard's own check against the one before."""
+    cell = load_cell()
+    settings_ = load_link().bridge
+    player = ReferencePlayer(cell, settings_, 0.004, lockstep=lockstep)
+    rng = np.random.default_rng(seed)
+    span = cell.upper - cell.lower
+    position = cell.neutral.copy()
+    now, seq, previous, following = 0.0, 1, None, 0
+    for kind in kinds:
+        # A smooth burst is a stream the player can join and follow: setpoints on a 4 ms
+        # grid from a little ahead of now, speeding up steadily from rest.
+        start_t = now + (0.06 if kind == "smooth" else rng.uniform(-0.05, 0.05))
+        push = rng.uniform(-0.3, 0.3, 7) * (kind == "smooth")
+        frames = int(rng.integers(5, 60) if kind == "smooth" else rng.integers(1, 20))
+        for f in range(frames):
+            t = start_t + f * 0.016
+            times = 0.004 * np.arange(4)
+            velocities = rng.normal(0, 0.5, (4, 7))
+            if kind == "smooth":
+                elapsed = f * 0.016 + times
+                positions = position + 0.5 * np.outer(elapsed**2, push)
+                velocities = np.outer(elapsed, push)
+                target = positions[-1]
+            else:
+                if kind == "jump":
+                    target = cell.lower + span * rng.uniform(0, 1, 7)
+                elif kind == "beyond":
+                    target = cell.lower + span * rng.choice([-0.5, 1.5], 7)
+                elif kind == "fast":
+                    target = position + 0.05 * rng.choice([-1, 1], 7)
+                elif kind == "nan":
+                    target = np.where(rng.uniform(size=7) < 0.3, np.nan, position)
+                else:  # stale: an old timestamp
+                    target, t = position, t - 2.0
+                positions = np.repeat(np.asarray(target, float)[None, :], 4, axis=0)
+            command = JointCommand(t, 0.004, positions, velocities, np.zeros((4, 7)))
+            if player.guard.admits(positions, velocities) is None:  # the bridge's admission
+                player.add(ReceivedCommand(command, seq, 0, "a"), now)
+            seq += 1
+            if kind != "smooth" and np.isfinite(target).all() and kind != "beyond":
+                position = np.clip(target, cell.lower, cell.upper)
+            for _ in range(4):
+                reference = player.next(now, cell.neutral)
+                p, v = reference.positions, reference.velocities
+                assert np.all(p >= cell.lower) and np.all(p <= cell.upper)
+                assert np.all(np.abs(v) <= player.guard.v_max)
+                if previous is not None and reference.state not in (STOPPING, HOLDING):
+                    assert player.guard.check(p, v, *previous) is None
+                previous = (p, v)
+                following += reference.state == FOLLOWING
+                now += 0.004
+        if kind == "smooth":
+            position = np.clip(target, cell.lower, cell.upper)
+        now += rng.choice([0.0, 0.05, 0.3])  # sometimes a silence past the watchdog
