@@ -150,13 +150,15 @@ class TrajectoryLimiter:
 
     def stop_point(self) -> np.ndarray:
         """Where each axis comes to rest if it brakes now (per axis, from its speed and its
-        acceleration toward the direction of motion; conservative)."""
+        acceleration toward the direction of motion, or of the acceleration for an axis
+        momentarily at rest; conservative)."""
         inp = self._inp
         stops = []
         for x, v, acc, lo, hi, a, j in zip(inp.current_position, inp.current_velocity,
                                            inp.current_acceleration, self._lower, self._upper,
                                            self._a_max, self._j_max, strict=True):
-            direction = 1.0 if v > 0 else -1.0 if v < 0 else 0.0
+            moving = v if v != 0 else acc
+            direction = 1.0 if moving > 0 else -1.0 if moving < 0 else 0.0
             pushing = max(acc * direction, 0.0)
             ramp = abs(v) * pushing / j + pushing**3 / (3 * j * j)
             speed = abs(v) + pushing**2 / (2 * j)

@@ -147,7 +147,8 @@ def test_the_stop_point_is_where_a_full_stop_rests_or_beyond_it(cell, seed):
     """From the state after brisk random frames: per axis, the stop point lies in the
     direction of motion no nearer than where a full stop (Ruckig, each axis on its own, at the
     limiter's own acceleration and jerk) comes to rest, at the documented bound, and inside
-    the working limits; an axis at rest stops where it is."""
+    the working limits (an axis momentarily at rest but accelerating goes the way of its
+    acceleration); an axis at rest and not accelerating stops where it is."""
     from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
     limiter = TrajectoryLimiter(cell)
@@ -156,6 +157,10 @@ def test_the_stop_point_is_where_a_full_stop_rests_or_beyond_it(cell, seed):
     span = cell.upper - cell.lower
     for _ in range(rng.integers(3, 30)):
         limiter.step(cell.lower + span * rng.uniform(0, 1, 7))
+    if seed % 2:  # some axes caught at the instant they reverse: at rest, accelerating
+        snapshot = list(limiter.snapshot())
+        snapshot[1] = [0.0 if k % 2 else v for k, v in enumerate(snapshot[1])]
+        limiter.restore(tuple(snapshot))
     position, velocity, acceleration = limiter.state
     stop = limiter.stop_point()
     otg, inp, out = Ruckig(7, 0.0005), InputParameter(7), OutputParameter(7)
@@ -168,8 +173,8 @@ def test_the_stop_point_is_where_a_full_stop_rests_or_beyond_it(cell, seed):
     while otg.update(inp, out) == Result.Working:
         out.pass_to_input(inp)
     rest = np.array(out.new_position)
-    moving = velocity != 0
-    direction = np.sign(velocity)
+    direction = np.where(velocity != 0, np.sign(velocity), np.sign(acceleration))
+    moving = direction != 0
     gone, planned = (rest - position) * direction, (stop - position) * direction
     assert np.all(planned[moving] >= gone[moving] - 1e-6)
     # The bound itself: easing off any push first (p/j s), then v²/2a + v·a/j.
