@@ -288,7 +288,7 @@ def test_each_refusal_alone_returns_the_start_not_reached(setup):
     for target, q_start, expected in ((nan_target, start, start), (model.pose(cell.neutral),
                                       np.full(7, math.nan), cell.neutral), (far, start, start)):
         result = ik.solve(target, q_start)
-        assert not result.reached and result.iterations == 0
+        assert result.reached is False and result.iterations == 0
         assert result.position_error_mm == math.inf and result.rotation_error_deg == math.inf
         assert np.array_equal(result.q, np.clip(expected, cell.lower, cell.upper))
     beyond = cell.upper + 1.0
