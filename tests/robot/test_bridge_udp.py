@@ -54,10 +54,16 @@ def test_bad_datagrams_are_dropped_and_counted(bridge):
     rng = np.random.default_rng(3)
     good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
     with _controller() as sock:
+        # The bad ones first, then a good one: in order on loopback, so the one reply that
+        # comes back must be the good one's (none of the bad ones was answered).
+        address = (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port)
         for _ in range(20):
-            assert _exchange(sock, bridge, rng.bytes(int(rng.integers(1, 200)))) is None
-        assert _exchange(sock, bridge, good[:-3]) is None  # truncated inside its last field
+            sock.sendto(rng.bytes(int(rng.integers(1, 200))), address)
+        sock.sendto(good[:-3], address)  # truncated inside its last field
         reply = _exchange(sock, bridge, good)
+        sock.settimeout(0.1)
+        with pytest.raises(TimeoutError):
+            sock.recv(65535)
     assert reply is not None
     time.sleep(0.05)  # the bridge counts a reply just after sending it
     assert parse_sensor(reply).joints == pytest.approx(cell.neutral[1:])  # holds where it is
