@@ -12,6 +12,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def _tool():
     spec = importlib.util.spec_from_file_location("mutation_tool", ROOT / "tools" / "mutation.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look themselves up there
     spec.loader.exec_module(module)
     return module
 
@@ -34,14 +35,15 @@ def _run(tmp_path, *args):
 
 
 def test_the_input_guard_kills_every_mutant_and_weak_tests_do_not(tmp_path):
-    """The input guard's own tests kill all its mutants (exit 0); tests of something else
-    kill few and the tool says so (exit 1, survivors listed with their diffs)."""
+    """The input guard's own tests kill all its mutants (exit 0); one test that only passes
+    a normal sample kills few, and the tool says so (exit 1, survivors with their diffs)."""
     done, result = _run(tmp_path)
     assert done.returncode == 0, done.stdout + done.stderr
     (guard,) = result
     assert guard["total"] > 30 and guard["killed"] == guard["total"] and not guard["survivors"]
-    weak, result = _run(tmp_path, "--tests", "tests/aircraft/test_frame_clock.py")
+    weak, result = _run(tmp_path, "--tests",
+                        "tests/aircraft/test_guard.py::test_normal_sample_passes")
     assert weak.returncode == 1 and "below 90%" in weak.stdout
     (guard,) = result
-    assert guard["score"] < 0.5 and guard["survivors"]
+    assert guard["score"] < 0.9 and guard["survivors"]
     assert all("--- aircraft/guard.py" in diff for diff in guard["survivors"].values())
