@@ -147,21 +147,53 @@ def _reference(model, q):
     return scene, own
 
 
-def _configurations(cell, count, seed):
+def _configurations(cell, count, seed, filt=None, near=0.12):
+    """Configurations around neutral; with ``filt``, each moved along a random direction
+    from neutral until something is ``near`` [m] from the closest object (bisection), so
+    that every link in turn comes close to something."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
-        yield np.clip(cell.neutral + rng.normal(0, 0.5, 7) * [0.5, 1, 1, 1, 1, 1, 1],
-                      cell.lower, cell.upper)
+        direction = rng.normal(0, 0.5, 7) * [0.5, 1, 1, 1, 1, 1, 1]
+        if filt is None:
+            yield np.clip(cell.neutral + direction, cell.lower, cell.upper)
+            continue
+        lo, hi = 0.0, 3.0
+        for _ in range(30):
+            mid = (lo + hi) / 2
+            q = np.clip(cell.neutral + mid * direction, cell.lower, cell.upper)
+            if filt.clearance(q).distance > near:
+                lo = mid
+            else:
+                hi = mid
+        yield np.clip(cell.neutral + lo * direction, cell.lower, cell.upper)
+
+
+def _each_shape_closest(cell, filt, per_shape=3):
+    """Random configurations over the whole working range in which each moving shape in
+    turn is the one closest to the scene (10 to 300 mm from it, as the filter says; the
+    reference then checks the filter)."""
+    rng = np.random.default_rng(12)
+    found: dict[str, list] = {}
+    for _ in range(3000):
+        q = cell.lower + (cell.upper - cell.lower) * rng.uniform(0, 1, 7)
+        scene, _ = filt.distances(q)
+        name = scene.pair[1]
+        if 0.01 < scene.distance < 0.3 and len(found.setdefault(name, [])) < per_shape:
+            found[name].append(q)
+    return [q for qs in found.values() for q in qs]
 
 
 def test_distances_are_those_of_the_described_shapes(setup):
-    """Twenty-five configurations around neutral (many near or in contact with something): every
-    distance FCL reports, scene and cabin-link, is the distance between the shapes the module
-    describes, to a millimetre, and the closest scene pair is named as it is."""
+    """Configurations around neutral and others brought 12 cm from something along random
+    directions (so that each link in turn is the closest): every distance FCL reports, scene
+    and cabin-link, is the distance between the shapes the module describes, to a
+    millimetre, and the closest scene pair is named as it is."""
     cell, model, _ = setup
     filt = CollisionFilter(model)
-    compared = 0
-    for q in _configurations(cell, 25, 3):
+    compared, closest_shapes = 0, set()
+    configurations = [*_configurations(cell, 8, 3), *_configurations(cell, 8, 4, filt),
+                      *_each_shape_closest(cell, filt)]
+    for q in configurations:
         scene, own = filt.distances(q)
         reference, reference_own = _reference(model, q)
         closest = min(reference.values())
@@ -171,6 +203,7 @@ def test_distances_are_those_of_the_described_shapes(setup):
             second = sorted(reference.values())[1]
             if second - closest > 2e-3:
                 assert set(scene.pair) == set(pair), (scene, pair)
+                closest_shapes.add(pair[1])
             compared += 1
         else:
             assert scene.distance < 2e-3
@@ -179,7 +212,8 @@ def test_distances_are_those_of_the_described_shapes(setup):
                 assert got.distance == pytest.approx(expected, abs=1e-3)
             else:
                 assert got.distance < 2e-3
-    assert compared > 10
+    assert compared > 15
+    assert len(closest_shapes) >= 4, closest_shapes  # links and cabin, each closest in turn
 
 
 @pytest.mark.parametrize("extra", [0.0, 0.05])
@@ -190,7 +224,10 @@ def test_safe_means_the_margin_and_the_extra_are_kept(setup, extra):
     filt = CollisionFilter(model, clearances=(0.05,))
     wanted = filt.margin + extra
     seen = {True: 0, False: 0}
-    for q in _configurations(cell, 25, 5):
+    configurations = [*_configurations(cell, 10, 5), *_configurations(cell, 8, 6, filt, 0.06),
+                      *_configurations(cell, 8, 7, filt, 0.11), *_each_shape_closest(cell, filt, 2)]
+    assert not filt.safe(np.full(7, math.nan)) and not filt.keeps_margin(np.full(7, math.nan))
+    for q in configurations:
         scene, own = _reference(model, q)
         closest = min(min(scene.values()), min(own))
         safe = filt.safe(q, extra)
@@ -202,3 +239,37 @@ def test_safe_means_the_margin_and_the_extra_are_kept(setup, extra):
         assert filt.keeps_margin(q) == (closest >= filt.margin + filt.DISTANCE_TOLERANCE) or (
             abs(closest - filt.margin - filt.DISTANCE_TOLERANCE) < 1e-3)
     assert seen[True] >= 5 and seen[False] >= 5
+
+
+def test_pair_distances_are_the_scene_then_each_cabin_link_pair(setup):
+    cell, _, filt = setup
+    for q in _configurations(cell, 5, 8):
+        scene, own = filt.distances(q)
+        assert np.array_equal(filt.pair_distances(q), [scene.distance, *(c.distance for c in own)])
+        assert [c.pair for c in own] == [("cabin", n) for n in ("base", "upper-arm", "elbow",
+                                                                 "forearm")]
+
+
+def test_a_scaled_back_step_is_the_furthest_safe_point_on_the_segment(setup):
+    """Toward a configuration in the floor: the result lies on the segment from the last
+    safe configuration (accepted, not only reset), keeps the margin, and one bisection step
+    further does not; the event names the pair and the candidate's distance and the
+    fraction kept. A non-finite candidate is held, its distance not a number."""
+    cell, _, filt = setup
+    filt.reset(cell.neutral)
+    start = cell.neutral.copy()
+    start[1] = 0.3
+    filt.accept(start)
+    candidate = start.copy()
+    candidate[2], candidate[3] = math.radians(80.0), math.radians(30.0)
+    result = filt.filter(candidate)
+    event = filt.events[-1]
+    step = candidate - start
+    assert np.allclose(result, start + event.fraction * step, atol=1e-12)
+    assert 0.0 < event.fraction < 1.0
+    assert filt.keeps_margin(result)
+    assert not filt.keeps_margin(start + (event.fraction + 0.5 ** filt.bisection_steps) * step)
+    at_candidate = filt.clearance(candidate)  # in contact: FCL's -1, whichever pair
+    assert "floor" in event.pair and event.distance == at_candidate.distance
+    held = filt.filter(np.full(7, math.nan))
+    assert np.array_equal(held, result) and math.isnan(filt.events[-1].distance)
