@@ -340,7 +340,28 @@ def test_driven_slowly_into_the_floor_the_stage_keeps_its_bearings(model):
     filtered = [e for e in stage.events
                 if e.layer == "collision" and not e.message.endswith("braking")]
     assert len(filtered) == len(stage.collision.events) > 10
+    assert all(isinstance(e.t, float) for e in stage.events)
     for event, reported in zip(filtered, stage.collision.events, strict=True):
         assert f"{reported.pair[0]} and {reported.pair[1]} at {reported.distance:.3f} m" in event.message
         assert reported.pair[0] != reported.pair[1]
     assert braked > 10
+
+
+@pytest.mark.parametrize("start", ["near the track", "at neutral, then a jump"])
+def test_a_cue_straight_into_an_obstacle_is_scaled_back_from_where_the_stage_is(model, start):
+    """The head sent 1.5 m down at once: on the first frame after a reset near the track,
+    or after frames the clearance anchor vouched for at neutral. The collision filter
+    scales the step back from where the stage last was: every target finite and keeping
+    the margin."""
+    stage = RobotMotionStage(model)
+    if start == "near the track":
+        stage.reset(_pose_at_clearance(stage.collision, 3, 1, 0.064))
+    else:
+        stage.reset()
+        for k in range(30):
+            stage.step(k / 60, np.zeros(3), np.eye(3))
+    for k in range(30, 90):
+        frame = stage.step(k / 60, np.array([0.3, 0.0, -1.5]), np.eye(3))
+        assert np.isfinite(frame.target).all(), k
+        assert stage.collision.clearance(frame.target).distance >= stage.collision.margin, k
+    assert any(e.layer == "collision" for e in stage.events)
