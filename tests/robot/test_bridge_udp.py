@@ -328,3 +328,60 @@ def test_a_repeated_or_overtaken_egm_message_is_not_answered(bridge):
     time.sleep(0.05)  # the bridge counts a reply just after sending it
     assert unanswered == 10 and late is None
     assert bridge.counts["dropped_stale"] == 11 and bridge.counts["replies"] == 11
+
+
+def test_replies_are_numbered_one_by_one_on_the_bridges_clock_with_the_track(bridge):
+    """Each reply carries the next sequence number (one more per message sent), the bridge's
+    own clock in milliseconds since it started, and, before any command, the reported
+    position at rest, the track in the same message (track = "same")."""
+    cell = load_cell()
+    feedback = cell.neutral.copy()
+    feedback[0] = 0.37
+    started = time.monotonic()
+    numbers, clocks, sent = [], [], []
+    with _controller() as sock:
+        for n in range(1, 31):
+            sent.append(time.monotonic())
+            reply = _exchange(sock, bridge, robot_bytes(n, n * 4, feedback, feedback, True,
+                                                        "running", "running", n * 0.004))
+            assert reply is not None
+            time.sleep(0.005)
+            message = parse_sensor(reply)
+            numbers.append(message.seq)
+            clocks.append(message.tm_ms)
+            assert message.track == pytest.approx(0.37, abs=1e-9)
+            assert message.joints == pytest.approx(feedback[1:], abs=1e-9)
+            assert not message.joint_speeds.any() and message.track_speed == 0.0
+    elapsed_ms = (time.monotonic() - started) * 1000
+    assert numbers == list(range(numbers[0], numbers[0] + 30)) and numbers[0] == 1
+    assert clocks == sorted(clocks) and 0 <= clocks[0] <= clocks[-1]
+    assert (sent[-1] - sent[0]) * 1000 - 3 <= clocks[-1] - clocks[0] <= elapsed_ms + 2
+    assert clocks[-1] < 60_000  # milliseconds since the bridge started, not since boot
+
+
+def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
+    """Command #2 of a publisher is refused (beyond a limit): #3 does not count as following
+    a lost command, and the refusal is recorded with the number and the publisher."""
+    cell = load_cell()
+    session = open_session(bridge.config)
+    publisher = session.declare_publisher(bridge.keys.joint_command)
+    stamper = Stamper()
+    try:
+        for n in range(1, 4):
+            setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
+            if n == 2:
+                setpoints[:, 1] = 1000.0
+            command = JointCommand(n * 0.016, 0.004, setpoints, np.zeros_like(setpoints),
+                                   np.zeros_like(setpoints))
+            publisher.put(encode_joint_command(command, stamper, "pub"))
+            time.sleep(0.05)
+        deadline = time.monotonic() + 2.0
+        while bridge.player.counts["commands"] < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        publisher.undeclare()
+        session.close()
+    assert bridge.counts["commands_refused"] == 1 and bridge.player.counts["commands"] == 2
+    assert bridge.player.counts["commands_lost"] == 0
+    refusals = [e for e in bridge.player.events if e.startswith("refused a joint command: ")]
+    assert len(refusals) == 1 and "#2 from pub" in refusals[0]
