@@ -355,7 +355,8 @@ def test_replies_are_numbered_one_by_one_on_the_bridges_clock_with_the_track(bri
     elapsed_ms = (time.monotonic() - started) * 1000
     assert numbers == list(range(numbers[0], numbers[0] + 30)) and numbers[0] == 1
     assert clocks == sorted(clocks) and 0 <= clocks[0] <= clocks[-1]
-    assert (sent[-1] - sent[0]) * 1000 - 3 <= clocks[-1] - clocks[0] <= elapsed_ms + 2
+    # A reply is made ready a cycle ahead: its clock may lag its exchange by one interval.
+    assert (sent[-2] - sent[0]) * 1000 - 3 <= clocks[-1] - clocks[0] <= elapsed_ms + 2
     assert clocks[-1] < 60_000  # milliseconds since the bridge started, not since boot
 
 
