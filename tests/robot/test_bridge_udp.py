@@ -386,3 +386,36 @@ def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
     assert bridge.player.counts["commands_lost"] == 0
     refusals = [e for e in bridge.player.events if e.startswith("refused a joint command: ")]
     assert len(refusals) == 1 and "#2 from pub" in refusals[0]
+
+
+def test_an_exception_taking_a_joint_command_is_a_visible_fault_and_a_stop(bridge):
+    """The Zenoh side raises while taking a command: counted, named in the status as the
+    command it was serving, every player stopping; the next command is taken again."""
+    cell = load_cell()
+    real, calls = bridge.player.add, []
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise RuntimeError("deliberate failure")
+        return real(*args, **kwargs)
+
+    bridge.player.add = failing
+    session = open_session(bridge.config)
+    publisher = session.declare_publisher(bridge.keys.joint_command)
+    stamper = Stamper()
+    try:
+        for n in range(1, 3):
+            setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
+            command = JointCommand(n * 0.016, 0.004, setpoints, np.zeros_like(setpoints),
+                                   np.zeros_like(setpoints))
+            publisher.put(encode_joint_command(command, stamper, "pub"))
+            time.sleep(0.1)
+    finally:
+        publisher.undeclare()
+        session.close()
+    status = bridge.status()
+    assert status.internal_errors == 1
+    assert status.fault == "internal error serving a joint command: RuntimeError: deliberate failure"
+    assert bridge.player.counts["failure_stops"] == 1 and len(calls) == 2
+    assert bridge.player.counts["commands"] == 1
