@@ -360,28 +360,34 @@ def test_replies_are_numbered_one_by_one_on_the_bridges_clock_with_the_track(bri
     assert clocks[-1] < 60_000  # milliseconds since the bridge started, not since boot
 
 
-def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
-    """Command #2 of a publisher is refused (beyond a limit): #3 does not count as following
-    a lost command, and the refusal is recorded with the number and the publisher."""
+def _publish_at_rest(bridge, count, beyond=None, pause=0.05):
+    """Publishes ``count`` commands at rest at neutral as publisher "pub", numbered from 1,
+    ``pause`` [s] apart; command ``beyond`` puts joint 1 at 1000 rad."""
     cell = load_cell()
     session = open_session(bridge.config)
     publisher = session.declare_publisher(bridge.keys.joint_command)
     stamper = Stamper()
     try:
-        for n in range(1, 4):
+        for n in range(1, count + 1):
             setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
-            if n == 2:
+            if n == beyond:
                 setpoints[:, 1] = 1000.0
             command = JointCommand(n * 0.016, 0.004, setpoints, np.zeros_like(setpoints),
                                    np.zeros_like(setpoints))
             publisher.put(encode_joint_command(command, stamper, "pub"))
-            time.sleep(0.05)
-        deadline = time.monotonic() + 2.0
-        while bridge.player.counts["commands"] < 2 and time.monotonic() < deadline:
-            time.sleep(0.01)
+            time.sleep(pause)
     finally:
         publisher.undeclare()
         session.close()
+
+
+def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
+    """Command #2 of a publisher is refused (beyond a limit): #3 does not count as following
+    a lost command, and the refusal is recorded with the number and the publisher."""
+    _publish_at_rest(bridge, 3, beyond=2)
+    deadline = time.monotonic() + 2.0
+    while bridge.player.counts["commands"] < 2 and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert bridge.counts["commands_refused"] == 1 and bridge.player.counts["commands"] == 2
     assert bridge.player.counts["commands_lost"] == 0
     refusals = [e for e in bridge.player.events if e.startswith("refused a joint command: ")]
@@ -391,7 +397,6 @@ def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
 def test_an_exception_taking_a_joint_command_is_a_visible_fault_and_a_stop(bridge):
     """The Zenoh side raises while taking a command: counted, named in the status as the
     command it was serving, every player stopping; the next command is taken again."""
-    cell = load_cell()
     real, calls = bridge.player.add, []
 
     def failing(*args, **kwargs):
@@ -401,19 +406,7 @@ def test_an_exception_taking_a_joint_command_is_a_visible_fault_and_a_stop(bridg
         return real(*args, **kwargs)
 
     bridge.player.add = failing
-    session = open_session(bridge.config)
-    publisher = session.declare_publisher(bridge.keys.joint_command)
-    stamper = Stamper()
-    try:
-        for n in range(1, 3):
-            setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
-            command = JointCommand(n * 0.016, 0.004, setpoints, np.zeros_like(setpoints),
-                                   np.zeros_like(setpoints))
-            publisher.put(encode_joint_command(command, stamper, "pub"))
-            time.sleep(0.1)
-    finally:
-        publisher.undeclare()
-        session.close()
+    _publish_at_rest(bridge, 2, pause=0.1)
     status = bridge.status()
     assert status.internal_errors == 1
     assert status.fault == "internal error serving a joint command: RuntimeError: deliberate failure"
