@@ -78,11 +78,12 @@ class _MovingSet:
                                                                               strict=True)]
         self.cabin_shape = fcl.Box(*(v + 2 * grow for v in cabin_size))
         self.pilot_shape = fcl.Sphere(pilot_radius + grow)
-        self.links = [fcl.CollisionObject(s, fcl.Transform()) for s in self.link_shapes]
-        self.cabin = fcl.CollisionObject(self.cabin_shape, fcl.Transform())
+        # Placed at the identity until :meth:`place`.
+        self.links = [fcl.CollisionObject(s) for s in self.link_shapes]
+        self.cabin = fcl.CollisionObject(self.cabin_shape)
         # The cabin at its true size, for the cabin against the grown links (one side grown).
-        self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size), fcl.Transform())
-        self.pilot = fcl.CollisionObject(self.pilot_shape, fcl.Transform())
+        self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size))
+        self.pilot = fcl.CollisionObject(self.pilot_shape)
         # The base is queried on its own: it is not checked against what it stands on.
         self.base = self.links[0]
         self.manager = fcl.DynamicAABBTreeCollisionManager()
@@ -205,7 +206,7 @@ class CollisionFilter:
         scene = Clearance(math.inf, ("", ""))
         for fixed, moving in ((self._scene, self._exact.manager),
                               (self._base_scene, self._exact.base)):
-            data = fcl.DistanceData(request=fcl.DistanceRequest(enable_nearest_points=False))
+            data = fcl.DistanceData()  # distances only, no nearest points
             fixed.distance(moving, data, fcl.defaultDistanceCallback)
             if data.result.min_distance < scene.distance:
                 scene = Clearance(data.result.min_distance,
@@ -213,8 +214,7 @@ class CollisionFilter:
                                    self._names.get(id(data.result.o2), "?")))
         own = []
         for link, shape in zip(self._exact.links[:-1], self._exact.link_shapes[:-1], strict=True):
-            distance = fcl.distance(self._exact.cabin, link, fcl.DistanceRequest(),
-                                    fcl.DistanceResult())
+            distance = fcl.distance(self._exact.cabin, link)
             own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
         return scene, own
 
@@ -236,17 +236,15 @@ class CollisionFilter:
             return False
         grown = self._grown[extra]
         self._place(q, grown)
-        data = fcl.CollisionData(request=fcl.CollisionRequest())
+        data = fcl.CollisionData()
         self._scene.collide(grown.manager, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             return False
-        data = fcl.CollisionData(request=fcl.CollisionRequest())
+        data = fcl.CollisionData()
         self._base_scene.collide(grown.base, data, fcl.defaultCollisionCallback)
         if data.result.is_collision:
             return False
-        request = fcl.CollisionRequest()
-        return not any(fcl.collide(grown.cabin_core, link, request, fcl.CollisionResult())
-                       for link in grown.links[:-1])
+        return not any(fcl.collide(grown.cabin_core, link) for link in grown.links[:-1])
 
     DISTANCE_TOLERANCE = 1e-3
     """Taken off every measured distance [m], for FCL's distance accuracy."""
