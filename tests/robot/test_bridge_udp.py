@@ -67,7 +67,8 @@ def test_bad_datagrams_are_dropped_and_counted(bridge):
     assert reply is not None
     time.sleep(0.05)  # the bridge counts a reply just after sending it
     assert parse_sensor(reply).joints == pytest.approx(cell.neutral[1:])  # holds where it is
-    assert bridge.counts["dropped_malformed"] >= 20 and bridge.counts["replies"] == 1
+    assert bridge.counts["dropped_malformed"] == 21 and bridge.counts["replies"] == 1
+    assert bridge.counts["controller_messages"] == 1
 
 
 def test_egm_from_a_foreign_address_is_ignored(bridge):
@@ -358,6 +359,11 @@ def test_replies_are_numbered_one_by_one_on_the_bridges_clock_with_the_track(bri
     # A reply is made ready a cycle ahead: its clock may lag its exchange by one interval.
     assert (sent[-2] - sent[0]) * 1000 - 3 <= clocks[-1] - clocks[0] <= elapsed_ms + 2
     assert clocks[-1] < 60_000  # milliseconds since the bridge started, not since boot
+    assert bridge.counts["controller_messages"] == 30
+    # The reply latency, from the kernel's receipt of each datagram to the reply: every one
+    # counted, each positive and a fraction of a second at most (microseconds, normally).
+    p50, p99, worst = bridge.latency.summary()
+    assert bridge.latency.total == 30 and 0 < p50 <= p99 and 0 < worst < 0.5
 
 
 def _publish_at_rest(bridge, count, beyond=None, pause=0.05):
