@@ -418,3 +418,35 @@ def test_an_exception_taking_a_joint_command_is_a_visible_fault_and_a_stop(bridg
     assert status.fault == "internal error serving a joint command: RuntimeError: deliberate failure"
     assert bridge.player.counts["failure_stops"] == 1 and len(calls) == 2
     assert bridge.player.counts["commands"] == 1
+
+
+def test_the_joint_state_carries_the_controllers_time_feedback_and_plan(bridge):
+    """What the controller reports is published on joints/state as it came: its clock, the
+    feedback of the seven axes and the planned position (the track's own when reported)."""
+    from robot.link_messages import JointState, decode
+
+    cell = load_cell()
+    feedback, planned = cell.neutral.copy(), cell.neutral.copy()
+    feedback[0], planned[0] = 0.31, 0.33
+    planned[1:] += 0.01
+    states = []
+    session = open_session(bridge.config)
+    subscriber = session.declare_subscriber(
+        bridge.keys.joint_state, lambda sample: states.append(sample.payload.to_bytes()))
+    try:
+        time.sleep(0.2)
+        with _controller() as sock:
+            for n in range(1, 6):
+                assert _exchange(sock, bridge, robot_bytes(n, n * 4, feedback, planned, True,
+                                                           "running", "running", 12.5 + n)) is not None
+        deadline = time.monotonic() + 2.0
+        while len(states) < 5 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        subscriber.undeclare()
+        session.close()
+    state = decode(JointState, states[-1])
+    assert state.controller_time == pytest.approx(12.5 + 5)
+    assert list(state.positions) == pytest.approx(feedback.tolist(), abs=1e-9)
+    assert list(state.planned) == pytest.approx(planned.tolist(), abs=1e-9)
+    assert state.motors_on and state.mci_state == "running" and state.rapid_state == "running"
