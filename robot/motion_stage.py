@@ -58,11 +58,10 @@ class RobotMotionStage:
         # Spares most frames their collision queries (see robot/clearance_anchor.py).
         self.anchor = ClearanceAnchor(self.collision, self.levers)
         self.events: list[MotionEvent] = []
-        self._q = model.cell.neutral.copy()
-        self._unreached = False
+        self.reset()
 
     def reset(self, q: np.ndarray | None = None) -> None:
-        """Starts at rest at q (the neutral pose by default)."""
+        """Starts at rest at q (the neutral pose by default; a new stage starts there)."""
         self._q = np.array(self.model.cell.neutral if q is None else q, dtype=float)
         self.collision.reset(self._q)
         self.limiter.reset(self._q)
