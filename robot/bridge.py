@@ -81,7 +81,6 @@ class EgmBridge:
 
     def __init__(self, config: LinkConfig, cell: Cell):
         self.config = config
-        self.cell = cell
         self.keys = Keys.of(config)
         # One player per channel: each advances once per message of its own channel, so a
         # track on its own channel gets every cycle's reference exactly once too.
@@ -116,7 +115,6 @@ class EgmBridge:
         self._publishers: dict[str, object] = {}
         self._subscriber = None
         self._stampers = {"state": Stamper(), "status": Stamper()}
-        self._last_state: ControllerMessage | None = None
         self._t0 = time.monotonic()
 
     # -- life cycle -----------------------------------------------------------------------
@@ -342,8 +340,9 @@ class EgmBridge:
         if egm.controller_port and address[1] != egm.controller_port:
             return False
         bound = self._peers.get(channel)
+        # A bound channel has been heard from: binding and hearing happen together.
         return (bound is None or bound == address
-                or time.monotonic() - self._heard.get(channel, -math.inf) > PEER_SILENCE)
+                or time.monotonic() - self._heard[channel] > PEER_SILENCE)
 
     def _bind(self, channel: str, address: tuple[str, int]) -> None:
         """Binds the channel to the controller at ``address``; a new port is a new session."""
@@ -400,11 +399,11 @@ class EgmBridge:
 
     def _publish_state(self, message: ControllerMessage) -> None:
         state = self._stampers["state"].stamp(JointState())
-        state.controller_time = message.time or 0.0
+        state.controller_time = 0.0 if message.time is None else message.time
         state.positions.extend(np.nan_to_num(self._feedback).tolist())
         if message.planned_joints is not None:
-            planned = np.concatenate(([message.planned_track or self._feedback[0]],
-                                      message.planned_joints))
+            track = self._feedback[0] if message.planned_track is None else message.planned_track
+            planned = np.concatenate(([track], message.planned_joints))
             state.planned.extend(np.nan_to_num(planned).tolist())
         state.motors_on = message.motors_on
         state.mci_state = message.mci_state

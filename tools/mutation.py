@@ -78,7 +78,12 @@ MODULES = (
         "robot/reference_player.py",
         ("tests/robot/test_reference_player.py",),
     ),
-    SafetyModule("bridge", "robot/bridge.py", ("tests/robot/test_bridge_udp.py",)),
+    SafetyModule(
+        "bridge",
+        "robot/bridge.py",
+        ("tests/robot/test_bridge_udp.py", "tests/robot/test_bridge_sessions.py",
+         "tests/robot/test_bridge_status.py", "tests/robot/test_bridge_channels.py"),
+    ),
     SafetyModule(
         "servo_model",
         "robot/servo_model.py",

@@ -3,50 +3,32 @@ foreign senders are dropped and counted, and a joint command beyond a limit neve
 the controller."""
 
 import math
-import os
-import socket
 import time
 
 import numpy as np
 import pytest
 
-from robot.bridge import EgmBridge
 from robot.cell import load_cell
 from robot.collision import CollisionFilter
 from robot.egm import parse_sensor, robot_bytes
-from robot.hil import free_port, link_toml
-from robot.link_config import load_link
 from robot.link_messages import Stamper, encode_joint_command
 from robot.model import RobotModel
 from robot.trajectory import JointCommand
 from robot.zenoh_session import open_session
+from tests.robot.bridge_support import controller as _controller
+from tests.robot.bridge_support import exchange, make_bridge
 
 
 @pytest.fixture()
 def bridge(tmp_path):
-    path = tmp_path / "link.toml"
-    path.write_text(link_toml(f"t{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
-                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
-    config = load_link(path)
-    bridge = EgmBridge(config, load_cell())
+    bridge = make_bridge(tmp_path)
     bridge.start()
     yield bridge
     bridge.close()
 
 
-def _controller(address="127.0.0.1"):
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind((address, 0))
-    sock.settimeout(0.3)
-    return sock
-
-
 def _exchange(sock, bridge, data):
-    sock.sendto(data, (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port))
-    try:
-        return sock.recv(65535)
-    except TimeoutError:
-        return None
+    return exchange(sock, bridge, data)
 
 
 def test_bad_datagrams_are_dropped_and_counted(bridge):
