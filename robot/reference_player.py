@@ -107,6 +107,7 @@ class ReferencePlayer:
         self.lockstep = lockstep
         """Simulated time: no watchdog on the wall clock, no playback-rate trim, no lead."""
         self.cycle = cycle
+        self._axes = len(cell.axes)
         self.guard = LimitGuard(cell, cycle, settings.speed_tolerance)
         self.clearance = None if model is None else ClearanceGuard(model, self.guard)
         self.state = WAITING
@@ -119,16 +120,16 @@ class ReferencePlayer:
         self.rate = 1.0
         self._smoothed_lead = settings.lead
         self._position: np.ndarray | None = None
-        self._velocity = np.zeros(7)
-        self._acceleration = np.zeros(7)
+        self._velocity = np.zeros(self._axes)
+        self._acceleration = np.zeros(self._axes)
         self.events: collections.deque[str] = collections.deque(maxlen=20)
         self.counts = collections.Counter()
-        self._otg = Ruckig(7, cycle)
-        self._inp = InputParameter(7)
-        self._out = OutputParameter(7)
+        self._otg = Ruckig(self._axes, cycle)
+        self._inp = InputParameter(self._axes)
+        self._out = OutputParameter(self._axes)
         self._profiles: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         """The Ruckig steps (position, velocity, acceleration) planned in the last cycle."""
-        self._start_acceleration = np.zeros(7)
+        self._start_acceleration = np.zeros(self._axes)
         self._v_max = np.array([a.speed for a in cell.axes])
         self._inp.max_velocity = self._v_max.tolist()
         self._inp.max_acceleration = [a.acceleration for a in cell.axes]
@@ -213,8 +214,7 @@ class ReferencePlayer:
         if self.state in (WAITING, HOLDING) and fresh and self._ready():
             self._start_resume()
         if self.state == RESUMING and math.isnan(self._tau) and self._ready():
-            self._tau = (self._stream[0][0] - self.cycle if self.lockstep
-                         else self._stream[-1][0] - self.settings.lead)
+            self._tau = self._joining_time()
         self._start_acceleration = self._profile_acceleration()
         self._profiles = []
         position, velocity = self._advance()
@@ -276,8 +276,8 @@ class ReferencePlayer:
         """The controller restarted: the next reference starts from its feedback, at rest,
         and a fresh stream is joined from there."""
         self._position = None
-        self._velocity = np.zeros(7)
-        self._acceleration = np.zeros(7)
+        self._velocity = np.zeros(self._axes)
+        self._acceleration = np.zeros(self._axes)
         self._profiles = []
         self.state = WAITING
         self._event("controller restarted: starting from its feedback")
@@ -311,11 +311,17 @@ class ReferencePlayer:
             return True
         return bool(self._stream)
 
+    def _joining_time(self) -> float:
+        """The trajectory time [s] a stream is joined at, a cycle before the first one
+        played: lockstep plays every setpoint from the first; real time joins ``lead``
+        behind the newest."""
+        if self.lockstep:
+            return self._stream[0][0] - self.cycle
+        return self._stream[-1][0] - self.settings.lead
+
     def _start_resume(self) -> None:
         self.state = RESUMING
-        # Lockstep plays every setpoint from the first; real time joins ``lead`` behind.
-        self._tau = (self._stream[0][0] - self.cycle if self.lockstep
-                     else self._stream[-1][0] - self.settings.lead)
+        self._tau = self._joining_time()
         self.rate = 1.0
         self._smoothed_lead = self.settings.lead
         self._event("resuming: joining the command stream")
@@ -361,8 +367,8 @@ class ReferencePlayer:
             # hold the current speed, and Ruckig would chase the window instead of rest.
             inp.control_interface = ControlInterface.Velocity
             inp.max_velocity, inp.min_velocity = self._v_max.tolist(), (-self._v_max).tolist()
-            inp.target_velocity = [0.0] * 7
-            inp.target_acceleration = [0.0] * 7
+            inp.target_velocity = [0.0] * self._axes
+            inp.target_acceleration = [0.0] * self._axes
         else:
             # Joining a stream: at most RESUME_SPEED of each axis's speed, and never faster
             # toward a limit than the axis can still brake from (Ruckig itself knows no
@@ -382,7 +388,7 @@ class ReferencePlayer:
             inp.max_velocity, inp.min_velocity = up.tolist(), down.tolist()
             inp.target_position = target[0].tolist()
             inp.target_velocity = np.clip(target[1], down * 0.95, up * 0.95).tolist()
-            inp.target_acceleration = [0.0] * 7
+            inp.target_acceleration = [0.0] * self._axes
         try:
             result = self._otg.update(inp, out)
         except Exception:  # ruckig.RuckigError derives from Exception alone
@@ -437,6 +443,6 @@ class ReferencePlayer:
             if np.abs(velocity).max() < 1e-6 and np.abs(self._acceleration).max() < 1e-3:
                 self.state = HOLDING
                 self._event("at rest: holding")
-                return position, np.zeros(7)
+                return position, np.zeros(self._axes)
             return position, velocity
-        return self._position.copy(), np.zeros(7)
+        return self._position.copy(), np.zeros(self._axes)

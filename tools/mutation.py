@@ -76,7 +76,7 @@ MODULES = (
     SafetyModule(
         "reference_player",
         "robot/reference_player.py",
-        ("tests/robot/test_reference_player.py",),
+        ("tests/robot/test_reference_player.py", "tests/robot/test_reference_player_streams.py"),
     ),
     SafetyModule(
         "bridge",
