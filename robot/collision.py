@@ -70,12 +70,16 @@ def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return rotation, (a + b) / 2, length
 
 
+def _pairs(first, second):
+    """Two sequences of one length side by side (a length mismatch is a bug: it raises)."""
+    return zip(first, second, strict=True)  # pragma: no mutate (strict= only asserts)
+
+
 class _MovingSet:
     """The moving objects (links, cabin, pilot) grown by ``grow`` [m], with their manager."""
 
     def __init__(self, radii, lengths, cabin_size, pilot_radius, grow: float):
-        self.link_shapes = [fcl.Capsule(r + grow, length) for r, length in zip(radii, lengths,
-                                                                              strict=True)]
+        self.link_shapes = [fcl.Capsule(r + grow, length) for r, length in _pairs(radii, lengths)]
         self.cabin_shape = fcl.Box(*(v + 2 * grow for v in cabin_size))
         self.pilot_shape = fcl.Sphere(pilot_radius + grow)
         # Placed at the identity until :meth:`place`.
@@ -91,7 +95,7 @@ class _MovingSet:
         self.manager.setup()
 
     def place(self, link_tfs, cabin_tf, pilot_tf) -> None:
-        for obj, tf in zip(self.links, link_tfs, strict=True):
+        for obj, tf in _pairs(self.links, link_tfs):
             obj.setTransform(tf)
         self.cabin.setTransform(cabin_tf)
         self.cabin_core.setTransform(cabin_tf)
@@ -129,26 +133,30 @@ class CollisionFilter:
         self._scene.setup()
         self._base_scene.registerObjects(base_scene)
         self._base_scene.setup()
+        self._measured = [fixed for fixed, objects in ((self._scene, scene),
+                                                       (self._base_scene, base_scene)) if objects]
+        """The scenes with something in them (FCL's distance to an empty one is its
+        initial value, between no objects)."""
         # Each capsule is rigid in the frame of the joint that carries it: its pose there is
         # computed once (at neutral), and each query only composes it with the joint's pose.
         m, d = model.model, model.data
         self._joint_ids = [m.getJointId(f"joint_{k}") for k in range(1, 7)]
         carriers = [self._joint_ids[k] for k in (0, 1, 2, 3, 5)]
         lengths, self._capsules = [], []
-        for (a, b), joint in zip(self._segments(model.cell.neutral), carriers, strict=True):
+        for (a, b), joint in _pairs(self._segments(model.cell.neutral), carriers):
             rotation, middle, length = _segment_pose(a, b)
             lengths.append(max(length, 1e-3))
             local = d.oMi[joint].actInv(pin.SE3(rotation, middle))
             self._capsules.append((joint, local))
         args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
         self._exact = _MovingSet(*args, 0.0)
-        for shape, name in zip(self._exact.link_shapes, _LINKS, strict=True):
+        for shape, name in _pairs(self._exact.link_shapes, _LINKS):
             self._name(shape, name)
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
         self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
-        self._pose_q: np.ndarray | None = None
-        self._pose: tuple | None = None
+        self._pose_q: np.ndarray | None = None  # pragma: no mutate (a cache: a miss costs only time)
+        self._pose: tuple | None = None  # pragma: no mutate (a cache: a miss costs only time)
         self._placed: dict[int, np.ndarray] = {}
         self._last_safe: np.ndarray | None = None
         self.events: list[CollisionEvent] = []
@@ -169,7 +177,7 @@ class CollisionFilter:
 
     def _transforms(self, q: np.ndarray) -> tuple:
         """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
-        if self._pose_q is not None and np.array_equal(q, self._pose_q):
+        if self._pose_q is not None and np.array_equal(q, self._pose_q):  # pragma: no mutate (a cache: a miss costs only time)
             return self._pose
         m, data = self.model.model, self.model.data
         pin.framesForwardKinematics(m, data, q)
@@ -181,17 +189,17 @@ class CollisionFilter:
         head = data.oMf[self.model.frame_ids["head"]]
         cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
         pilot_tf = fcl.Transform(np.eye(3), head.translation.copy())
-        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)
+        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)  # pragma: no mutate (a cache: a miss costs only time)
         return self._pose
 
     def _place(self, q: np.ndarray, moving: _MovingSet) -> None:
         """Places one set of moving objects at q (each set only when it is queried)."""
         q = np.asarray(q, dtype=float)
-        placed = self._placed.get(id(moving))
-        if placed is not None and np.array_equal(q, placed):
+        placed = self._placed.get(id(moving))  # pragma: no mutate (a cache: a miss costs only time)
+        if placed is not None and np.array_equal(q, placed):  # pragma: no mutate (a cache: a miss costs only time)
             return
         moving.place(*self._transforms(q))
-        self._placed[id(moving)] = q.copy()
+        self._placed[id(moving)] = q.copy()  # pragma: no mutate (a cache: a miss costs only time)
 
     SELF_CARRIERS = (1, 2, 3, 4)
     """Per robot link the cabin is checked against (base, upper arm, elbow, forearm), the
@@ -206,14 +214,16 @@ class CollisionFilter:
         scene = Clearance(math.inf, ("", ""))
         for fixed, moving in ((self._scene, self._exact.manager),
                               (self._base_scene, self._exact.base)):
+            if fixed not in self._measured:
+                continue
             data = fcl.DistanceData()  # distances only, no nearest points
             fixed.distance(moving, data, fcl.defaultDistanceCallback)
             if data.result.min_distance < scene.distance:
                 scene = Clearance(data.result.min_distance,
-                                  (self._names.get(id(data.result.o1), "?"),
-                                   self._names.get(id(data.result.o2), "?")))
+                                  (self._names[id(data.result.o1)],
+                                   self._names[id(data.result.o2)]))
         own = []
-        for link, shape in zip(self._exact.links[:-1], self._exact.link_shapes[:-1], strict=True):
+        for link, shape in _pairs(self._exact.links[:-1], self._exact.link_shapes[:-1]):
             distance = fcl.distance(self._exact.cabin, link)
             own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
         return scene, own

@@ -295,3 +295,35 @@ def test_a_capsule_is_posed_along_its_segment_by_a_rotation():
     point = np.array([0.3, -1.0, 2.0])
     rotation, middle, length = _segment_pose(point, point.copy())
     assert np.array_equal(rotation, np.eye(3)) and np.array_equal(middle, point) and length == 0.0
+
+
+def test_a_configuration_of_whole_numbers_is_a_configuration(setup):
+    """q given as a list of Python integers (1 m of track, 1 rad on joint 5) is measured as
+    the same floats would be."""
+    _, _, filt = setup
+    whole = [1, 0, 0, 0, 0, 1, 0]
+    floats = np.array(whole, dtype=float)
+    assert filt.clearance(whole) == filt.clearance(floats)
+    assert filt.safe(whole) == filt.safe(floats) and filt.keeps_margin(whole)
+    filt.reset(whole)
+    assert np.array_equal(filt.filter(whole), floats)
+
+
+def test_a_cell_with_no_obstacles_has_nothing_to_meet_but_itself(model):
+    """With the scene emptied, the scene's closest pair is none (at infinity, unnamed); the
+    cabin is still measured against the robot's own links, and the neutral pose is safe."""
+    import dataclasses
+
+    cell = model.cell
+    bare = dataclasses.replace(cell, collision=dataclasses.replace(
+        cell.collision, obstacles=(), base_stands_on=()))
+    filt = CollisionFilter(RobotModel(bare))
+    scene, own = filt.distances(cell.neutral)
+    assert scene.distance == math.inf and scene.pair == ("", "")
+    assert len(own) == len(CollisionFilter.SELF_CARRIERS)
+    assert filt.clearance(cell.neutral) == min(own, key=lambda c: c.distance)
+    assert filt.safe(cell.neutral)
+    # Reaching down into where the floor was is now free.
+    q = cell.neutral.copy()
+    q[2], q[3] = math.radians(80.0), math.radians(30.0)
+    assert filt.safe(q)
