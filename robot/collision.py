@@ -155,8 +155,8 @@ class CollisionFilter:
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
         self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
-        self._pose_q: np.ndarray | None = None  # pragma: no mutate (a cache: a miss costs only time)
-        self._pose: tuple | None = None  # pragma: no mutate (a cache: a miss costs only time)
+        self._pose_q: np.ndarray | None = None  # pragma: no mutate (cache)
+        self._pose: tuple | None = None  # pragma: no mutate (cache)
         self._placed: dict[int, np.ndarray] = {}
         self._last_safe: np.ndarray | None = None
         self.events: list[CollisionEvent] = []
@@ -175,9 +175,12 @@ class CollisionFilter:
         return [(joints[0] + 0.5 * base_axis, joints[1]), (joints[1], joints[2]),
                 (joints[2], joints[3]), (joints[3], joints[4]), (joints[4], flange)]
 
+    # Lines marked "no mutate (cache)" only decide whether a pose computed before is used
+    # again: a wrong answer there costs time, never a wrong distance (not mutation tested).
+
     def _transforms(self, q: np.ndarray) -> tuple:
         """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
-        if self._pose_q is not None and np.array_equal(q, self._pose_q):  # pragma: no mutate (a cache: a miss costs only time)
+        if self._pose_q is not None and np.array_equal(q, self._pose_q):  # pragma: no mutate (cache)
             return self._pose
         m, data = self.model.model, self.model.data
         pin.framesForwardKinematics(m, data, q)
@@ -189,17 +192,17 @@ class CollisionFilter:
         head = data.oMf[self.model.frame_ids["head"]]
         cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
         pilot_tf = fcl.Transform(np.eye(3), head.translation.copy())
-        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)  # pragma: no mutate (a cache: a miss costs only time)
+        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)  # pragma: no mutate (cache)
         return self._pose
 
     def _place(self, q: np.ndarray, moving: _MovingSet) -> None:
         """Places one set of moving objects at q (each set only when it is queried)."""
         q = np.asarray(q, dtype=float)
-        placed = self._placed.get(id(moving))  # pragma: no mutate (a cache: a miss costs only time)
-        if placed is not None and np.array_equal(q, placed):  # pragma: no mutate (a cache: a miss costs only time)
+        placed = self._placed.get(id(moving))  # pragma: no mutate (cache)
+        if placed is not None and np.array_equal(q, placed):  # pragma: no mutate (cache)
             return
         moving.place(*self._transforms(q))
-        self._placed[id(moving)] = q.copy()  # pragma: no mutate (a cache: a miss costs only time)
+        self._placed[id(moving)] = q.copy()  # pragma: no mutate (cache)
 
     SELF_CARRIERS = (1, 2, 3, 4)
     """Per robot link the cabin is checked against (base, upper arm, elbow, forearm), the
