@@ -175,8 +175,10 @@ class CollisionFilter:
         return [(joints[0] + 0.5 * base_axis, joints[1]), (joints[1], joints[2]),
                 (joints[2], joints[3]), (joints[3], joints[4]), (joints[4], flange)]
 
-    # Lines marked "no mutate (cache)" only decide whether a pose computed before is used
-    # again: a wrong answer there costs time, never a wrong distance (not mutation tested).
+    # Lines marked "no mutate (cache)" decide whether a pose computed before is used again.
+    # Left out of mutation testing: a change that turns a reuse into a recomputation costs
+    # only time and cannot be observed; one that reuses a stale pose fails every distance
+    # test (measured before the lines were marked).
 
     def _transforms(self, q: np.ndarray) -> tuple:
         """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
