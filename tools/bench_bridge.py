@@ -17,13 +17,13 @@ import time
 
 import numpy as np
 
+from pipeline.chain.synthetic_publisher import synthetic_head
 from robot.cell import load_cell
-from robot.command_publisher import synthetic_head
-from robot.link_config import load_link
-from robot.link_messages import ReceivedCommand
-from robot.model import RobotModel
-from robot.motion_stage import RobotMotionStage
-from robot.reference_player import ReferencePlayer
+from robot.link.config import load_link
+from robot.link.messages import ReceivedCommand
+from robot.link.reference_player import ReferencePlayer
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
 
 CYCLE = 0.004
 

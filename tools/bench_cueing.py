@@ -19,10 +19,10 @@ import numpy as np
 from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
-from pipeline.algorithms import ALGORITHMS, make_stage
-from pipeline.cueing_config import load_config
-from pipeline.filter_set import FilterSet
-from pipeline.optimal import OptimalWashout
+from pipeline.cueing.config import load_config
+from pipeline.cueing.washouts.filter_set import FilterSet
+from pipeline.cueing.washouts.optimal import OptimalWashout
+from pipeline.cueing.washouts.registry import ALGORITHMS, make_stage
 
 
 def main() -> None:

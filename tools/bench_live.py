@@ -12,13 +12,13 @@ import tempfile
 import threading
 from pathlib import Path
 
-from pipeline.algorithms import make_stage
-from pipeline.chain import MotionChain
-from pipeline.cueing_config import load_config
-from pipeline.live import ScriptedPilot, live
+from pipeline.chain.live import ScriptedPilot, live
+from pipeline.chain.motion_chain import MotionChain
+from pipeline.cueing.config import load_config
+from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
-from robot.model import RobotModel
-from robot.motion_stage import RobotMotionStage
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
 
 
 def main() -> None:

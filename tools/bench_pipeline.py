@@ -22,16 +22,16 @@ import numpy as np
 from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
-from pipeline.algorithms import make_stage
-from pipeline.chain import STAGES, MotionChain
-from pipeline.cueing_config import load_config
+from pipeline.chain.motion_chain import STAGES, MotionChain
+from pipeline.cueing.config import load_config
+from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
-from robot.hil import free_port, link_toml
-from robot.link_config import load_link
-from robot.link_messages import Stamper, encode_joint_command
-from robot.model import RobotModel
-from robot.motion_stage import RobotMotionStage
-from robot.zenoh_session import Keys, open_session
+from robot.link.config import load_link
+from robot.link.launcher import free_port, link_toml
+from robot.link.messages import Stamper, encode_joint_command
+from robot.link.zenoh_session import Keys, open_session
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
 
 
 def main() -> None:

@@ -22,8 +22,8 @@ import time
 import numpy as np
 
 from robot.cell import load_cell, rpy_matrix
-from robot.model import RobotModel
-from robot.motion_stage import RobotMotionStage
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
 
 
 def _clear(t: float) -> tuple[np.ndarray, np.ndarray]:

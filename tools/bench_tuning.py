@@ -28,13 +28,13 @@ import numpy as np
 from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
-from pipeline.cueing_config import load_config
-from pipeline.filter_set import CHANNELS, INPUTS, FilterSet
-from pipeline.ga_objective import PopulationObjective
-from pipeline.optimal import OptimalWashout
-from pipeline.tuned import INPUT_INDEX
-from pipeline.tuning import settling_time, tune, tuning_input
-from pipeline.tuning_config import load_tuning
+from pipeline.cueing.config import load_config
+from pipeline.cueing.washouts.filter_set import CHANNELS, INPUTS, FilterSet
+from pipeline.cueing.washouts.ga import INPUT_INDEX
+from pipeline.cueing.washouts.optimal import OptimalWashout
+from pipeline.tuning.config import load_tuning
+from pipeline.tuning.objective import PopulationObjective
+from pipeline.tuning.tune import settling_time, tune, tuning_input
 
 
 def evaluate_with_control(objective: PopulationObjective, population: np.ndarray) -> np.ndarray:

@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from robot.hil import HilCell, HilSettings
-from robot.udp_impairment import Impairment
+from robot.link.launcher import HilCell, HilSettings
+from robot.link.udp_impairment import Impairment
 
 
 def main() -> None:

@@ -1,0 +1,72 @@
+"""The motion chain of one 60 Hz frame in one process: an aircraft sample in, the robot's
+setpoints out (and handed to a publisher), with what each stage cost.
+
+Stages, in order (ARCHITECTURE.md, data flow): ``flight`` (the flight model's frame, measured
+by the caller), ``cueing`` (conditioning, scaling, washout, tilt coordination, vestibular
+models: :class:`pipeline.cueing.stage.CueingStage`), ``robot`` (IK, collision filter,
+Ruckig: :class:`robot.motion.stage.RobotMotionStage`) and ``publish`` (the joint command
+encoded and put on Zenoh, when a publisher is given).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from aircraft.sample import AircraftSample
+from pipeline.cueing.head_cue import HeadCue
+from pipeline.cueing.stage import CueingStage
+from robot.joint_command import JointCommand
+from robot.motion.stage import MotionFrame, RobotMotionStage
+
+STAGES = ("flight", "cueing", "robot", "publish")
+
+
+@dataclass(frozen=True, slots=True)
+class ChainFrame:
+    """One frame through the chain; costs [s] per stage in the order of :data:`STAGES`."""
+
+    sample: AircraftSample
+    cue: HeadCue
+    motion: MotionFrame
+    costs: tuple[float, float, float, float]
+
+    @property
+    def total(self) -> float:
+        """From the flight model's frame to the command published [s]."""
+        return sum(self.costs)
+
+
+class MotionChain:
+    """cueing → robot motion → publish, frame by frame."""
+
+    def __init__(self, cueing: CueingStage, robot: RobotMotionStage,
+                 publish: Callable[[JointCommand], None] | None = None,
+                 clock: Callable[[], float] = time.perf_counter):
+        self.cueing = cueing
+        self.robot = robot
+        self.publish = publish
+        self._clock = clock
+        self._started = False
+
+    def reset(self, first: AircraftSample) -> None:
+        """Starts the filters in the steady state of ``first`` and the robot at neutral."""
+        self.cueing.reset(first)
+        self.robot.reset()
+        self._started = True
+
+    def step(self, sample: AircraftSample, flight_cost: float = 0.0) -> ChainFrame:
+        """The frame for ``sample``; ``flight_cost`` [s] is what producing it cost."""
+        if not self._started:
+            self.reset(sample)
+        clock = self._clock
+        start = clock()
+        cue = self.cueing.step(sample)
+        cued = clock()
+        motion = self.robot.step(sample.t, cue.position, cue.rotation())
+        moved = clock()
+        if self.publish is not None:
+            self.publish(motion.command)
+        done = clock()
+        return ChainFrame(sample, cue, motion, (flight_cost, cued - start, moved - cued, done - moved))

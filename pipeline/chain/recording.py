@@ -1,0 +1,99 @@
+"""The motion side of a run database: cues, joint commands, controller feedback and stage
+costs, next to the aircraft samples and events that :class:`aircraft.recording.RunRecorder`
+writes (same file, WAL mode, written in batches so that a crash loses at most a second).
+"""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+
+from aircraft.recording import check_run_database
+from pipeline.chain.motion_chain import ChainFrame
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS cues (
+    run_id INTEGER NOT NULL, frame INTEGER NOT NULL, t REAL NOT NULL,
+    x REAL, y REAL, z REAL, roll REAL, pitch REAL, yaw REAL,
+    ac_x REAL, ac_y REAL, ac_z REAL, ac_roll REAL, ac_pitch REAL, ac_yaw REAL,
+    sim_x REAL, sim_y REAL, sim_z REAL, sim_roll REAL, sim_pitch REAL, sim_yaw REAL,
+    PRIMARY KEY (run_id, frame)) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS joint_commands (
+    run_id INTEGER NOT NULL, t REAL NOT NULL,
+    track REAL, q1 REAL, q2 REAL, q3 REAL, q4 REAL, q5 REAL, q6 REAL);
+CREATE TABLE IF NOT EXISTS controller_feedback (
+    run_id INTEGER NOT NULL, t REAL NOT NULL,
+    track REAL, q1 REAL, q2 REAL, q3 REAL, q4 REAL, q5 REAL, q6 REAL,
+    motors_on INTEGER, mci_state TEXT);
+CREATE TABLE IF NOT EXISTS stage_costs (
+    run_id INTEGER NOT NULL, frame INTEGER NOT NULL,
+    flight_s REAL, cueing_s REAL, robot_s REAL, publish_s REAL,
+    PRIMARY KEY (run_id, frame)) WITHOUT ROWID;
+"""
+
+
+class MotionRecorder:
+    """Appends the motion side of run ``run_id`` to the database at ``path``."""
+
+    def __init__(self, path: Path, run_id: int, batch: int = 60):
+        self.run_id = run_id
+        check_run_database(path)
+        self._db = sqlite3.connect(str(path), timeout=30, check_same_thread=False)
+        self._db.execute("PRAGMA journal_mode=WAL")
+        self._db.executescript(_SCHEMA)
+        self._batch = batch
+        self._cues: list[tuple] = []
+        self._commands: list[tuple] = []
+        self._feedback: list[tuple] = []
+        self._costs: list[tuple] = []
+        self._frame = 0
+
+    def frame(self, frame: ChainFrame) -> None:
+        cue, run = frame.cue, self.run_id
+        self._cues.append((run, self._frame, frame.sample.t, *cue.position.tolist(),
+                           *cue.attitude.tolist(), *cue.sensed_aircraft.tolist(),
+                           *cue.sensed_simulator.tolist()))
+        command = frame.motion.command
+        for k, q in enumerate(command.positions.tolist()):
+            self._commands.append((run, command.t + k * command.cycle, *q))
+        self._costs.append((run, self._frame, *frame.costs))
+        self._frame += 1
+        if len(self._cues) >= self._batch:
+            self.flush()
+
+    def feedback(self, t: float, positions: np.ndarray, motors_on: bool, mci_state: str) -> None:
+        """One controller message as the bridge reported it (any thread): committed with the
+        next batch of frames, under the run id then set (messages from before the run began
+        belong to it too)."""
+        self._feedback.append((t, *np.asarray(positions, float).tolist(), int(motors_on),
+                               mci_state))
+
+    def flush(self) -> None:
+        if self.run_id < 0:
+            return  # no run begun: nothing to attach the controller's messages to
+        feedback, self._feedback = self._feedback, []
+        db = self._db
+        try:
+            # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back
+            # and leaves the batch to be written whole by the flush of the clean stop.
+            with db:
+                db.executemany(f"INSERT INTO cues VALUES ({', '.join('?' * 21)})", self._cues)
+                db.executemany(f"INSERT INTO joint_commands VALUES ({', '.join('?' * 9)})",
+                               self._commands)
+                db.executemany(f"INSERT INTO controller_feedback VALUES ({', '.join('?' * 11)})",
+                               [(self.run_id, *row) for row in feedback])
+                db.executemany("INSERT INTO stage_costs VALUES (?, ?, ?, ?, ?, ?)", self._costs)
+        except BaseException:
+            self._feedback[:0] = feedback
+            raise
+        self._cues.clear()
+        self._commands.clear()
+        self._costs.clear()
+
+    def close(self) -> None:
+        if self._db is not None:
+            self.flush()
+            self._db.close()
+            self._db = None

@@ -1,0 +1,149 @@
+"""The HTML report of a run: the summary table and the figures, in one self-contained file
+(the figures are PNGs embedded as data URIs, so the file can be mailed or archived alone).
+
+Figures: aircraft against simulator sensed signals per channel; the head pose (displacement
+and rotation) against the workspace budget; every axis's setpoints against its limits with
+the controller's feedback; the latency histograms per stage and of the whole frame.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.chain.motion_chain import STAGES
+from pipeline.cueing.vestibular import AXES
+from robot.cell import Cell
+
+_AXIS_NAMES = ("track [m]", "q1 [deg]", "q2 [deg]", "q3 [deg]", "q4 [deg]", "q5 [deg]", "q6 [deg]")
+
+
+def _png(figure) -> str:
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=90)
+    plt.close(figure)
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _figures(outcome, cell: Cell) -> list[tuple[str, str]]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series, frames = outcome.series, outcome.frames
+    t = series.t
+    figures = []
+    figure, axes = plt.subplots(3, 2, figsize=(12, 8), sharex=True)
+    for k, (ax, axis) in enumerate(zip(axes.T.ravel(), AXES, strict=True)):
+        ax.plot(t, series.sensed_aircraft[:, k], color="black", lw=0.8, label="aircraft pilot")
+        ax.plot(t, series.sensed_simulator[:, k], color="tab:red", lw=0.8, label="simulator pilot")
+        ax.set_title(f"sensed {axis}", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    figure.tight_layout()
+    figures.append(("Sensed signals, aircraft against simulator", _png(figure)))
+
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(12, 6), sharex=True)
+    for k, name in enumerate("xyz"):
+        top.plot(t, series.position[:, k], lw=0.8, label=name)
+    top.set_ylabel("head displacement [m]")
+    for k, name in enumerate(("roll", "pitch", "yaw")):
+        bottom.plot(t, np.degrees(series.attitude[:, k]), lw=0.8, label=name)
+    bottom.set_ylabel("head rotation [deg]")
+    bottom.set_xlabel("time [s]")
+    for ax in (top, bottom):
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    figure.tight_layout()
+    figures.append(("Head pose", _png(figure)))
+
+    commands = np.vstack([f.motion.command.positions for f in frames])
+    command_t = np.concatenate([f.motion.command.t + np.arange(len(f.motion.command))
+                                * f.motion.command.cycle for f in frames])
+    figure, axes = plt.subplots(7, 1, figsize=(12, 14), sharex=True)
+    for k, ax in enumerate(axes):
+        scale = 1.0 if k == 0 else 180 / math.pi
+        ax.plot(command_t, commands[:, k] * scale, lw=0.8, label="setpoint")
+        if outcome.feedback is not None and len(outcome.feedback):
+            feedback = outcome.feedback
+            start = feedback[0, 0] - command_t[0]
+            ax.plot(feedback[:, 0] - start, feedback[:, 1 + k] * scale, lw=0.6, alpha=0.7,
+                    label="controller feedback")
+        for limit in (cell.lower[k], cell.upper[k]):
+            ax.axhline(limit * scale, color="tab:red", lw=0.8, ls="--")
+        ax.set_ylabel(_AXIS_NAMES[k], fontsize=8)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    figure.tight_layout()
+    figures.append(("Axes against their limits", _png(figure)))
+
+    costs = np.array([f.costs for f in frames]) * 1e6
+    figure, ax = plt.subplots(figsize=(12, 4))
+    bins = np.logspace(0, 5, 60)
+    for k, name in enumerate(STAGES):
+        ax.hist(np.maximum(costs[:, k], 1.0), bins=bins, histtype="step", label=name)
+    ax.hist(np.maximum(outcome.frame_costs * 1e6, 1.0), bins=bins, histtype="step",
+            color="black", lw=1.5, label="whole frame")
+    ax.set_xscale("log")
+    ax.set_xlabel("cost per frame [us]")
+    ax.set_ylabel("frames")
+    ax.legend(fontsize=8)
+    figure.tight_layout()
+    figures.append(("Latency per stage", _png(figure)))
+    return figures
+
+
+def write_run_report(path: Path, outcome, cell: Cell) -> Path:
+    """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to ``path``."""
+    summary = outcome.summary
+    rows = [
+        ("scenario", summary["scenario"]), ("washout", summary["algorithm"]),
+        ("duration", f"{summary['duration_s']:.1f} s, {summary['frames']} frames"),
+        ("total sensed error", f"{summary['total_perceived_rms_error']:.3f} (threshold units)"),
+        ("peak head displacement", ", ".join(f"{v:.3f}" for v in
+                                             summary["workspace"]["peak_displacement_m"]) + " m"),
+        ("closest approach to a limit",
+         f"axis {summary['closest_to_a_limit']['axis']}, "
+         f"{summary['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range"),
+        ("closest approach to an obstacle", f"{summary['closest_to_an_obstacle_m']:.3f} m"),
+        ("limit violations", str(summary["limit_violations"])),
+        ("controller faults", str(summary["controller"]["faults"])),
+        ("whole-frame cost p99", f"{summary['stage_latency']['whole_frame']['p99_us']:.0f} us"),
+    ]
+    table = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
+                      for k, v in rows)
+    figures = "\n".join(
+        f'<figure><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
+        f"<figcaption>{html.escape(title)}</figcaption></figure>"
+        for title, data in _figures(outcome, cell))
+    document = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>robocue run {outcome.run_id}</title>
+<style>body{{font-family:sans-serif;margin:2em}}th{{text-align:left;padding-right:2em}}
+img{{max-width:100%}}figure{{margin:2em 0}}</style></head>
+<body><h1>robocue run {outcome.run_id}: {html.escape(summary['scenario'])}</h1>
+<table>{table}</table>
+{figures}
+<h2>Summary (JSON)</h2><pre>{html.escape(json.dumps(summary, indent=2))}</pre>
+<script>
+// Counts the figures that decoded, for anyone (or any test) checking the report renders.
+window.addEventListener("load", () => {{
+  const images = [...document.images];
+  document.body.dataset.figures = images.length;
+  document.body.dataset.figuresLoaded = images.filter(i => i.complete && i.naturalWidth > 0).length;
+}});
+</script>
+</body></html>
+"""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(document, encoding="utf-8")
+    return path

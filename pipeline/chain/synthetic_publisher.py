@@ -1,0 +1,67 @@
+"""A joint-command publisher for bring-up and soak tests: a synthetic head motion through the
+robot motion stage (IK, collision filter, Ruckig), published at 60 Hz in real time.
+
+The motion is a sum of slow sinusoids around the neutral pose (surge, sway, heave, roll,
+pitch, yaw), ramped in over the first seconds so the robot starts from rest; ``amplitude``
+scales it (1: about a third of the reachable head envelope).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import threading
+import time
+
+import numpy as np
+
+from aircraft.frame_clock import FrameClock
+from robot.cell import Cell, rpy_matrix
+from robot.link.config import LinkConfig
+from robot.link.messages import Stamper, encode_joint_command
+from robot.link.zenoh_session import Keys, close_session, open_session
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
+
+FRAME = 1 / 60
+RAMP = 2.0
+"""Seconds over which the synthetic motion ramps in from rest [s]."""
+
+
+def synthetic_head(t: float, amplitude: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Head displacement [m] and rotation at time t [s] of the synthetic motion."""
+    ramp = min(1.0, t / RAMP) ** 2 * amplitude
+    position = ramp * np.array((0.25 * math.sin(0.5 * t), 0.08 * math.sin(0.7 * t + 1.0),
+                                0.12 * math.sin(0.9 * t)))
+    rotation = rpy_matrix(ramp * math.radians(6) * math.sin(0.4 * t + 0.5),
+                          ramp * math.radians(8) * math.sin(0.3 * t),
+                          ramp * math.radians(5) * math.sin(0.25 * t + 2.0))
+    return position, rotation
+
+
+def source_id() -> str:
+    """This publisher instance's name: host, process and start time."""
+    return f"{socket.gethostname()}-{os.getpid()}-{time.time_ns() // 1_000_000}"
+
+
+def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
+                      seconds: float | None = None, amplitude: float = 1.0) -> int:
+    """Publishes until ``stop`` is set or ``seconds`` have passed; returns the frames sent."""
+    stage = RobotMotionStage(RobotModel(cell))
+    stage.reset()
+    session = open_session(config)
+    publisher = session.declare_publisher(Keys.of(config).joint_command, express=True)
+    stamper, source = Stamper(), source_id()
+    clock = FrameClock(FRAME, realtime=True)
+    frames = 0
+    try:
+        while not stop.is_set() and (seconds is None or frames * FRAME < seconds):
+            clock.wait()
+            position, rotation = synthetic_head(frames * FRAME, amplitude)
+            frame = stage.step(frames * FRAME, position, rotation)
+            publisher.put(encode_joint_command(frame.command, stamper, source))
+            frames += 1
+    finally:
+        close_session(session, (publisher,))
+    return frames

@@ -1,0 +1,1 @@
+"""The robocue command line: one module per command family."""

@@ -1,0 +1,205 @@
+"""The link's commands: ``robocue bridge``, ``robocue mock-robot``, ``robocue publish-joints``.
+
+Each runs until interrupted (SIGINT or SIGTERM: a clean stop, exit 0), prints one line when it
+is serving (what the hardware-in-the-loop harness waits for) and, at the end, its counters as
+one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import signal
+import sys
+import threading
+
+from google.protobuf.json_format import MessageToDict
+
+from robot.link.config import load_link
+from robot.motion.neutral_check import load_checked_cell
+
+
+def _realtime_process() -> None:
+    """Settings for a process that must answer within a cycle: the GIL handed over within
+    0.2 ms rather than 5 (a Zenoh callback thread must not hold the EGM thread up), and
+    what exists at start-up kept out of the garbage collector's sweeps."""
+    sys.setswitchinterval(0.0002)
+    gc.collect()
+    gc.freeze()
+
+
+def _stop_on_signals() -> threading.Event:
+    stop = threading.Event()
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda *_: stop.set())
+    return stop
+
+
+def _serve_until_stopped(service, stop: threading.Event) -> int:
+    """Waits for SIGINT/SIGTERM, closes ``service`` and prints its last status as JSON; exit
+    1, with a one-line error, if the service's thread ended on its own."""
+    try:
+        while not stop.wait(0.2) and service.serving:
+            pass
+    finally:
+        died = not service.serving and not stop.is_set()
+        status = service.status()
+        service.close()
+    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
+    if died:
+        print(f"robocue: {type(service).__name__}: its serving thread ended", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_bridge(args: argparse.Namespace) -> int:
+    from robot.link.bridge import EgmBridge
+
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    stop = _stop_on_signals()
+    bridge = EgmBridge(config, cell)
+    _realtime_process()
+    bridge.start()
+    egm = config.egm
+    print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
+          + (f" and {egm.track_port} (track)" if egm.track == "own" else "")
+          + f", commands on {bridge.keys.joint_command}", flush=True)
+    return _serve_until_stopped(bridge, stop)
+
+
+def cmd_mock_robot(args: argparse.Namespace) -> int:
+    from robot.link.mock.controller import MockController
+
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    stop = _stop_on_signals()
+    mock = MockController(config, cell)
+    _realtime_process()
+    mock.start()
+    print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
+          f"every {config.mock.cycle * 1000:.3f} ms", flush=True)
+    return _serve_until_stopped(mock, stop)
+
+
+def cmd_publish_joints(args: argparse.Namespace) -> int:
+    from pipeline.chain.synthetic_publisher import publish_synthetic
+
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    stop = _stop_on_signals()
+    print(f"publish-joints: synthetic motion on {config.prefix}/{config.cell}/joints/command",
+          flush=True)
+    frames = publish_synthetic(config, cell, stop, args.seconds, args.amplitude)
+    print(json.dumps({"frames": frames}), flush=True)
+    return 0
+
+
+def cmd_motion(args: argparse.Namespace) -> int:
+    from pipeline.chain.motion_chain import MotionChain
+    from pipeline.chain.motion_service import serve_motion
+    from pipeline.cueing.config import load_config
+    from pipeline.cueing.washouts.registry import make_stage
+    from robot.model.kinematics import RobotModel
+    from robot.motion.stage import RobotMotionStage
+
+    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    filters = None
+    if args.filter:
+        from pipeline.cueing.washouts.ga import load_tuned_filters
+
+        filters = load_tuned_filters(args.filter)
+    cueing = load_config(args.cueing)
+    chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
+                        RobotMotionStage(RobotModel(cell)))
+    stop = _stop_on_signals()
+    counts = serve_motion(config, chain, stop, ready=lambda: print(
+        f"motion: {args.algo} washout, aircraft state in, joint commands out on "
+        f"{config.prefix}/{config.cell}", flush=True))
+    print(json.dumps(counts), flush=True)
+    return 0
+
+
+def cmd_live(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from aircraft.catalog import aircraft_profile
+    from pipeline.chain.live import PygameControls, live
+    from pipeline.chain.motion_chain import MotionChain
+    from pipeline.cueing.config import load_config
+    from pipeline.cueing.washouts.registry import make_stage
+    from robot.model.kinematics import RobotModel
+    from robot.motion.stage import RobotMotionStage
+
+    cell = load_checked_cell(args.cell)
+    profile = aircraft_profile(args.aircraft)
+    chain = MotionChain(make_stage(args.algo, load_config(args.cueing)),
+                        RobotMotionStage(RobotModel(cell)))
+    source = None
+    if args.controls != "zenoh":
+        source = PygameControls(profile.engines)
+    stop = _stop_on_signals()
+    print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from {args.controls}; "
+          "pause, resume and reset from the controls", flush=True)
+    with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
+        outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
+                       Path(directory), stop, source)
+    print(json.dumps(outcome.__dict__), flush=True)
+    return 0 if outcome.controller_faults == 0 else 1
+
+
+def add_commands(sub, positive_seconds, finite) -> None:
+    """Registers the link's commands on the ``robocue`` parser; ``positive_seconds`` and
+    ``finite`` are its argument types (a positive number of seconds, a finite number)."""
+    common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
+              "--cell": dict(metavar="FILE", help="cell description (default: the shipped cell)")}
+
+    p = sub.add_parser("bridge", help="serve the robot controller over EGM from Zenoh joint commands",
+                       description="The EGM bridge: subscribes to joint commands on Zenoh and "
+                       "answers the controller's EGM messages over UDP, with a watchdog, its own "
+                       "limit check and status on Zenoh. Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.set_defaults(func=cmd_bridge)
+
+    p = sub.add_parser("mock-robot", help="a mock IRC5 controller speaking EGM",
+                       description="Stand in for the robot controller: send EgmRobot every "
+                       "cycle, follow the references with a servo model, supervise them like the "
+                       "controller, publish statistics on Zenoh. Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.set_defaults(func=cmd_mock_robot)
+
+    p = sub.add_parser("motion", help="cueing and robot motion as a process of its own",
+                       description="Subscribe to aircraft states on Zenoh, run each through "
+                       "the cueing and robot-motion stages and publish the joint commands (the "
+                       "middle host of a distributed chain). Runs until interrupted.")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.add_argument("--algo", choices=("classical", "optimal", "ga"), default="optimal")
+    p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    p.set_defaults(func=cmd_motion)
+
+    p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
+                       description="Fly in real time at 60 Hz with the pilot's controls from "
+                       "Zenoh (pilot/controls), a joystick or the keyboard (pygame), through "
+                       "cueing, robot motion, the EGM bridge and the mock controller.")
+    p.add_argument("--aircraft", default="c172p")
+    p.add_argument("--airport", default="LROP")
+    p.add_argument("--runway", default="08R")
+    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
+    p.add_argument("--algo", choices=("classical", "optimal"), default="optimal")
+    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    p.set_defaults(func=cmd_live)
+
+    p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
+                       description="Publish joint commands for a synthetic head motion through "
+                       "the robot motion stage at 60 Hz in real time (bring-up and soak tests).")
+    for flag, options in common.items():
+        p.add_argument(flag, **options)
+    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--amplitude", type=finite, default=1.0, metavar="A",
+                   help="scale of the motion (default 1)")
+    p.set_defaults(func=cmd_publish_joints)

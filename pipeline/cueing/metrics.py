@@ -1,0 +1,125 @@
+"""Fidelity and workspace metrics of a cue series (REFERENCE.md §8).
+
+Per channel (x, y, z specific force; roll, pitch, yaw rate), comparing the aircraft pilot
+with the simulator pilot, raw and after the vestibular model:
+
+- RMS error, and the same normalised by the RMS of the aircraft signal;
+- Pearson correlation;
+- estimated delay: the lag of the simulator signal [s] that maximises the cross-correlation
+  (searched within ±2 s; positive: the simulator lags);
+- false cues: time [s] the simulator's sensed signal is above threshold while the
+  aircraft's is below; missing cues: the reverse; reversals: both above threshold with
+  opposite signs.
+
+Workspace: peak and RMS head displacement per axis [m] and rotation per axis [rad] against
+the workspace budget, peak tilt rate [rad/s] and time above its limit [s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from pipeline.cueing.stage import CueSeries
+from pipeline.cueing.vestibular import AXES
+
+_DEG = math.pi / 180
+
+
+@dataclass(frozen=True, slots=True)
+class WorkspaceBudget:
+    """Largest head displacement from neutral per axis (x, y, z) [m] and rotation per axis
+    (roll, pitch, yaw) [rad] the cueing may ask for."""
+
+    displacement: tuple[float, float, float] = (0.5, 0.4, 0.3)
+    rotation: tuple[float, float, float] = (15 * _DEG, 15 * _DEG, 20 * _DEG)
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    sa, sb = a.std(), b.std()
+    if sa < 1e-12 or sb < 1e-12:
+        return float("nan")
+    return float(np.mean((a - a.mean()) * (b - b.mean())) / (sa * sb))
+
+
+def _delay(reference: np.ndarray, signal: np.ndarray, dt: float, max_lag_s: float = 2.0) -> float:
+    a = reference - reference.mean()
+    b = signal - signal.mean()
+    n = len(a)
+    max_lag = min(int(max_lag_s / dt), n - 1)
+    if max_lag <= 0 or a.std() < 1e-12 or b.std() < 1e-12:
+        return 0.0
+    size = 1 << (2 * n - 1).bit_length()
+    spectrum = np.fft.rfft(b, size) * np.conj(np.fft.rfft(a, size))
+    corr = np.fft.irfft(spectrum, size)
+    lags = np.concatenate([corr[-max_lag:], corr[: max_lag + 1]])
+    overlap = n - np.abs(np.arange(-max_lag, max_lag + 1))
+    return float((np.argmax(lags / overlap) - max_lag) * dt)
+
+
+def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np.ndarray,
+                    sensed_sim: np.ndarray, threshold: float, dt: float) -> dict[str, float]:
+    """Metrics of one channel; signals of shape (N,)."""
+    raw_err = simulator - reference
+    per_err = sensed_sim - sensed_ref
+    ref_rms = float(np.sqrt(np.mean(reference**2)))
+    per_ref_rms = float(np.sqrt(np.mean(sensed_ref**2)))
+    above_ref = np.abs(sensed_ref) > threshold
+    above_sim = np.abs(sensed_sim) > threshold
+    reversed_ = above_ref & above_sim & (np.sign(sensed_ref) != np.sign(sensed_sim))
+    raw_rms = float(np.sqrt(np.mean(raw_err**2)))
+    per_rms = float(np.sqrt(np.mean(per_err**2)))
+    return {
+        "rms_error": raw_rms,
+        "rms_error_normalised": raw_rms / ref_rms if ref_rms > 0 else float("nan"),
+        "perceived_rms_error": per_rms,
+        "perceived_rms_error_normalised": per_rms / per_ref_rms if per_ref_rms > 0 else float("nan"),
+        "correlation": _pearson(reference, simulator),
+        "perceived_correlation": _pearson(sensed_ref, sensed_sim),
+        "delay_s": _delay(sensed_ref, sensed_sim, dt),
+        "false_cue_s": float(np.sum(above_sim & ~above_ref) * dt),
+        "missing_cue_s": float(np.sum(above_ref & ~above_sim) * dt),
+        "reversed_cue_s": float(np.sum(reversed_) * dt),
+    }
+
+
+def evaluate(series: CueSeries, thresholds: np.ndarray, budget: WorkspaceBudget,
+             tilt_rate_limit: float, dt: float) -> dict:
+    """The JSON-ready metrics of a cue series. thresholds: the six perception thresholds."""
+    raw_ref, raw_sim = series.raw_signals()
+    channels = {}
+    for k, axis in enumerate(AXES):
+        channels[axis] = channel_metrics(raw_ref[:, k], raw_sim[:, k], series.sensed_aircraft[:, k],
+                                         series.sensed_simulator[:, k], float(thresholds[k]), dt)
+    disp = series.position
+    rot = series.attitude
+    tilt_rate = np.max(np.abs(series.tilt_rate), axis=1) if len(series) else np.zeros(0)
+    workspace = {
+        "peak_displacement_m": np.max(np.abs(disp), axis=0).tolist(),
+        "rms_displacement_m": np.sqrt(np.mean(disp**2, axis=0)).tolist(),
+        "peak_rotation_rad": np.max(np.abs(rot), axis=0).tolist(),
+        "rms_rotation_rad": np.sqrt(np.mean(rot**2, axis=0)).tolist(),
+        "budget_displacement_m": list(budget.displacement),
+        "budget_rotation_rad": list(budget.rotation),
+        "inside_budget": bool(np.all(np.max(np.abs(disp), axis=0) <= budget.displacement)
+                              and np.all(np.max(np.abs(rot), axis=0) <= budget.rotation)),
+        "peak_tilt_rate_rad_s": float(tilt_rate.max()) if len(tilt_rate) else 0.0,
+        "tilt_rate_limit_rad_s": tilt_rate_limit,
+        "time_above_tilt_rate_limit_s": float(np.sum(tilt_rate > tilt_rate_limit * (1 + 1e-9)) * dt),
+    }
+    # The total weighs each channel's perceived error by its threshold: the same measure the
+    # LQR design minimises, and one in which a channel with almost no motion (the lateral
+    # channel of a coordinated flight) does not dominate.
+    total = float(np.sqrt(sum((channels[a]["perceived_rms_error"] / thresholds[k]) ** 2
+                              for k, a in enumerate(AXES))))
+    return {
+        "frames": len(series),
+        "duration_s": float(series.t[-1] - series.t[0]) if len(series) else 0.0,
+        "channels": channels,
+        "total_perceived_rms_error": total,
+        "workspace": workspace,
+        "held_frames": int(np.sum(series.held)),
+        "events": [asdict(e) for e in series.events],
+    }

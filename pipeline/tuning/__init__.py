@@ -1,0 +1,2 @@
+"""Tuning the optimal washout with the genetic algorithm: objective, kernels, the GA, its
+configuration and its report."""

@@ -1,0 +1,27 @@
+"""The joint command: setpoints of the seven axes on the controller's grid, the value robot
+motion makes and the link carries."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CONTROLLER_CYCLE = 0.004
+"""The controller cycle of the mock and of the bridge [s] (4.032 ms on a real IRC5)."""
+
+
+@dataclass(frozen=True, slots=True)
+class JointCommand:
+    """Setpoints for the seven axes on the controller grid, starting at time ``t`` [s], one
+    every ``cycle`` [s]. positions, velocities, accelerations: (k, 7), track [m, m/s, m/s²]
+    then joints [rad, rad/s, rad/s²]."""
+
+    t: float
+    cycle: float
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.positions)

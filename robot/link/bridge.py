@@ -1,0 +1,436 @@
+"""The EGM bridge: joint commands from Zenoh in, EGM to the robot controller out.
+
+The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the controller
+sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
+arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
+Only datagrams from the configured controller address (and port, when one is configured)
+are served, and each channel is bound to the first sender heard on it: another port on the
+controller's address is foreign until the bound one has been silent for ``PEER_SILENCE``.
+Malformed or foreign datagrams are dropped and counted. Joint commands outside the cell's
+working or speed limits are refused whole; every reference passes the player's limit guard
+and the clearance guard (the cell's collision model).
+
+No thread of the bridge dies of an exception unseen: one caught while serving a datagram or
+a command is an event, a counted internal error, the reason in the status's ``fault``, and a
+stop of every player (the reference of that cycle made without the planner, braking from the
+last one sent). A fault that does not pass (``FAILURES_TO_END`` rounds in a row) ends the EGM
+thread, and ``robocue bridge`` exits on it.
+
+It publishes the controller's feedback (``joints/state``) after each reply and its status
+(``bridge/status``: state, counters, reply latency from the kernel's receipt of the datagram
+to the reply leaving) a few times a second.
+"""
+
+from __future__ import annotations
+
+import math
+import select
+import socket
+import struct
+import threading
+import time
+
+import numpy as np
+import zenoh
+
+from robot.cell import Cell
+from robot.errors import MessageError, RefusedCommand, RobotError
+from robot.link.config import LinkConfig
+from robot.link.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
+from robot.link.latency import LatencyHistogram
+from robot.link.messages import BridgeStatus, JointState, Stamper, decode_joint_command
+from robot.link.realtime import request_realtime
+from robot.link.reference_player import ReferencePlayer
+from robot.link.zenoh_session import Keys, close_session, open_session
+from robot.model.kinematics import RobotModel
+
+SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
+_TIMESPEC = struct.Struct("@qq")
+SESSION_GAP = 2500
+"""A jump in the controller's sequence number beyond this (10 s of cycles), or back, is a
+new controller session."""
+LOCKSTEP_WAIT = 0.5
+"""Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
+STALE_RUN = 25
+"""This many messages in a row numbered below one already answered (100 ms) mean the
+controller's numbering started again."""
+PEER_SILENCE = 1.0
+"""A channel bound to a controller's port is taken over by another port of the controller's
+address only after this long without a datagram from the bound one [s, monotonic clock] (a
+controller that restarted with a new port)."""
+FAILURES_TO_END = 250
+"""This many failed rounds of the EGM thread in a row (a cycle's wait apart: about a second)
+end it: the fault is not passing, and ``robocue bridge`` exits on it."""
+
+
+def _udp_server(address: str, port: int) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((address, port))
+    except OSError as exc:
+        sock.close()
+        raise RobotError(f"cannot listen for EGM on {address}:{port}: {exc.strerror}") from None
+    sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+    sock.setblocking(False)
+    return sock
+
+
+class EgmBridge:
+    """Serves one controller for ``cell`` as ``config`` says. :meth:`start` opens the sockets
+    and the Zenoh session and starts serving on a thread of its own; :meth:`close` stops."""
+
+    def __init__(self, config: LinkConfig, cell: Cell):
+        self.config = config
+        self.keys = Keys.of(config)
+        # One player per channel: each advances once per message of its own channel, so a
+        # track on its own channel gets every cycle's reference exactly once too.
+        lockstep, model = config.egm.lockstep, RobotModel(cell)
+        channels = (ROBOT, TRACK) if config.egm.track == "own" else (ROBOT,)
+        self.players = {channel: ReferencePlayer(cell, config.bridge, config.egm.cycle, lockstep,
+                                                 model) for channel in channels}
+        self.player = self.players[ROBOT]
+        self.latency = LatencyHistogram()
+        self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
+                       "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0,
+                       "internal_errors": 0}
+        self.fault = ""
+        """The last exception caught on one of the bridge's threads ("" if none)."""
+        self._peers: dict[str, tuple[str, int]] = {}
+        self._heard: dict[str, float] = {}
+        self._lock = threading.Lock()
+        self._arrived = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._sockets: dict[str, socket.socket] = {}
+        self._seq = {ROBOT: 0, TRACK: 0}
+        self._feedback = np.full(7, math.nan)
+        self._references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._prepared: dict[str, tuple[bytes, np.ndarray, np.ndarray]] = {}
+        """Per channel, the next reply and the reference (positions, speeds) it carries."""
+        self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        """Per channel, the reference of the last reply sent."""
+        self._controller_seq: dict[str, int] = {}
+        self._stale_run = 0
+        self._session: zenoh.Session | None = None
+        self._publishers: dict[str, object] = {}
+        self._subscriber = None
+        self._stampers = {"state": Stamper(), "status": Stamper()}
+        self._t0 = time.monotonic()
+
+    # -- life cycle -----------------------------------------------------------------------
+
+    def start(self) -> None:
+        egm = self.config.egm
+        try:
+            self._sockets[ROBOT] = _udp_server(egm.bridge_address, egm.bridge_port)
+            if egm.track == "own":
+                self._sockets[TRACK] = _udp_server(egm.bridge_address, egm.track_port)
+            self._session = open_session(self.config, listen=True)
+        except Exception:
+            self.close()
+            raise
+        session = self._session
+        drop = zenoh.CongestionControl.DROP
+        self._publishers = {
+            "state": session.declare_publisher(self.keys.joint_state, congestion_control=drop,
+                                               express=True),
+            "status": session.declare_publisher(self.keys.bridge_status, congestion_control=drop),
+        }
+        self._subscriber = session.declare_subscriber(self.keys.joint_command, self._on_command)
+        self._thread = threading.Thread(target=self._serve, name="egm-bridge", daemon=True)
+        self._thread.start()
+
+    @property
+    def serving(self) -> bool:
+        """Whether the EGM thread is running (started and not ended)."""
+        return self._thread is not None and self._thread.is_alive()
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        for sock in self._sockets.values():
+            sock.close()
+        self._sockets.clear()
+        if self._session is not None:
+            close_session(self._session, (self._subscriber, *self._publishers.values()))
+            self._session = None
+
+    # -- Zenoh side -----------------------------------------------------------------------
+
+    def _on_command(self, sample: zenoh.Sample) -> None:
+        try:
+            self._take_command(sample.payload.to_bytes())
+        except Exception as exc:
+            self._fail(exc, "a joint command", egm_thread=False)
+
+    def _take_command(self, data: bytes) -> None:
+        try:
+            received = decode_joint_command(data)
+        except RefusedCommand as exc:
+            self._refuse(str(exc), exc.source, exc.seq)
+            return
+        except MessageError as exc:
+            self._refuse(str(exc))
+            return
+        command = received.command
+        problem = self.player.guard.admits(command.positions, command.velocities)
+        if problem is not None:
+            self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}",
+                         received.source, received.seq)
+            return
+        with self._lock:
+            now = time.monotonic()
+            for player in self.players.values():
+                player.add(received, now)
+            self._arrived.notify_all()
+
+    def _refuse(self, why: str, source: str = "", seq: int = 0) -> None:
+        """Counts a refused command; one whose publisher and number are known has its number
+        taken, so the publisher's next command does not count as following a loss."""
+        with self._lock:
+            self.counts["commands_refused"] += 1
+            self.player.events.append(f"refused a joint command: {why}")
+            if seq:
+                for player in self.players.values():
+                    player.refused(source, seq)
+
+    def _fail(self, exc: BaseException, what: str, egm_thread: bool = True) -> None:
+        """An exception caught while serving ``what``: counted, kept as the fault, and every
+        player stopped (the robot comes to rest and holds until fresh commands). On the EGM
+        thread, the next reply of each channel is made ready without the planner, braking
+        from the last reference the controller was sent (the player may be a cycle ahead)."""
+        why = f"internal error serving {what}: {type(exc).__name__}: {exc}"
+        with self._lock:
+            self.counts["internal_errors"] += 1
+            self.fault = why
+            references = {}
+            for channel, player in self.players.items():
+                player.fail(why)
+                if egm_thread and channel in self._sent:
+                    references[channel] = player.brake_from(*self._sent[channel])
+        for channel, reference in references.items():
+            self._references[channel] = (reference.positions, reference.velocities)
+            self._prepared[channel] = self._prepare(channel)
+
+    # -- EGM side -------------------------------------------------------------------------
+
+    def _serve(self) -> None:
+        if not self.config.egm.lockstep:  # simulated time needs no deadline
+            request_realtime(self.config.bridge.realtime_priority, "bridge")
+        period = 1.0 / self.config.bridge.status_hz
+        next_status = time.monotonic()
+        by_socket = {sock: channel for channel, sock in self._sockets.items()}
+        failures = 0
+        while not self._stop.is_set():
+            try:
+                readable, _, _ = select.select(list(by_socket), [], [], 0.02)
+                for sock in readable:
+                    self._drain(sock, by_socket[sock])
+                now = time.monotonic()
+                if now >= next_status:
+                    next_status = now + period
+                    self._publish_status()
+                failures = 0
+            except Exception as exc:
+                self._fail(exc, "the controller")
+                failures += 1
+                if failures >= FAILURES_TO_END:
+                    self.fault = f"the EGM thread ended after {failures} failures in a row: " + (
+                        self.fault)
+                    return
+                self._stop.wait(self.config.egm.cycle)
+
+    def _drain(self, sock: socket.socket, channel: str) -> None:
+        while True:
+            try:
+                data, ancillary, _, address = sock.recvmsg(65535, 64)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:
+                return
+            received_ns = None
+            for level, kind, payload in ancillary:
+                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
+                    seconds, nanoseconds = _TIMESPEC.unpack_from(payload)
+                    received_ns = seconds * 1_000_000_000 + nanoseconds
+            self._handle(sock, channel, data, address, received_ns or time.time_ns())
+
+    def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
+                received_ns: int) -> None:
+        """Answers one datagram. The reply was prepared when the previous one was answered, so
+        the answer costs a decode and a send; the bookkeeping and the next reply follow."""
+        if not self._from_peer(channel, address):
+            self.counts["dropped_foreign"] += 1
+            return
+        try:
+            decoded = decode_robot(data)
+        except MessageError:
+            self.counts["dropped_malformed"] += 1
+            return
+        if self._peers.get(channel) != address:
+            self._bind(channel, address)
+        self._heard[channel] = time.monotonic()
+        self.counts["controller_messages"] += 1
+        seqno, previous = decoded.header.seqno, self._controller_seq.get(channel)
+        if previous is not None and 0 <= previous - seqno < SESSION_GAP:
+            self._stale_run += 1
+            if self._stale_run <= STALE_RUN:
+                # A duplicate or an overtaken message: answered already, and answering it
+                # again would play a cycle twice.
+                self.counts["dropped_stale"] += 1
+                return
+            previous = -SESSION_GAP  # old numbers for this long: a controller that restarted
+        self._stale_run = 0
+        self._controller_seq[channel] = seqno
+        if previous is not None and not 0 < seqno - previous < SESSION_GAP:
+            # The controller's numbering started again (a restart, or a new EGM session after
+            # a long silence): start from where it says the robot is.
+            self._restart()
+        reply = self._prepared.pop(channel, None)
+        message = None
+        if self.config.egm.lockstep and channel in self.players:
+            # Simulated time: this cycle is answered once the commands cover it (or, after
+            # LOCKSTEP_WAIT, as the player would answer a dry buffer: with a stop).
+            player = self.players[channel]
+            with self._arrived:
+                self._arrived.wait_for(player.covers_next, timeout=LOCKSTEP_WAIT)
+            reply = None
+        if reply is None:
+            # The first message of this channel (or lockstep): the reply is built now.
+            try:
+                message = robot_values(decoded)
+            except MessageError:
+                self.counts["dropped_malformed"] += 1
+                return
+            self._take_feedback(message, channel)
+            if channel in self.players:
+                self._advance(channel)
+            reply = self._prepare(channel)
+        data, positions, speeds = reply
+        try:
+            sock.sendto(data, address)
+        except OSError:
+            return
+        self._sent[channel] = (positions, speeds)
+        self.counts["replies"] += 1
+        self.latency.add((time.time_ns() - received_ns) * 1e-9)
+        if message is None:
+            try:
+                message = robot_values(decoded)
+            except MessageError:
+                self.counts["dropped_malformed"] += 1
+            else:
+                self._take_feedback(message, channel)
+        if channel == ROBOT and message is not None:
+            self._publish_state(message)
+        if self.config.egm.lockstep:
+            return
+        if channel in self.players:
+            self._advance(channel)
+        self._prepared[channel] = self._prepare(channel)
+
+    def _from_peer(self, channel: str, address: tuple[str, int]) -> bool:
+        """Whether a datagram from ``address`` belongs to the channel's controller session:
+        the controller's address (and port, if configured), and the port the channel is bound
+        to unless that one has been silent for PEER_SILENCE."""
+        egm = self.config.egm
+        if address[0] != egm.controller_address:
+            return False
+        if egm.controller_port and address[1] != egm.controller_port:
+            return False
+        bound = self._peers.get(channel)
+        # A bound channel has been heard from: binding and hearing happen together.
+        return (bound is None or bound == address
+                or time.monotonic() - self._heard[channel] > PEER_SILENCE)
+
+    def _bind(self, channel: str, address: tuple[str, int]) -> None:
+        """Binds the channel to the controller at ``address``; a new port is a new session."""
+        if channel in self._peers:
+            self.player.events.append(f"controller now at port {address[1]} on {channel}: "
+                                      "a new session")
+            self._controller_seq.pop(channel, None)
+            self._restart()
+        self._peers[channel] = address
+
+    def _restart(self) -> None:
+        self._prepared.clear()
+        self._sent.clear()
+        self._references.clear()
+        self._feedback[:] = math.nan
+        with self._lock:
+            for player in self.players.values():
+                player.restart()
+
+    def _take_feedback(self, message: ControllerMessage, channel: str) -> None:
+        if message.joints is not None and channel == ROBOT:
+            self._feedback[1:] = message.joints
+        if message.track is not None:
+            self._feedback[0] = message.track
+
+    def _advance(self, channel: str) -> None:
+        """The reference of ``channel`` for the controller's next cycle (expected one cycle
+        from now); none until every axis has reported where it is. In lockstep the
+        reference is made for the cycle being answered."""
+        if np.isfinite(self._feedback).all():
+            with self._lock:
+                reference = self.players[channel].next(time.monotonic() + self.config.egm.cycle,
+                                                       self._feedback)
+            self._references[channel] = (reference.positions, reference.velocities)
+
+    def _prepare(self, channel: str) -> tuple[bytes, np.ndarray, np.ndarray]:
+        """The next reply of ``channel`` and the reference it carries: the current reference,
+        or, before there is one (the first message, or the track's channel not heard from
+        yet), the reported position at rest."""
+        reference = self._references.get(channel)
+        if reference is None:
+            positions, speeds = np.nan_to_num(self._feedback), np.zeros(7)
+        else:
+            positions, speeds = reference
+        self._seq[channel] += 1
+        data = sensor_bytes(self._seq[channel], self._clock_ms(), positions, speeds, channel,
+                            self.config.egm.track)
+        return data, positions, speeds
+
+    def _clock_ms(self) -> int:
+        return int((time.monotonic() - self._t0) * 1000)
+
+    # -- publications ---------------------------------------------------------------------
+
+    def _publish_state(self, message: ControllerMessage) -> None:
+        state = self._stampers["state"].stamp(JointState())
+        state.controller_time = 0.0 if message.time is None else message.time
+        state.positions.extend(np.nan_to_num(self._feedback).tolist())
+        if message.planned_joints is not None:
+            track = self._feedback[0] if message.planned_track is None else message.planned_track
+            planned = np.concatenate(([track], message.planned_joints))
+            state.planned.extend(np.nan_to_num(planned).tolist())
+        state.motors_on = message.motors_on
+        state.mci_state = message.mci_state
+        state.rapid_state = message.rapid_state
+        self._publishers["state"].put(state.SerializeToString())
+
+    def status(self) -> BridgeStatus:
+        """The bridge's status now (also what it publishes)."""
+        status = BridgeStatus()
+        with self._lock:
+            player = self.player
+            status.state = player.state
+            status.commands = player.counts["commands"]
+            status.commands_late = player.counts["commands_late"]
+            status.commands_lost = player.counts["commands_lost"]
+            for key in ("limit_stops", "watchdog_stops", "underruns", "clearance_stops"):
+                setattr(status, key, sum(p.counts[key] for p in self.players.values()))
+            status.fault = self.fault
+            age = time.monotonic() - player.last_arrival
+            status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
+            status.events.extend(player.events)
+            for key, value in self.counts.items():
+                setattr(status, key, value)
+        status.reply_p50_us, status.reply_p99_us, status.reply_max_us = (
+            v * 1e6 for v in self.latency.summary())
+        return status
+
+    def _publish_status(self) -> None:
+        status = self._stampers["status"].stamp(self.status())
+        self._publishers["status"].put(status.SerializeToString())

@@ -1,0 +1,277 @@
+"""The hardware-in-the-loop harness: the bridge, the mock controller and the command
+publisher as separate processes over real UDP and Zenoh on loopback, with fault injection
+(EGM impairment between controller and bridge; the publisher killed and restarted; the
+controller restarted). The test suite and ``tools/soak_egm.py`` drive it.
+
+Every port is picked free on 127.0.0.1; :meth:`HilCell.close` stops every process (SIGTERM,
+then SIGKILL), closes the harness's own Zenoh session and leaves nothing behind. The processes
+are tied to the harness's process by a lifeline (:mod:`robot.link.lifeline`): should it end without
+closing the harness (SIGKILL), they stop on their own and free their ports.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import zenoh
+
+from robot.link.config import load_link
+from robot.link.lifeline import Lifeline
+from robot.link.messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
+from robot.link.udp_impairment import Impairment, UdpImpairment
+from robot.link.zenoh_session import Keys, close_session, open_session
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@dataclass
+class HilSettings:
+    """What the harness sets up: track channel set-up, mock cycle [s], watchdog [s], the
+    impairment between controller and bridge (None: direct)."""
+
+    track: str = "same"
+    mock_cycle: float = 0.004
+    watchdog: float = 0.1
+    impairment: Impairment | None = None
+    lockstep: bool = False
+    cell_name: str = field(default_factory=lambda: f"hil{os.getpid()}")
+
+
+def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int, track: str,
+              mock_cycle: float, watchdog: float, priority: int = 50,
+              lockstep: bool = False) -> str:
+    return f"""[link]
+prefix = "robocue"
+cell = "{cell}"
+
+[zenoh]
+config = ""
+listen = ["tcp/127.0.0.1:{zenoh_port}"]
+connect = ["tcp/127.0.0.1:{zenoh_port}"]
+
+[egm]
+bridge_address = "127.0.0.1"
+bridge_port = {bridge_port}
+controller_address = "127.0.0.1"
+track = "{track}"
+track_port = {track_port}
+cycle_s = {mock_cycle}
+lockstep = {"true" if lockstep else "false"}
+
+[bridge]
+watchdog_s = {watchdog}
+lead_s = 0.05
+max_lead_s = 0.25
+status_hz = 10.0
+speed_tolerance = 1.02
+realtime_priority = {priority}
+
+[mock]
+cycle_s = {mock_cycle}
+position_gain = 5.0
+filter_hz = 20.0
+delay_cycles = 2
+comm_timeout_s = 1.0
+speed_tolerance = 1.05
+max_step_cycles = 3.0
+status_hz = 10.0
+realtime_priority = {priority}
+"""
+
+
+class _Process:
+    """One robocue command as a child process, ending with ``lifeline``; its output lines
+    are kept."""
+
+    def __init__(self, name: str, args: list[str], lifeline: Lifeline):
+        self.name = name
+        self.lines: list[str] = []
+        self._ready = threading.Event()
+        self.popen = subprocess.Popen(
+            lifeline.command("pipeline.cli", args), cwd=ROOT, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+            pass_fds=lifeline.pass_fds)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.popen.stdout:
+            self.lines.append(line.rstrip("\n"))
+            self._ready.set()
+        self._ready.set()
+
+    def wait_ready(self, timeout: float = 20.0) -> None:
+        if not self._ready.wait(timeout) or self.popen.poll() is not None:
+            raise RuntimeError(f"{self.name} did not start: {' | '.join(self.lines[-5:])}")
+
+    def kill(self) -> None:
+        if self.popen.poll() is None:
+            os.killpg(self.popen.pid, signal.SIGKILL)
+        self.popen.wait(timeout=10)
+        self._reader.join(timeout=5)
+
+    def stop(self, timeout: float = 10.0) -> int:
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGTERM)
+            try:
+                self.popen.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.kill()
+        self._reader.join(timeout=5)
+        return self.popen.returncode
+
+
+class HilCell:
+    """A bridge and a mock controller (and, on demand, a publisher) on loopback."""
+
+    def __init__(self, directory: Path, settings: HilSettings | None = None):
+        self.settings = settings = settings or HilSettings()
+        self.directory = Path(directory)
+        zenoh_port, bridge_port, track_port = (free_port(), free_port(socket.SOCK_DGRAM),
+                                               free_port(socket.SOCK_DGRAM))
+        self.bridge_config = self.directory / "bridge.toml"
+        self.bridge_config.write_text(link_toml(settings.cell_name, zenoh_port, bridge_port,
+                                                track_port, settings.track, settings.mock_cycle,
+                                                settings.watchdog, lockstep=settings.lockstep))
+        self.controller_config = self.bridge_config
+        self._proxies: list[UdpImpairment] = []
+        if settings.impairment is not None:
+            ports = {bridge_port: free_port(socket.SOCK_DGRAM)}
+            if settings.track == "own":
+                ports[track_port] = free_port(socket.SOCK_DGRAM)
+            for real, front in ports.items():
+                self._proxies.append(UdpImpairment(("127.0.0.1", front), ("127.0.0.1", real),
+                                                   settings.impairment))
+            self.controller_config = self.directory / "controller.toml"
+            self.controller_config.write_text(link_toml(
+                settings.cell_name, zenoh_port, ports[bridge_port],
+                ports.get(track_port, track_port), settings.track, settings.mock_cycle,
+                settings.watchdog, lockstep=settings.lockstep))
+        self.config = load_link(self.bridge_config)
+        self.keys = Keys.of(self.config)
+        self.bridge: _Process | None = None
+        self.controller: _Process | None = None
+        self.publisher: _Process | None = None
+        self.bridge_status: BridgeStatus | None = None
+        self.controller_status: ControllerStatus | None = None
+        self._session: zenoh.Session | None = None
+        self._subscribers: list = []
+        self._watchers: list = []
+        self._control = None
+        self._stamper = Stamper()
+        self._lifeline = Lifeline()
+
+    # -- processes ------------------------------------------------------------------------
+
+    def start(self) -> "HilCell":
+        try:
+            self.bridge = _Process("bridge", ["bridge", "--config", str(self.bridge_config)],
+                                   self._lifeline)
+            self.bridge.wait_ready()
+            for proxy in self._proxies:
+                proxy.start()
+            self._session = open_session(self.config)
+            self._subscribers = [
+                self._session.declare_subscriber(self.keys.bridge_status, self._on_bridge),
+                self._session.declare_subscriber(self.keys.controller_status, self._on_controller),
+            ]
+            self._control = self._session.declare_publisher(self.keys.mock_control)
+            self.start_controller()
+        except BaseException:  # an interrupt while starting too: no process left behind
+            self.close()
+            raise
+        return self
+
+    def start_controller(self) -> None:
+        self.controller = _Process("mock-robot", ["mock-robot", "--config",
+                                                  str(self.controller_config)], self._lifeline)
+        self.controller.wait_ready()
+
+    def restart_controller(self) -> None:
+        """The controller goes away (killed) and comes back: a new process, a new session."""
+        self.controller.kill()
+        self.controller_status = None
+        self.start_controller()
+
+    def start_publisher(self, seconds: float | None = None, amplitude: float = 1.0) -> None:
+        args = ["publish-joints", "--config", str(self.bridge_config), "--amplitude", str(amplitude)]
+        if seconds is not None:
+            args += ["--seconds", str(seconds)]
+        self.publisher = _Process("publish-joints", args, self._lifeline)
+        self.publisher.wait_ready()
+
+    def kill_publisher(self) -> None:
+        self.publisher.kill()
+
+    def control(self, action: str) -> None:
+        """Drives the mock controller: motors_on, motors_off, rapid_start, rapid_stop, restart."""
+        message = self._stamper.stamp(MockControl())
+        message.action = action
+        self._control.put(message.SerializeToString())
+
+    # -- status ---------------------------------------------------------------------------
+
+    def _on_bridge(self, sample) -> None:
+        try:
+            self.bridge_status = decode(BridgeStatus, sample.payload.to_bytes())
+        except Exception:
+            pass
+
+    def _on_controller(self, sample) -> None:
+        try:
+            self.controller_status = decode(ControllerStatus, sample.payload.to_bytes())
+        except Exception:
+            pass
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The harness's own Zenoh session (connected to the bridge)."""
+        return self._session
+
+    def watch(self, key: str, callback) -> None:
+        """Subscribes ``callback(sample)`` to ``key`` for the life of the harness."""
+        self._watchers.append(self._session.declare_subscriber(key, callback))
+
+    def wait_for(self, predicate, timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            try:
+                if predicate(self):
+                    return
+            except (AttributeError, TypeError):
+                pass
+            time.sleep(0.05)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}; bridge: "
+                             f"{self.bridge_status}; controller: {self.controller_status}")
+
+    # -- teardown -------------------------------------------------------------------------
+
+    def close(self) -> None:
+        for process in (self.publisher, self.controller, self.bridge):
+            if process is not None:
+                process.stop()
+        close_session(self._session, (*self._subscribers, *self._watchers, self._control))
+        self._subscribers, self._watchers, self._control, self._session = [], [], None, None
+        for proxy in self._proxies:
+            proxy.close()
+        self._proxies = []
+        self._lifeline.close()
+
+    def __enter__(self) -> "HilCell":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,1 @@
+"""The mock IRC5 controller and its servo model."""

@@ -1,0 +1,129 @@
+"""Zenoh for robocue's processes: key expressions and sessions.
+
+Keys live under ``<prefix>/<cell>/`` (see :class:`Keys`). A session is opened with
+multicast scouting and shared memory off, on the endpoints of the link configuration: the
+bridge listens as a peer, every other process connects as a client with no listener of its
+own. A Zenoh JSON5 file named in the configuration is read first, so routers, TLS and access
+control need no code; these defaults hold for every key the file does not set itself.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import json5
+import zenoh
+
+from robot.errors import LinkConfigError
+from robot.link.config import LinkConfig
+
+
+@dataclass(frozen=True, slots=True)
+class Keys:
+    """The key expressions of one cell."""
+
+    root: str
+
+    @classmethod
+    def of(cls, config: LinkConfig) -> "Keys":
+        return cls(f"{config.prefix}/{config.cell}")
+
+    @property
+    def joint_command(self) -> str:
+        return f"{self.root}/joints/command"
+
+    @property
+    def joint_state(self) -> str:
+        return f"{self.root}/joints/state"
+
+    @property
+    def bridge_status(self) -> str:
+        return f"{self.root}/bridge/status"
+
+    @property
+    def controller_status(self) -> str:
+        return f"{self.root}/controller/status"
+
+    @property
+    def aircraft_state(self) -> str:
+        return f"{self.root}/aircraft/state"
+
+    @property
+    def pilot_controls(self) -> str:
+        return f"{self.root}/pilot/controls"
+
+    @property
+    def mock_control(self) -> str:
+        return f"{self.root}/mock/control"
+
+
+def _file_keys(path: Path) -> dict:
+    """The keys the Zenoh JSON5 file at ``path`` sets itself (zenoh's own reading fills in
+    every default, so it cannot tell an explicit value from an absent one)."""
+    try:
+        data = json5.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        message = " ".join(str(exc).split())
+        raise LinkConfigError(f"{path}: invalid Zenoh configuration: {message}") from None
+    if not isinstance(data, dict):
+        raise LinkConfigError(f"{path}: invalid Zenoh configuration: expected an object")
+    return data
+
+
+def _sets(keys: dict, path: str) -> bool:
+    """Whether ``keys`` (a parsed JSON5 file) holds the slash-separated key ``path``."""
+    node = keys
+    for part in path.split("/"):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+def session_config(config: LinkConfig, listen: bool) -> zenoh.Config:
+    """The Zenoh configuration of one process: the JSON5 file of the link configuration if
+    it names one, the safe defaults for each key the file leaves out, and the listen (the
+    bridge) or connect (everyone else) endpoints.
+
+    The defaults: no multicast scouting, no shared memory; the listening process a peer; a
+    connecting one a client with no listen endpoints, so it opens no port (Zenoh's peer
+    default listens on every interface) and its traffic goes through the listening peer,
+    which forwards for its clients (peers forward nothing between other peers)."""
+    settings = config.zenoh
+    explicit = _file_keys(settings.config) if settings.config else {}
+    try:
+        z = zenoh.Config.from_file(str(settings.config)) if settings.config else zenoh.Config()
+    except Exception as exc:  # zenoh raises its own ZError with the parser's message
+        raise LinkConfigError(f"{settings.config}: invalid Zenoh configuration: {exc}") from None
+    defaults = {"mode": '"peer"' if listen else '"client"',
+                "scouting/multicast/enabled": "false",
+                "transport/shared_memory/enabled": "false"}
+    if not listen:
+        defaults["listen/endpoints"] = "[]"
+    for key, value in defaults.items():
+        if not _sets(explicit, key):
+            z.insert_json5(key, value)
+    endpoints = settings.listen if listen else settings.connect
+    if endpoints:
+        z.insert_json5("listen/endpoints" if listen else "connect/endpoints", json.dumps(endpoints))
+    return z
+
+
+def open_session(config: LinkConfig, listen: bool = False) -> zenoh.Session:
+    """A Zenoh session for one of robocue's processes (see :func:`session_config`)."""
+    try:
+        return zenoh.open(session_config(config, listen))
+    except Exception as exc:
+        raise LinkConfigError(f"{config.source}: cannot open a Zenoh session: {exc}") from None
+
+
+def close_session(session: zenoh.Session | None, entities) -> None:
+    """Undeclares the publishers and subscribers (None entries skipped), then closes the
+    session (if any)."""
+    for entity in entities:
+        if entity is not None:
+            entity.undeclare()
+    if session is not None:
+        session.close()

@@ -1,0 +1,312 @@
+"""The collision filter (python-fcl): no configuration that collides, or comes inside the
+safety margin, is passed on.
+
+Moving objects: the robot's links as capsules between successive joint origins (base from
+0.5 m above the base plate up to joint 2, upper arm, elbow, forearm, wrist to the flange),
+the cabin as a box and the pilot as a sphere at the head point. They are checked against the
+fixed scene (floor, track, second robot, controller cabinets, wall) through FCL's broad-phase
+manager, and the cabin against the robot's links other than the wrist it is mounted on.
+Transforms are updated in place each frame.
+
+"Keeps a clearance c" is a collision query on copies of the moving objects grown by c (the
+grown box is conservative at its corners), far cheaper than a distance query; distances are
+computed only to report the closest pair.
+
+:meth:`CollisionFilter.filter` takes a candidate configuration and returns one that is safe:
+the candidate itself, or the furthest point toward it from the last safe configuration
+(found by bisection), recording an event with the pair of objects and the distance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+import pinocchio as pin
+
+from robot.model.kinematics import RobotModel
+
+_LINKS = ("base", "upper-arm", "elbow", "forearm", "wrist")
+
+
+@dataclass(frozen=True, slots=True)
+class Clearance:
+    """The closest pair at a configuration: distance [m] (FCL reports -1 for objects in
+    contact) and the two object names."""
+
+    distance: float
+    pair: tuple[str, str]
+
+
+@dataclass(frozen=True, slots=True)
+class CollisionEvent:
+    """A candidate configuration the filter refused. distance [m] of the closest pair;
+    fraction of the step toward the candidate that was kept (0: held)."""
+
+    pair: tuple[str, str]
+    distance: float
+    fraction: float
+
+
+def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Rotation taking z onto a→b, the midpoint, the length (scalar arithmetic: np.cross
+    costs tens of microseconds on 3-vectors)."""
+    ax, ay, az = (b - a).tolist()
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    if length < 1e-9:
+        return np.eye(3), (a + b) / 2, length
+    zx, zy, zz = ax / length, ay / length, az / length
+    # x = helper × z with helper = e_x (or e_y when z is near e_x), normalised; y = z × x.
+    if abs(zx) < 0.9:
+        xx, xy, xz = 0.0, -zz, zy
+    else:
+        xx, xy, xz = zz, 0.0, -zx
+    n = math.sqrt(xx * xx + xy * xy + xz * xz)
+    xx, xy, xz = xx / n, xy / n, xz / n
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    rotation = np.array(((xx, yx, zx), (xy, yy, zy), (xz, yz, zz)))
+    return rotation, (a + b) / 2, length
+
+
+def _pairs(first, second):
+    """Two sequences of one length side by side (a length mismatch is a bug: it raises)."""
+    return zip(first, second, strict=True)  # pragma: no mutate (strict= only asserts)
+
+
+class _MovingSet:
+    """The moving objects (links, cabin, pilot) grown by ``grow`` [m], with their manager."""
+
+    def __init__(self, radii, lengths, cabin_size, pilot_radius, grow: float):
+        self.link_shapes = [fcl.Capsule(r + grow, length) for r, length in _pairs(radii, lengths)]
+        self.cabin_shape = fcl.Box(*(v + 2 * grow for v in cabin_size))
+        self.pilot_shape = fcl.Sphere(pilot_radius + grow)
+        # Placed at the identity until :meth:`place`.
+        self.links = [fcl.CollisionObject(s) for s in self.link_shapes]
+        self.cabin = fcl.CollisionObject(self.cabin_shape)
+        # The cabin at its true size, for the cabin against the grown links (one side grown).
+        self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size))
+        self.pilot = fcl.CollisionObject(self.pilot_shape)
+        # The base is queried on its own: it is not checked against what it stands on.
+        self.base = self.links[0]
+        self.manager = fcl.DynamicAABBTreeCollisionManager()
+        self.manager.registerObjects([*self.links[1:], self.cabin, self.pilot])
+        self.manager.setup()
+
+    def place(self, link_tfs, cabin_tf, pilot_tf) -> None:
+        for obj, tf in _pairs(self.links, link_tfs):
+            obj.setTransform(tf)
+        self.cabin.setTransform(cabin_tf)
+        self.cabin_core.setTransform(cabin_tf)
+        self.pilot.setTransform(pilot_tf)
+        self.manager.update()
+
+
+class CollisionFilter:
+    """Collision checks of ``model``'s robot, cabin and pilot against its cell's scene.
+
+    clearances: extra clearances [m] (besides the cell's margin) for which :meth:`safe` keeps
+    grown copies ready; bisection_steps: refinement of a scaled-back step.
+    """
+
+    def __init__(self, model: RobotModel, clearances: tuple[float, ...] = (),
+                 bisection_steps: int = 5):
+        self.model = model
+        geometry = model.cell.collision
+        self.margin = geometry.margin
+        self.bisection_steps = bisection_steps
+        self._cabin_center = np.array(geometry.cabin_center)
+        self._names: dict[int, str] = {}
+        self._scene = fcl.DynamicAABBTreeCollisionManager()
+        self._base_scene = fcl.DynamicAABBTreeCollisionManager()
+        self._keep: list[object] = []  # shapes named here stay alive, so their ids stay valid
+        scene, base_scene = [], []
+        for obstacle in geometry.obstacles:
+            shape = fcl.Box(*obstacle.size)
+            obj = fcl.CollisionObject(shape, fcl.Transform(np.eye(3), np.array(obstacle.center)))
+            scene.append(obj)
+            if obstacle.name not in geometry.base_stands_on:
+                base_scene.append(obj)
+            self._name(shape, obstacle.name)
+        self._scene.registerObjects(scene)
+        self._scene.setup()
+        self._base_scene.registerObjects(base_scene)
+        self._base_scene.setup()
+        self._measured = [fixed for fixed, objects in ((self._scene, scene),
+                                                       (self._base_scene, base_scene)) if objects]
+        """The scenes with something in them (FCL's distance to an empty one is its
+        initial value, between no objects)."""
+        # Each capsule is rigid in the frame of the joint that carries it: its pose there is
+        # computed once (at neutral), and each query only composes it with the joint's pose.
+        m, d = model.model, model.data
+        self._joint_ids = [m.getJointId(f"joint_{k}") for k in range(1, 7)]
+        carriers = [self._joint_ids[k] for k in (0, 1, 2, 3, 5)]
+        lengths, self._capsules = [], []
+        for (a, b), joint in _pairs(self._segments(model.cell.neutral), carriers):
+            rotation, middle, length = _segment_pose(a, b)
+            lengths.append(max(length, 1e-3))
+            local = d.oMi[joint].actInv(pin.SE3(rotation, middle))
+            self._capsules.append((joint, local))
+        args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
+        self._exact = _MovingSet(*args, 0.0)
+        for shape, name in _pairs(self._exact.link_shapes, _LINKS):
+            self._name(shape, name)
+        self._name(self._exact.cabin_shape, "cabin")
+        self._name(self._exact.pilot_shape, "pilot")
+        self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
+        self._pose_q: np.ndarray | None = None  # pragma: no mutate (cache)
+        self._pose: tuple | None = None  # pragma: no mutate (cache)
+        self._placed: dict[int, np.ndarray] = {}
+        self._last_safe: np.ndarray | None = None
+        self.events: list[CollisionEvent] = []
+
+    def _name(self, shape: object, name: str) -> None:
+        self._keep.append(shape)
+        self._names[id(shape)] = name
+
+    def _segments(self, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        m, d = self.model.model, self.model.data
+        pin.framesForwardKinematics(m, d, q)
+        ids = self._joint_ids
+        joints = [d.oMi[j].translation.copy() for j in ids]
+        base_axis = d.oMi[ids[0]].rotation[:, 2]
+        flange = d.oMf[self.model.frame_ids["flange"]].translation.copy()
+        return [(joints[0] + 0.5 * base_axis, joints[1]), (joints[1], joints[2]),
+                (joints[2], joints[3]), (joints[3], joints[4]), (joints[4], flange)]
+
+    # Lines marked "no mutate (cache)" decide whether a pose computed before is used again.
+    # Left out of mutation testing: a change that turns a reuse into a recomputation costs
+    # only time and cannot be observed; one that reuses a stale pose fails every distance
+    # test (measured before the lines were marked).
+
+    def _transforms(self, q: np.ndarray) -> tuple:
+        """FCL transforms of the links, the cabin and the pilot at q (cached for the last q)."""
+        if self._pose_q is not None and np.array_equal(q, self._pose_q):  # pragma: no mutate (cache)
+            return self._pose
+        m, data = self.model.model, self.model.data
+        pin.framesForwardKinematics(m, data, q)
+        link_tfs = []
+        for joint, local in self._capsules:
+            pose = data.oMi[joint] * local
+            link_tfs.append(fcl.Transform(pose.rotation, pose.translation))
+        cabin = data.oMf[self.model.frame_ids["cabin"]]
+        head = data.oMf[self.model.frame_ids["head"]]
+        cabin_tf = fcl.Transform(cabin.rotation, cabin.act(self._cabin_center))
+        pilot_tf = fcl.Transform(np.eye(3), head.translation.copy())
+        self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)  # pragma: no mutate (cache)
+        return self._pose
+
+    def _place(self, q: np.ndarray, moving: _MovingSet) -> None:
+        """Places one set of moving objects at q (each set only when it is queried)."""
+        q = np.asarray(q, dtype=float)
+        placed = self._placed.get(id(moving))  # pragma: no mutate (cache)
+        if placed is not None and np.array_equal(q, placed):  # pragma: no mutate (cache)
+            return
+        moving.place(*self._transforms(q))
+        self._placed[id(moving)] = q.copy()  # pragma: no mutate (cache)
+
+    SELF_CARRIERS = (1, 2, 3, 4)
+    """Per robot link the cabin is checked against (base, upper arm, elbow, forearm), the
+    index in q of the joint that carries it: the pair's distance depends only on the axes
+    after it."""
+
+    def distances(self, q: np.ndarray) -> tuple[Clearance, list[Clearance]]:
+        """At configuration q: the closest pair between the moving objects and the scene, and
+        the cabin's distance to each robot link it is checked against (in the order of
+        :attr:`SELF_CARRIERS`). Distances [m]; FCL reports -1 for objects in contact."""
+        self._place(q, self._exact)
+        scene = Clearance(math.inf, ("", ""))
+        for fixed, moving in ((self._scene, self._exact.manager),
+                              (self._base_scene, self._exact.base)):
+            if fixed not in self._measured:
+                continue
+            data = fcl.DistanceData()  # distances only, no nearest points
+            fixed.distance(moving, data, fcl.defaultDistanceCallback)
+            if data.result.min_distance < scene.distance:
+                scene = Clearance(data.result.min_distance,
+                                  (self._names[id(data.result.o1)],
+                                   self._names[id(data.result.o2)]))
+        own = []
+        for link, shape in _pairs(self._exact.links[:-1], self._exact.link_shapes[:-1]):
+            distance = fcl.distance(self._exact.cabin, link)
+            own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
+        return scene, own
+
+    def pair_distances(self, q: np.ndarray) -> np.ndarray:
+        """The distances of :meth:`distances` as one vector [m]: the closest scene pair, then
+        the cabin to each robot link of :attr:`SELF_CARRIERS` (FCL: -1 in contact)."""
+        scene, own = self.distances(q)
+        return np.array([scene.distance, *(c.distance for c in own)])
+
+    def clearance(self, q: np.ndarray) -> Clearance:
+        """The closest pair at configuration q (distance queries)."""
+        scene, own = self.distances(q)
+        return min((scene, *own), key=lambda c: c.distance)
+
+    def safe(self, q: np.ndarray, extra: float = 0.0) -> bool:
+        """True when nothing comes closer than the margin plus ``extra`` [m] (one of the
+        clearances given at construction) at configuration q."""
+        if not np.isfinite(q).all():
+            return False
+        grown = self._grown[extra]
+        self._place(q, grown)
+        data = fcl.CollisionData()
+        self._scene.collide(grown.manager, data, fcl.defaultCollisionCallback)
+        if data.result.is_collision:
+            return False
+        data = fcl.CollisionData()
+        self._base_scene.collide(grown.base, data, fcl.defaultCollisionCallback)
+        if data.result.is_collision:
+            return False
+        return not any(fcl.collide(grown.cabin_core, link) for link in grown.links[:-1])
+
+    DISTANCE_TOLERANCE = 1e-3
+    """Taken off every measured distance [m], for FCL's distance accuracy."""
+
+    def keeps_margin(self, q: np.ndarray) -> bool:
+        """True when nothing comes closer than the margin at configuration q: the grown-copy
+        query first, and where it says no (its grown box reaches further than the margin at
+        its edges and corners), the distances themselves."""
+        if self.safe(q):
+            return True
+        return bool(np.isfinite(q).all()) and (
+            self.clearance(q).distance >= self.margin + self.DISTANCE_TOLERANCE)
+
+    def reset(self, q: np.ndarray) -> None:
+        """Starts from a configuration known to be safe (the neutral pose, typically)."""
+        self._last_safe = np.array(q, dtype=float)
+        self.events.clear()
+
+    def filter(self, candidate: np.ndarray) -> np.ndarray:
+        """A safe configuration: ``candidate`` if it keeps the margin, else the furthest
+        point toward it from the last safe configuration (an event is recorded). Only the
+        configurations are checked, not the path between them: the caller keeps a clearance
+        for that."""
+        if self._last_safe is None:
+            raise RuntimeError("CollisionFilter.filter before reset")
+        candidate = np.asarray(candidate, dtype=float)
+        if np.isfinite(candidate).all():
+            if self.keeps_margin(candidate):
+                self._last_safe = candidate.copy()
+                return candidate
+            clearance = self.clearance(candidate)
+        else:
+            clearance = Clearance(float("nan"), ("input", "non-finite"))
+            candidate = self._last_safe
+        lo, hi = 0.0, 1.0
+        start = self._last_safe
+        for _ in range(self.bisection_steps):
+            mid = (lo + hi) / 2
+            if self.keeps_margin(start + mid * (candidate - start)):
+                lo = mid
+            else:
+                hi = mid
+        result = start + lo * (candidate - start)
+        self.events.append(CollisionEvent(clearance.pair, clearance.distance, lo))
+        self._last_safe = result.copy()
+        return result
+
+    def accept(self, q: np.ndarray) -> None:
+        """Makes q (verified safe by the caller) the last safe configuration."""
+        self._last_safe = np.array(q, dtype=float)

@@ -1,0 +1,139 @@
+"""The robot motion stage: a head cue in, joint setpoints for the controller out.
+
+Per 60 Hz frame: the desired head pose (the neutral head pose moved by the cue), inverse
+kinematics warm-started from the previous frame, the collision filter, then the trajectory
+limiter on the controller grid. Each layer guarantees its part of the safety chain (see
+ARCHITECTURE.md): the IK stays inside the working limits, the filter passes nothing inside
+the margin, Ruckig keeps speed, acceleration and jerk and every axis able to stop before its
+limit. Events of every layer are collected here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot.joint_command import JointCommand
+from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
+from robot.model.collision import CollisionFilter
+from robot.model.kinematics import RobotModel
+from robot.motion.ik import HeadIK
+from robot.motion.trajectory import TrajectoryLimiter
+
+
+@dataclass(frozen=True, slots=True)
+class MotionEvent:
+    """Something a robot layer did on its own: t [s], layer ('ik', 'collision'), message."""
+
+    t: float
+    layer: str
+    message: str
+
+
+@dataclass(frozen=True, slots=True)
+class MotionFrame:
+    """The stage's result for one frame: the configuration passed to the limiter (after IK
+    and collision filter) and the controller setpoints."""
+
+    target: np.ndarray
+    command: JointCommand
+    reached: bool
+
+
+class RobotMotionStage:
+    """Head cues to joint commands for the cell of ``model``."""
+
+    PREDICTION_CLEARANCE = 0.05
+    """Extra clearance [m] the predicted end of a frame and its braking point must keep, for
+    the path between the checked points."""
+
+    def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = 1 / 60):
+        self.model = model
+        self.ik = HeadIK(model)
+        self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,))
+        self.limiter = (TrajectoryLimiter(model.cell, frame=frame) if cycle is None
+                        else TrajectoryLimiter(model.cell, cycle, frame))
+        self.neutral_head = model.pose(model.cell.neutral, "head")
+        self.levers = chain_levers(model)
+        # Spares most frames their collision queries (see robot/model/clearance_anchor.py).
+        self.anchor = ClearanceAnchor(self.collision, self.levers)
+        self.events: list[MotionEvent] = []
+        self.reset()
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Starts at rest at q (the neutral pose by default; a new stage starts there)."""
+        self._q = np.array(self.model.cell.neutral if q is None else q, dtype=float)
+        self.collision.reset(self._q)
+        self.limiter.reset(self._q)
+        self.events.clear()
+        self.anchor.clear()
+        self._unreached = False
+
+    def head_target(self, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """4×4 head pose for a cue: displacement [m] and orientation relative to neutral,
+        both in the cell frame."""
+        target = np.eye(4)
+        target[:3, :3] = rotation @ self.neutral_head[:3, :3]
+        target[:3, 3] = self.neutral_head[:3, 3] + position
+        return target
+
+    def step(self, t: float, position: np.ndarray, rotation: np.ndarray) -> MotionFrame:
+        """One frame at time t [s] for a head displacement and orientation (see
+        :meth:`head_target`); non-finite input holds the previous configuration."""
+        target = self.head_target(np.asarray(position, float), np.asarray(rotation, float))
+        result = self.ik.solve(target, self._q)
+        if not result.reached and not self._unreached:
+            self.events.append(MotionEvent(t, "ik", (
+                f"t={t:.3f} s: head pose not reachable; closest {result.position_error_mm:.3f} mm, "
+                f"{result.rotation_error_deg:.4f}° away")))
+        self._unreached = not result.reached
+        extra = self.PREDICTION_CLEARANCE
+        # The setpoints lag and may overshoot the target: a frame is accepted only if
+        # everything it touches keeps the margin with the prediction clearance to spare: where
+        # it starts, each setpoint, where the axes would come to rest braking from its end,
+        # and the target itself. Most frames are vouched for by the clearance anchor alone.
+        snapshot = self.limiter.snapshot()
+        start = np.array(snapshot[0])
+        command = self.limiter.step(result.q)
+        stop = self.limiter.stop_point()
+        touched = np.vstack((start, command.positions, stop, result.q))
+        if self.anchor.cover(touched, extra):
+            safe = result.q
+            self.collision.accept(safe)
+            verified = True
+        else:
+            # Near an obstacle: the collision filter scales the step back, and the frame is
+            # planned again toward what it passes.
+            self.limiter.restore(snapshot)
+            n_events = len(self.collision.events)
+            safe = self.collision.filter(result.q)
+            for event in self.collision.events[n_events:]:
+                self.events.append(MotionEvent(t, "collision", (
+                    f"t={t:.3f} s: {event.pair[0]} and {event.pair[1]} at "
+                    f"{event.distance:.3f} m; kept {event.fraction:.2f} of the step")))
+            command = self.limiter.step(safe)
+            end, stop = command.positions[-1], self.limiter.stop_point()
+            verified = ((self.collision.safe(end, extra) and self.collision.safe(stop, extra))
+                        or self._path_keeps_margin(start, command.positions, stop))
+        if not verified:
+            # Otherwise the axes brake toward where they are, a stop the previous frame verified.
+            self.limiter.restore(snapshot)
+            command = self.limiter.hold()
+            safe = command.positions[-1].copy()
+            if self.collision.safe(safe):
+                self.collision.accept(safe)
+            self.events.append(MotionEvent(t, "collision", (
+                f"t={t:.3f} s: the planned motion would not keep the margin; braking")))
+        self._q = safe
+        return MotionFrame(safe, command, result.reached)
+
+    def _path_keeps_margin(self, start: np.ndarray, setpoints: np.ndarray,
+                           stop: np.ndarray) -> bool:
+        """Near an obstacle (inside the prediction clearance: braked there, or started
+        there) a frame must still be able to move, away above all: it passes when the whole
+        path keeps the margin, each step from its start through its setpoints to its braking
+        point certified by a clearance anchor at the step's centre (the chain levers bound
+        every configuration in the box between the step's ends)."""
+        points = np.vstack((start, setpoints, stop))
+        return all(self.anchor.cover(points[k:k + 2]) for k in range(len(points) - 1))

@@ -1,0 +1,169 @@
+"""Trajectory limits: Ruckig over the seven axes at the controller cycle.
+
+Each 60 Hz frame brings a target configuration (from the IK and the collision filter); the
+limiter produces the setpoints of the controller cycles that cover the frame (4 ms, or
+4.032 ms on a real IRC5), jerk-limited and within the velocity and acceleration limits of the
+cell. Ruckig's community version ignores position limits, so the limiter enforces them
+itself: targets are clamped to the working limits, and on every cycle each axis's allowed
+velocity toward a limit is lowered to what it can still brake from, with the cell's
+acceleration and jerk, before reaching it. An axis therefore never passes a limit and is
+always able to come to rest before one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
+
+from robot.cell import Cell
+from robot.errors import RobotError
+from robot.joint_command import CONTROLLER_CYCLE, JointCommand
+from robot.speed_window import velocity_window
+
+
+class TrajectoryLimiter:
+    """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
+
+    def __init__(self, cell: Cell, cycle: float = CONTROLLER_CYCLE, frame: float = 1 / 60,
+                 margin: float = 0.98, position_margin: float = 1e-4):
+        """margin: fraction of each velocity, acceleration and jerk limit the limiter uses,
+        so that rounding never puts a setpoint over a limit. position_margin [m or rad]: the
+        limiter works inside the position limits by this much (the braking estimate starts
+        from zero acceleration; an axis still accelerating toward a limit needs a little
+        more room)."""
+        self.cycle = cycle
+        self.frame = frame
+        self.lower = cell.lower + position_margin
+        self.upper = cell.upper - position_margin
+        self.v_max = np.array([a.speed for a in cell.axes]) * margin
+        self.a_max = np.array([a.acceleration for a in cell.axes]) * margin
+        self.j_max = np.array([a.jerk for a in cell.axes]) * margin
+        # The same as plain floats, for the per-axis arithmetic of every frame.
+        self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
+        self._v_max, self._a_max, self._j_max = (self.v_max.tolist(), self.a_max.tolist(),
+                                                 self.j_max.tolist())
+        self._otg = Ruckig(7, cycle)
+        self._inp = InputParameter(7)
+        self._trajectory = Trajectory(7)
+        self._inp.max_acceleration = self.a_max.tolist()
+        self._inp.min_acceleration = (-self.a_max).tolist()
+        self._inp.max_jerk = self.j_max.tolist()
+        # Each axis follows its own target as fast as it can: tracking needs no common
+        # arrival time, and per-axis profiles always exist.
+        self._inp.synchronization = Synchronization.No
+        self._time = 0.0  # of the last setpoint [s]
+        self._origin = 0.0  # of the reset [s]
+        self._frames = 0  # frames planned since the reset
+        self._previous_target: np.ndarray | None = None
+
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Current (position, velocity, acceleration) of the seven axes."""
+        inp = self._inp
+        return (np.array(inp.current_position), np.array(inp.current_velocity),
+                np.array(inp.current_acceleration))
+
+    def reset(self, q: np.ndarray, t: float = 0.0) -> None:
+        """Starts at rest at configuration q (clamped to the working limits) at time t [s]."""
+        q = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        self._inp.current_position = q.tolist()
+        self._inp.current_velocity = [0.0] * 7
+        self._inp.current_acceleration = [0.0] * 7
+        self._inp.target_position = q.tolist()
+        self._inp.target_velocity = [0.0] * 7
+        self._inp.target_acceleration = [0.0] * 7
+        self._time = self._origin = t
+        self._frames = 0
+        self._previous_target = q
+
+    def _velocity_window(self, position: list[float], velocity: list[float],
+                         acceleration: list[float],
+                         travel: list[float]) -> tuple[list[float], list[float]]:
+        return velocity_window(position, velocity, acceleration, travel, self._lower,
+                               self._upper, self._v_max, self._a_max, self._j_max)
+
+    def snapshot(self) -> tuple:
+        """The limiter's state, to :meth:`restore` if a planned frame is refused."""
+        inp = self._inp
+        return (list(inp.current_position), list(inp.current_velocity),
+                list(inp.current_acceleration), self._time, self._frames,
+                self._previous_target.copy())
+
+    def restore(self, snapshot: tuple) -> None:
+        inp = self._inp
+        (inp.current_position, inp.current_velocity, inp.current_acceleration, self._time,
+         self._frames, self._previous_target) = snapshot
+
+    def stop_point(self) -> np.ndarray:
+        """Where each axis comes to rest if it brakes now (per axis, from its speed and its
+        acceleration toward the direction of motion, or of the acceleration for an axis
+        momentarily at rest; conservative)."""
+        inp = self._inp
+        stops = []
+        for x, v, acc, lo, hi, a, j in zip(inp.current_position, inp.current_velocity,
+                                           inp.current_acceleration, self._lower, self._upper,
+                                           self._a_max, self._j_max, strict=True):
+            moving = v if v != 0 else acc
+            direction = 1.0 if moving > 0 else -1.0 if moving < 0 else 0.0
+            pushing = max(acc * direction, 0.0)
+            ramp = abs(v) * pushing / j + pushing**3 / (3 * j * j)
+            speed = abs(v) + pushing**2 / (2 * j)
+            travel = speed * speed / (2 * a) + speed * a / j + ramp
+            stops.append(min(max(x + direction * travel, lo), hi))
+        return np.array(stops)
+
+    def hold(self) -> JointCommand:
+        """Setpoints that bring every axis to rest at the current position (overshooting at
+        most to :meth:`stop_point`) and come back to it."""
+        position = np.array(self._inp.current_position)
+        self._previous_target = position
+        return self.step(position)
+
+    def step(self, target: np.ndarray) -> JointCommand:
+        """Setpoints for the next frame toward ``target`` (seven axis positions). A non-finite
+        target holds the previous one."""
+        target = np.asarray(target, dtype=float)
+        if not np.isfinite(target).all():
+            target = self._previous_target
+        target = np.minimum(np.maximum(target, self.lower), self.upper)
+        # Feed-forward the target's own motion, stopping it where it meets a limit.
+        velocity = (target - self._previous_target) / self.frame
+        at_limit = (target <= self.lower) | (target >= self.upper)
+        velocity[at_limit] = 0.0
+        self._previous_target = target
+        inp = self._inp
+        inp.target_position = target.tolist()
+        # One velocity window for the whole frame, computed as if each axis were already as
+        # far toward its limits as it can get within the frame (conservative).
+        frame = self.frame
+        travel = [abs(v) * frame + 0.5 * a * frame * frame
+                  for v, a in zip(inp.current_velocity, self._a_max, strict=True)]
+        up, down = self._velocity_window(inp.current_position, inp.current_velocity,
+                                         inp.current_acceleration, travel)
+        inp.max_velocity, inp.min_velocity = up, down
+        inp.target_velocity = [min(max(v, lo * 0.9), hi * 0.9)
+                               for v, lo, hi in zip(velocity.tolist(), down, up, strict=True)]
+        start = self._time
+        # The setpoints due by the end of this frame: 4 or 5 a 60 Hz frame on a 4 ms grid, so
+        # that the grid keeps pace with the frames (250 setpoints a second, not 240).
+        self._frames += 1
+        frame_end = self._origin + self._frames * self.frame
+        cycles = max(1, int((frame_end - self._time) / self.cycle + 1e-9))
+        positions = np.empty((cycles, 7))
+        velocities = np.empty((cycles, 7))
+        accelerations = np.empty((cycles, 7))
+        # One profile a frame, sampled on the controller grid: the same setpoints as updating
+        # Ruckig every cycle toward an unchanged target, for a quarter of the work.
+        try:
+            result = self._otg.calculate(inp, self._trajectory)
+        except (RuckigError, ValueError) as exc:
+            raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
+        if result not in (Result.Working, Result.Finished):
+            raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
+        at_time = self._trajectory.at_time
+        for k in range(cycles):
+            p, v, a = at_time((k + 1) * self.cycle)
+            positions[k], velocities[k], accelerations[k] = p, v, a
+        inp.current_position, inp.current_velocity, inp.current_acceleration = p, v, a
+        self._time = start + cycles * self.cycle
+        return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)

@@ -1,0 +1,258 @@
+"""robocue run: a scenario through the whole chain to the mock controller, its recording,
+summary and report, and what happens when a process of the chain dies."""
+
+import dataclasses
+import math
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from aircraft.recording import list_runs
+from pipeline.chain.run import _near_obstacles, run
+from pipeline.cli.main import main
+from pipeline.cueing.config import load_config
+from pipeline.errors import RunError
+from robot.cell import DEFAULT_CELL, load_cell
+from robot.model.clearance_anchor import chain_levers
+from robot.model.collision import CollisionFilter
+from robot.model.kinematics import RobotModel
+
+pytestmark = [pytest.mark.jsbsim, pytest.mark.hil]
+
+
+def _tables(path):
+    db = sqlite3.connect(str(path))
+    try:
+        return {t: db.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
+                for t in ("samples", "cues", "joint_commands", "controller_feedback",
+                          "stage_costs")}, db.execute("SELECT status FROM runs").fetchall()
+    finally:
+        db.close()
+
+
+def test_a_scenario_through_the_whole_chain(tmp_path, capsys):
+    out = tmp_path / "takeoff.db"
+    assert main(["run", "takeoff-rotation", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "0 faults" in printed and "limit violations 0" in printed
+    # The whole frame holds every stage and more (autopilot, guard, recording): its p99 is at
+    # least each stage's.
+    costs = dict(item.rsplit(" ", 2)[:2] for item in
+                 printed.split("cost per frame p99")[1].splitlines()[0].strip().split(", "))
+    costs = {name: float(value) for name, value in costs.items()}
+    assert list(costs) == ["flight", "cueing", "robot", "publish", "whole frame"]
+    assert costs["whole frame"] >= max(costs["flight"], costs["cueing"], costs["robot"],
+                                       costs["publish"])
+    counts, status = _tables(out)
+    assert status == [("completed",)]
+    assert counts["samples"] == counts["cues"] == counts["stage_costs"] > 2000
+    assert abs(counts["joint_commands"] * 0.004 - counts["samples"] / 60) < 0.01
+    assert counts["controller_feedback"] >= counts["joint_commands"]  # it played them all
+    report = out.with_suffix(".html")
+    assert report.is_file()
+    chromium = shutil.which("chromium")
+    assert chromium, "the report test needs Debian's chromium (.ci/run installs it)"
+    profile = tmp_path / "chromium"
+    dom = subprocess.run(
+        [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+         "--no-first-run", "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", f"--user-data-dir={profile}", "--virtual-time-budget=5000",
+         "--dump-dom", report.as_uri()], capture_output=True, text=True, timeout=120).stdout
+    assert 'data-figures="4"' in dom and 'data-figures-loaded="4"' in dom
+
+
+@pytest.mark.parametrize("victim, name", [("controller", "mock-robot"), ("bridge", "bridge")])
+def test_a_process_killed_mid_run_stops_it_cleanly(tmp_path, victim, name):
+    out = tmp_path / "killed.db"
+
+    def kill_later(link):
+        threading.Timer(3.0, getattr(link, victim).kill).start()
+
+    with pytest.raises(RunError, match=f"{name} process ended") as info:
+        run("lrop-08r-circuit", load_config(), load_cell(), out, on_started=kill_later)
+    assert "recording up to that point is kept" in str(info.value)
+    counts, status = _tables(out)
+    assert status == [("failed",)]
+    assert 0 < counts["samples"] < 26443 and counts["cues"] <= counts["samples"]
+    assert counts["cues"] >= counts["samples"] - 60  # batches of a second at most
+
+
+SHORT_FINAL = """\
+name = "short-final"
+description = "three seconds of a final"
+aircraft = "c172p"
+runway = "LROP/08R"
+nominal_duration_s = 3
+max_duration_s = 10
+
+[initial]
+start = "airborne"
+x_m = -800
+height_ft = 230
+airspeed_kt = 68
+
+[[phase]]
+kind = "timed"
+duration_s = 3
+"""
+
+
+def test_a_neutral_pose_in_collision_is_refused_on_one_line(tmp_path, capsys):
+    """The cell file's neutral pose puts the cabin into the track: exit 2 before anything
+    starts, the pair named."""
+    old = "joints_deg = [0.0, 10.0, -10.0, 0.0, 45.0, 0.0]"
+    cell = tmp_path / "cell.toml"
+    cell.write_text(DEFAULT_CELL.read_text().replace(old, old.replace("10.0,", "40.0,", 1)))
+    assert main(["run", "landing-2a", "--cell", str(cell), "--out", str(tmp_path / "x.db")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0 and "track and cabin intersect" in error
+    assert not (tmp_path / "x.db").exists()
+
+
+def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys):
+    """A cell built in code past the loader's check, its neutral pose in the track: the
+    filter can only hold the robot there, and the delivered motion fails the run."""
+    shipped = load_cell()
+    neutral = shipped.neutral.copy()
+    neutral[2] = math.radians(40.0)
+    cell = dataclasses.replace(shipped, neutral=neutral)
+    monkeypatch.setattr("robot.motion.neutral_check.load_checked_cell", lambda path=None: cell)
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "short.db")]) == 1
+    printed = capsys.readouterr().out
+    assert "limit violations 0" in printed and "0 faults" in printed
+    inside = int(printed.split("setpoints inside the margin ")[1].split()[0])
+    assert inside > 0
+
+
+def test_closest_approach_to_an_obstacle_is_over_every_setpoint():
+    """Setpoints that sway by the neutral pose and, for one frame, dip toward the track (its
+    closest setpoint not one of every 50th): the closest approach and the count inside the
+    margin are those of every setpoint measured, the approach to within the filter's
+    distance tolerance."""
+    cell = load_cell()
+    model = RobotModel(cell)
+    collision = CollisionFilter(model)
+    s = np.linspace(0.0, 1.0, 2400)
+    q = np.tile(cell.neutral, (len(s), 1))
+    q[:, 1] += 0.05 * np.sin(2 * math.pi * 3 * s)
+    q[:, 2] += math.radians(23.0) * np.exp(-(((np.arange(len(s)) - 1237) / 6.0) ** 2))
+    frames = [SimpleNamespace(motion=SimpleNamespace(command=SimpleNamespace(positions=q[k:k + 4])))
+              for k in range(0, len(q), 4)]
+    distances = np.array([collision.clearance(x).distance for x in q])
+    assert int(np.argmin(distances)) % 50 != 0
+    assert collision.margin < distances.min() < distances[::50].min() - 0.05
+    inside, closest = _near_obstacles(collision, chain_levers(model), frames)
+    assert inside == 0
+    assert distances.min() <= closest <= distances.min() + collision.DISTANCE_TOLERANCE
+    q[1236:1239, 2] += math.radians(8.0)  # the frames share q: the dip goes into the margin
+    inside, closest = _near_obstacles(collision, chain_levers(model), frames)
+    distances = np.array([collision.clearance(x).distance for x in q])
+    assert inside == int(np.sum(distances < collision.margin)) > 0
+    assert distances.min() <= closest <= distances.min() + collision.DISTANCE_TOLERANCE
+
+
+def _count(database: Path, table: str) -> int:
+    """Rows of ``table`` committed so far (0 while the database is being created)."""
+    try:
+        db = sqlite3.connect(f"file:{database}?mode=ro", uri=True, timeout=5)
+    except sqlite3.OperationalError:
+        return 0
+    try:
+        return db.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+    finally:
+        db.close()
+
+
+def _processes_under(directory: Path) -> list[int]:
+    """Pids of the processes whose command line names a file under ``directory`` (the
+    bridge's and the mock controller's configuration lives in the run's temp dir)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            if entry.isdigit() and str(directory).encode() in Path(f"/proc/{entry}/cmdline").read_bytes():
+                pids.append(int(entry))
+        except OSError:
+            pass
+    return pids
+
+
+class _RunProcess:
+    """``robocue run landing-2a`` in a fresh interpreter, its temp files under ``tmp``."""
+
+    def __init__(self, tmp_path: Path):
+        self.temp = tmp_path / "tmp"
+        self.temp.mkdir()
+        self.database = tmp_path / "run.db"
+        env = {**os.environ, "TMPDIR": str(self.temp),
+               "PYTHONPATH": str(Path(__file__).parents[3])}
+        self.popen = subprocess.Popen(
+            [sys.executable, "-m", "pipeline.cli", "run", "landing-2a", "--out", str(self.database)],
+            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    def wait_until(self, predicate, what: str, timeout: float = 120.0) -> None:
+        end = time.monotonic() + timeout
+        while not predicate():
+            assert self.popen.poll() is None, f"the run ended before {what}: {self.popen.stderr.read()}"
+            assert time.monotonic() < end, f"timed out waiting for {what}"
+            time.sleep(0.05)
+
+    def close(self) -> None:
+        if self.popen.poll() is None:
+            self.popen.kill()
+        self.popen.wait(timeout=30)
+        self.popen.stderr.close()
+        for pid in _processes_under(self.temp):
+            os.kill(pid, signal.SIGKILL)
+
+
+def test_sigterm_stops_a_run_like_an_interrupt(tmp_path):
+    """SIGTERM mid-run: the children stopped, the run marked interrupted, exit 143, the temp
+    and scratch dirs removed, the controller feedback so far recorded."""
+    proc = _RunProcess(tmp_path)
+    try:
+        proc.wait_until(lambda: _count(proc.database, "samples") > 0, "the first samples")
+        assert len(_processes_under(proc.temp)) == 2  # the bridge and the mock controller
+        proc.popen.send_signal(signal.SIGTERM)
+        assert proc.popen.wait(timeout=60) == 143, proc.popen.stderr.read()
+        assert _processes_under(proc.temp) == []
+        assert os.listdir(proc.temp) == []
+        (info,) = list_runs(proc.database)
+        assert info.status == "interrupted" and 0 < info.frames < 50 * 60
+        assert _count(proc.database, "controller_feedback") > 0
+    finally:
+        proc.close()
+
+
+def test_sigkill_of_a_run_ends_its_children_and_the_run_reads_vanished(tmp_path):
+    """SIGKILL mid-run, once feedback has been committed: the bridge and the mock controller
+    end with their parent, the committed feedback stays, and the run reads as vanished."""
+    proc = _RunProcess(tmp_path)
+    try:
+        proc.wait_until(lambda: _count(proc.database, "controller_feedback") > 0,
+                        "controller feedback in the database")
+        assert list_runs(proc.database)[0].status == "running"  # feedback came mid-flight
+        assert len(_processes_under(proc.temp)) == 2
+        proc.popen.kill()
+        proc.popen.wait(timeout=30)
+        end = time.monotonic() + 30
+        while _processes_under(proc.temp) and time.monotonic() < end:
+            time.sleep(0.05)
+        assert _processes_under(proc.temp) == []
+        (info,) = list_runs(proc.database)
+        assert info.status == "vanished" and str(proc.popen.pid) in info.message
+    finally:
+        proc.close()

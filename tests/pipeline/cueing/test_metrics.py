@@ -1,0 +1,35 @@
+"""Fidelity metrics on signals whose answers are known."""
+
+import numpy as np
+import pytest
+
+from pipeline.cueing.metrics import channel_metrics
+
+DT = 1 / 60
+T = np.arange(0, 60, DT)
+
+
+def test_identical_signals():
+    x = np.sin(0.7 * T)
+    m = channel_metrics(x, x, x, x, 0.5, DT)
+    assert m["rms_error"] == 0 and m["perceived_rms_error"] == 0
+    assert m["correlation"] == pytest.approx(1.0) and m["delay_s"] == 0.0
+    assert m["false_cue_s"] == m["missing_cue_s"] == m["reversed_cue_s"] == 0.0
+
+
+def test_delay_is_estimated():
+    x = np.sin(0.7 * T) + 0.3 * np.sin(2.3 * T)
+    lagged = np.concatenate([np.zeros(30), x[:-30]])
+    assert channel_metrics(x, lagged, x, lagged, 0.5, DT)["delay_s"] == pytest.approx(0.5)
+
+
+def test_false_missing_and_reversed_cues():
+    ref = np.where(T < 10, 1.0, 0.0)  # above a 0.5 threshold for the first 10 s
+    sim = np.where(T < 10, -1.0, 0.0) + np.where((T >= 20) & (T < 23), 1.0, 0.0)
+    m = channel_metrics(ref, sim, ref, sim, 0.5, DT)
+    assert m["reversed_cue_s"] == pytest.approx(10.0, abs=DT)
+    assert m["false_cue_s"] == pytest.approx(3.0, abs=DT)
+    assert m["missing_cue_s"] == 0.0
+    m = channel_metrics(ref, np.zeros_like(ref), ref, np.zeros_like(ref), 0.5, DT)
+    assert m["missing_cue_s"] == pytest.approx(10.0, abs=DT)
+    assert m["rms_error_normalised"] == pytest.approx(1.0)

@@ -1,0 +1,166 @@
+"""The bridge's controller sessions over real UDP on loopback: which datagrams it answers,
+when the controller's numbering means a new session, and what it makes of values it cannot
+use. A new session is observable in the reply: it starts from where the controller now says
+the robot is, where the old session would have gone on from its own reference."""
+
+import time
+
+import numpy as np
+import pytest
+
+import robot.link.bridge
+from robot.cell import load_cell
+from robot.link.bridge import SESSION_GAP, STALE_RUN
+from robot.link.egm import parse_sensor
+from robot.link.messages import JointState, decode
+from tests.robot.link.bridge_support import (
+    Listener,
+    controller,
+    exchange,
+    make_bridge,
+    robot_message,
+)
+
+
+@pytest.fixture()
+def bridge(tmp_path):
+    bridge = make_bridge(tmp_path)
+    bridge.start()
+    yield bridge
+    bridge.close()
+
+
+def _feedbacks():
+    cell = load_cell()
+    a, b, c = cell.neutral.copy(), cell.neutral.copy(), cell.neutral.copy()
+    b[1] += 0.1
+    c[1] -= 0.1
+    return a, b, c
+
+
+def _joints(reply):
+    return parse_sensor(reply).joints
+
+
+def test_a_controller_numbering_from_one_again_is_a_new_session_after_the_stale_run(bridge):
+    """After messages 1..60 at A the controller starts again from 1 at B: the first STALE_RUN
+    old-numbered messages go unanswered (a duplicate or an overtaken message), the next is
+    answered from B as a new session, and the stream goes on from there."""
+    a, b, _ = _feedbacks()
+    with controller() as sock:
+        for n in range(1, 61):
+            assert _joints(exchange(sock, bridge, robot_message(n, a))) == pytest.approx(a[1:])
+        answers = [exchange(sock, bridge, robot_message(n, b), timeout=0.05)
+                   for n in range(1, STALE_RUN + 11)]
+    assert all(r is None for r in answers[:STALE_RUN])
+    assert all(r is not None for r in answers[STALE_RUN:])
+    assert _joints(answers[STALE_RUN]) == pytest.approx(b[1:], abs=1e-9)
+    assert _joints(answers[-1]) == pytest.approx(b[1:], abs=1e-9)
+    time.sleep(0.05)
+    assert bridge.counts["dropped_stale"] == STALE_RUN
+    assert bridge.counts["replies"] == 60 + 10
+    assert sum("controller restarted" in e for e in bridge.player.events) == 1
+
+
+def test_a_jump_of_the_session_gap_in_the_numbering_is_a_new_session_and_one_less_is_not(bridge):
+    """Forward by SESSION_GAP - 1: the same session (the reply goes on from the reference);
+    by SESSION_GAP: a new one (the reply starts from the reported position). Back by
+    SESSION_GAP - 1: stale, unanswered; back by SESSION_GAP: a new session."""
+    a, b, c = _feedbacks()
+    with controller() as sock:
+        for n in range(1, 11):
+            assert exchange(sock, bridge, robot_message(n, a)) is not None
+        same = exchange(sock, bridge, robot_message(10 + SESSION_GAP - 1, b))
+        top = 10 + SESSION_GAP - 1 + SESSION_GAP
+        new = exchange(sock, bridge, robot_message(top, b))
+        stale = exchange(sock, bridge, robot_message(top - SESSION_GAP + 1, c), timeout=0.05)
+        back = exchange(sock, bridge, robot_message(top - SESSION_GAP, c))
+    assert _joints(same) == pytest.approx(a[1:], abs=1e-9)
+    assert _joints(new) == pytest.approx(b[1:], abs=1e-9)
+    assert stale is None
+    assert _joints(back) == pytest.approx(c[1:], abs=1e-9)
+    assert sum("controller restarted" in e for e in bridge.player.events) == 2
+
+
+def test_only_the_configured_controller_port_is_served(tmp_path):
+    """With ``controller_port`` set, EGM from any other port of the controller's address is
+    foreign, before and after the controller is heard and after any silence."""
+    import socket
+
+    from robot.link.launcher import free_port
+
+    port = free_port(socket.SOCK_DGRAM)
+    bridge = make_bridge(tmp_path, controller_port=port)
+    bridge.start()
+    a, _, _ = _feedbacks()
+    try:
+        with controller() as other, controller(port=port) as sock:
+            assert exchange(other, bridge, robot_message(1, a), timeout=0.1) is None
+            replies = [exchange(sock, bridge, robot_message(n, a)) for n in range(1, 6)]
+            time.sleep(robot.link.bridge.PEER_SILENCE + 0.1)
+            late = exchange(other, bridge, robot_message(7, a), timeout=0.1)
+            again = exchange(sock, bridge, robot_message(8, a))
+        time.sleep(0.05)
+        assert all(r is not None for r in replies) and late is None and again is not None
+        assert bridge.counts["dropped_foreign"] == 2 and bridge.counts["replies"] == 6
+    finally:
+        bridge.close()
+
+
+def _broken(seq, feedback):
+    """An EgmRobot that decodes and is numbered but whose feedback is not finite."""
+    bad = feedback.copy()
+    bad[2] = np.nan
+    return robot_message(seq, bad)
+
+
+def test_a_message_whose_values_are_unusable_is_dropped_and_counted(bridge):
+    """Non-finite feedback: the first message of a session cannot be answered (there is
+    nothing to answer it from) and is dropped; later ones are answered with the reply
+    already made, and each counts as malformed once."""
+    a, _, _ = _feedbacks()
+    with controller() as sock:
+        first = exchange(sock, bridge, _broken(1, a), timeout=0.1)
+        time.sleep(0.02)
+        assert bridge.counts["dropped_malformed"] == 1 and first is None
+        assert exchange(sock, bridge, robot_message(2, a)) is not None
+        later = [exchange(sock, bridge, _broken(n, a)) for n in (3, 4)]
+        assert exchange(sock, bridge, robot_message(5, a)) is not None
+    time.sleep(0.05)
+    assert all(r is not None for r in later)
+    assert bridge.counts["dropped_malformed"] == 3
+    assert bridge.counts["replies"] == 4 and bridge.counts["controller_messages"] == 5
+
+
+def _without_planned_track(data: bytes) -> bytes:
+    from robot.proto import egm_pb2
+
+    message = egm_pb2.EgmRobot()
+    message.ParseFromString(data)
+    del message.planned.externalJoints.joints[:]
+    return message.SerializeToString()
+
+
+def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge):
+    """The feedback changes in mid-session: joints/state carries each message's feedback
+    and plan; a zero clock says zero; a planned track of exactly 0 m says 0, and a message
+    without a planned track says the measured one."""
+    a, b, _ = _feedbacks()
+    a[0], b[0] = 0.37, 0.41
+    planned_zero = b.copy()
+    planned_zero[0] = 0.0
+    messages = [robot_message(1, a, time_s=0.0), robot_message(2, a, time_s=0.0),
+                robot_message(3, b, time_s=0.0, planned=planned_zero),
+                _without_planned_track(robot_message(4, b, time_s=0.0))]
+    with Listener(bridge, bridge.keys.joint_state) as listener:
+        time.sleep(0.2)
+        with controller() as sock:
+            for data in messages:
+                assert exchange(sock, bridge, data) is not None
+        states = [decode(JointState, s) for s in listener.wait_for(4)]
+    assert len(states) == 4
+    assert list(states[1].positions) == pytest.approx(a.tolist(), abs=1e-9)
+    assert list(states[3].positions) == pytest.approx(b.tolist(), abs=1e-9)
+    assert all(s.controller_time == 0.0 for s in states)
+    assert list(states[2].planned) == pytest.approx(planned_zero.tolist(), abs=1e-9)
+    assert list(states[3].planned) == pytest.approx(b.tolist(), abs=1e-9)

@@ -1,0 +1,117 @@
+"""Hardware-in-the-loop: the bridge, the mock controller and the publisher as separate
+processes over real UDP and Zenoh on loopback, with faults injected."""
+
+import os
+import time
+from pathlib import Path
+
+import pytest
+
+from robot.link.launcher import HilCell, HilSettings
+from robot.link.udp_impairment import Impairment
+
+pytestmark = pytest.mark.hil
+
+
+def _shm():
+    return {p for p in os.listdir("/dev/shm")} if Path("/dev/shm").is_dir() else set()
+
+
+@pytest.fixture()
+def no_leftovers():
+    before = _shm()
+    yield
+    assert _shm() - before == set(), "shared-memory segments left behind"
+
+
+def _no_fault(cell):
+    return cell.controller_status is not None and cell.controller_status.faults == 0
+
+
+def test_thirty_seconds_of_following(tmp_path, no_leftovers):
+    with HilCell(tmp_path) as cell:
+        cell.start_publisher()
+        time.sleep(30)
+        cell.wait_for(lambda c: c.controller_status.cycles > 6000, 5, "controller status")
+        bridge, controller = cell.bridge_status, cell.controller_status
+    assert controller.faults == 0 and controller.motors_on, controller
+    # A host stall longer than the 50 ms lead stops the robot and joins the stream again:
+    # safe, and counted, but not the point here.
+    assert bridge.state in ("following", "resuming") and bridge.commands > 1700, bridge
+    # A cycle without a reply needs the host to stall a whole cycle (tools/soak_egm.py
+    # measures how often: about 0.1 % here, more on a shared host); a bridge that fails to
+    # answer would miss them all.
+    assert controller.missed_replies <= 0.05 * controller.cycles, controller
+    assert bridge.dropped_malformed == 0 and bridge.dropped_foreign == 0
+
+
+def test_five_percent_packet_loss_gives_no_fault(tmp_path, no_leftovers):
+    settings = HilSettings(impairment=Impairment(loss=0.05, duplicate=0.01, reorder=0.01,
+                                                 jitter=0.0005, seed=11))
+    with HilCell(tmp_path, settings) as cell:
+        cell.start_publisher()
+        time.sleep(10)
+        cell.wait_for(lambda c: c.controller_status.cycles > 2000, 5, "controller status")
+        controller = cell.controller_status
+    assert controller.faults == 0 and controller.motors_on, controller
+    assert controller.missed_replies > 0.05 * controller.cycles  # the loss was real
+
+
+def test_publisher_killed_then_back(tmp_path, no_leftovers):
+    with HilCell(tmp_path) as cell:
+        cell.start_publisher()
+        cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
+        time.sleep(3)
+        cell.kill_publisher()
+        # How long the stop takes is the player's (test_reference_player checks it in
+        # controller cycles); here: it comes, and without a fault.
+        cell.wait_for(lambda c: c.bridge_status.state == "holding", 10, "the robot at rest")
+        assert cell.controller_status.faults == 0
+        cell.start_publisher()
+        cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving again")
+        time.sleep(2)
+        cell.wait_for(_no_fault, 2, "no fault")
+        # At least the stop for the kill (a new publisher's first frames may come unevenly
+        # and cost another, as safely).
+        assert cell.bridge_status.watchdog_stops + cell.bridge_status.underruns >= 1
+        assert cell.bridge_status.limit_stops == 0
+
+
+def test_controller_restarted(tmp_path, no_leftovers):
+    with HilCell(tmp_path) as cell:
+        cell.start_publisher()
+        cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
+        cell.restart_controller()
+        cell.wait_for(lambda c: c.controller_status.cycles > 500, 10, "the new controller")
+        cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving")
+        assert cell.controller_status.faults == 0, cell.controller_status
+        assert any("restarted" in e for e in cell.bridge_status.events)
+
+
+def test_mock_controller_driven_like_a_teach_pendant(tmp_path, no_leftovers):
+    with HilCell(tmp_path) as cell:
+        cell.wait_for(lambda c: c.controller_status.cycles > 50, 10, "controller")
+        cell.control("rapid_stop")
+        cell.wait_for(lambda c: c.controller_status.mci_state == "stopped", 3, "EGM stopped")
+        cycles = cell.controller_status.cycles
+        time.sleep(0.5)
+        assert cell.controller_status.cycles == cycles  # streams nothing while stopped
+        cell.control("rapid_start")
+        cell.wait_for(lambda c: c.controller_status.mci_state == "running"
+                      and c.controller_status.sessions == 2, 3, "EGM running again")
+        cell.control("motors_off")
+        cell.wait_for(lambda c: not c.controller_status.motors_on, 3, "motors off")
+
+
+def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
+    with HilCell(tmp_path, HilSettings(track="own")) as cell:
+        cell.start_publisher()
+        cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
+        time.sleep(3)
+        controller, bridge = cell.controller_status, cell.bridge_status
+    assert controller.faults == 0 and controller.motors_on, controller
+    # Both channels answered: a cycle counts as replied only when every channel was (a
+    # bridge deaf to one channel would reply to none; a host stall of a few hundred ms in
+    # this short window costs a sixth of them).
+    assert controller.replies > 0.5 * controller.cycles, controller
+    assert bridge.controller_messages > 1.9 * controller.cycles * 0.5, bridge
