@@ -41,6 +41,11 @@ class SafetyModule:
     tests: tuple[str, ...]
 
 
+PLAYER_TESTS = ("tests/robot/link/test_reference_player.py",
+                "tests/robot/link/test_reference_player_streams.py")
+BRIDGE_TESTS = ("tests/robot/link/test_bridge.py", "tests/robot/link/test_bridge_sessions.py",
+                "tests/robot/link/test_bridge_status.py", "tests/robot/link/test_bridge_channels.py")
+
 MODULES = (
     SafetyModule(
         "guard",
@@ -72,18 +77,13 @@ MODULES = (
     ),
     SafetyModule("motion_stage", "robot/motion/stage.py", ("tests/robot/motion/test_stage.py",)),
     SafetyModule("trajectory", "robot/motion/trajectory.py", ("tests/robot/motion/test_trajectory.py",)),
+    SafetyModule("speed_window", "robot/speed_window.py", ("tests/robot/motion/test_trajectory.py",)),
     SafetyModule("limit_guard", "robot/link/limit_guard.py", ("tests/robot/link/test_limit_guard.py",)),
-    SafetyModule(
-        "reference_player",
-        "robot/link/reference_player.py",
-        ("tests/robot/link/test_reference_player.py", "tests/robot/link/test_reference_player_streams.py"),
-    ),
-    SafetyModule(
-        "bridge",
-        "robot/link/bridge.py",
-        ("tests/robot/link/test_bridge.py", "tests/robot/link/test_bridge_sessions.py",
-         "tests/robot/link/test_bridge_status.py", "tests/robot/link/test_bridge_channels.py"),
-    ),
+    SafetyModule("reference_player", "robot/link/reference_player.py", PLAYER_TESTS),
+    SafetyModule("playback", "robot/link/playback.py", PLAYER_TESTS),
+    SafetyModule("command_numbers", "robot/link/command_numbers.py", PLAYER_TESTS),
+    SafetyModule("bridge", "robot/link/bridge.py", BRIDGE_TESTS),
+    SafetyModule("egm_session", "robot/link/egm_session.py", BRIDGE_TESTS),
     SafetyModule(
         "servo_model",
         "robot/link/mock/servo_model.py",

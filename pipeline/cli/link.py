@@ -1,4 +1,4 @@
-"""The link's commands: ``robocue bridge``, ``robocue mock-robot``, ``robocue publish-joints``.
+"""The link's commands: ``robocue bridge``, ``mock-robot``, ``motion`` and ``publish-joints``.
 
 Each runs until interrupted (SIGINT or SIGTERM: a clean stop, exit 0), prints one line when it
 is serving (what the hardware-in-the-loop harness waits for) and, at the end, its counters as
@@ -16,6 +16,7 @@ import threading
 
 from google.protobuf.json_format import MessageToDict
 
+from pipeline.cli.options import add_algorithm, finite, positive_seconds, tuned_filters
 from robot.link.config import load_link
 from robot.motion.neutral_check import load_checked_cell
 
@@ -29,7 +30,7 @@ def _realtime_process() -> None:
     gc.freeze()
 
 
-def _stop_on_signals() -> threading.Event:
+def stop_on_signals() -> threading.Event:
     stop = threading.Event()
     for number in (signal.SIGINT, signal.SIGTERM):
         signal.signal(number, lambda *_: stop.set())
@@ -57,7 +58,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     from robot.link.bridge import EgmBridge
 
     config, cell = load_link(args.config), load_checked_cell(args.cell)
-    stop = _stop_on_signals()
+    stop = stop_on_signals()
     bridge = EgmBridge(config, cell)
     _realtime_process()
     bridge.start()
@@ -72,7 +73,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
     from robot.link.mock.controller import MockController
 
     config, cell = load_link(args.config), load_checked_cell(args.cell)
-    stop = _stop_on_signals()
+    stop = stop_on_signals()
     mock = MockController(config, cell)
     _realtime_process()
     mock.start()
@@ -85,7 +86,7 @@ def cmd_publish_joints(args: argparse.Namespace) -> int:
     from pipeline.chain.synthetic_publisher import publish_synthetic
 
     config, cell = load_link(args.config), load_checked_cell(args.cell)
-    stop = _stop_on_signals()
+    stop = stop_on_signals()
     print(f"publish-joints: synthetic motion on {config.prefix}/{config.cell}/joints/command",
           flush=True)
     frames = publish_synthetic(config, cell, stop, args.seconds, args.amplitude)
@@ -101,16 +102,12 @@ def cmd_motion(args: argparse.Namespace) -> int:
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
+    filters = tuned_filters(args)
     config, cell = load_link(args.config), load_checked_cell(args.cell)
-    filters = None
-    if args.filter:
-        from pipeline.cueing.washouts.ga import load_tuned_filters
-
-        filters = load_tuned_filters(args.filter)
     cueing = load_config(args.cueing)
     chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
                         RobotMotionStage(RobotModel(cell)))
-    stop = _stop_on_signals()
+    stop = stop_on_signals()
     counts = serve_motion(config, chain, stop, ready=lambda: print(
         f"motion: {args.algo} washout, aircraft state in, joint commands out on "
         f"{config.prefix}/{config.cell}", flush=True))
@@ -118,38 +115,8 @@ def cmd_motion(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_live(args: argparse.Namespace) -> int:
-    import tempfile
-    from pathlib import Path
-
-    from aircraft.catalog import aircraft_profile
-    from pipeline.chain.live import PygameControls, live
-    from pipeline.chain.motion_chain import MotionChain
-    from pipeline.cueing.config import load_config
-    from pipeline.cueing.washouts.registry import make_stage
-    from robot.model.kinematics import RobotModel
-    from robot.motion.stage import RobotMotionStage
-
-    cell = load_checked_cell(args.cell)
-    profile = aircraft_profile(args.aircraft)
-    chain = MotionChain(make_stage(args.algo, load_config(args.cueing)),
-                        RobotMotionStage(RobotModel(cell)))
-    source = None
-    if args.controls != "zenoh":
-        source = PygameControls(profile.engines)
-    stop = _stop_on_signals()
-    print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from {args.controls}; "
-          "pause, resume and reset from the controls", flush=True)
-    with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
-        outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
-                       Path(directory), stop, source)
-    print(json.dumps(outcome.__dict__), flush=True)
-    return 0 if outcome.controller_faults == 0 else 1
-
-
-def add_commands(sub, positive_seconds, finite) -> None:
-    """Registers the link's commands on the ``robocue`` parser; ``positive_seconds`` and
-    ``finite`` are its argument types (a positive number of seconds, a finite number)."""
+def register(sub) -> None:
+    """Adds this family's commands to the ``robocue`` parser's subcommands."""
     common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
               "--cell": dict(metavar="FILE", help="cell description (default: the shipped cell)")}
 
@@ -175,24 +142,9 @@ def add_commands(sub, positive_seconds, finite) -> None:
                        "middle host of a distributed chain). Runs until interrupted.")
     for flag, options in common.items():
         p.add_argument(flag, **options)
-    p.add_argument("--algo", choices=("classical", "optimal", "ga"), default="optimal")
-    p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of --algo ga")
+    add_algorithm(p)
     p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
     p.set_defaults(func=cmd_motion)
-
-    p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
-                       description="Fly in real time at 60 Hz with the pilot's controls from "
-                       "Zenoh (pilot/controls), a joystick or the keyboard (pygame), through "
-                       "cueing, robot motion, the EGM bridge and the mock controller.")
-    p.add_argument("--aircraft", default="c172p")
-    p.add_argument("--airport", default="LROP")
-    p.add_argument("--runway", default="08R")
-    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
-    p.add_argument("--algo", choices=("classical", "optimal"), default="optimal")
-    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
-    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
-    p.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
-    p.set_defaults(func=cmd_live)
 
     p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
                        description="Publish joint commands for a synthetic head motion through "

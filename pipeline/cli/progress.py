@@ -1,50 +1,39 @@
-"""A one-line progress bar on standard error for long offline work.
-
-It draws only when standard error is a terminal (or when forced), at most ``hz`` times a
-second, so that a script capturing the output gets no control characters.
-"""
+"""A one-line progress bar on standard error for long offline work (tqdm's: rate, elapsed
+and remaining time), drawn only when standard error is a terminal (or when forced), so that
+a script capturing the output gets no control characters, and cleared when done."""
 
 from __future__ import annotations
 
 import sys
-import time
 from typing import TextIO
+
+from tqdm import tqdm
 
 
 class ProgressBar:
-    """Progress toward ``total`` units (for a flight: simulated seconds).
+    """Progress toward ``total`` units (for a flight: simulated seconds, ``unit`` "s").
 
     label: shown before the bar. stream: where to draw (stderr). enabled: None to draw only
     on a terminal. hz: redraws per second at most.
     """
 
     def __init__(self, total: float, label: str, stream: TextIO | None = None,
-                 enabled: bool | None = None, hz: float = 8.0, width: int = 30):
+                 enabled: bool | None = None, hz: float = 8.0, unit: str = "s"):
+        stream = stream or sys.stderr
         self.total = max(total, 1e-9)
-        self.label = label
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self._interval = 1.0 / hz
-        self._next = 0.0
-        self._width = width
-        self._drawn = False
+        self.enabled = stream.isatty() if enabled is None else enabled
+        self._bar = tqdm(total=self.total, desc=label, file=stream, disable=not self.enabled,
+                         mininterval=1.0 / hz, leave=False, unit=unit, dynamic_ncols=True,
+                         bar_format="{desc} {percentage:5.1f}%|{bar:30}| {n:.0f}/{total:.0f} {unit} "
+                                    "[{elapsed}<{remaining}, {rate_fmt}] {postfix}")
 
     def update(self, done: float, note: str = "") -> None:
+        """Progress is now ``done`` units (past ``total`` counts as all), ``note`` beside it."""
         if not self.enabled:
             return
-        now = time.monotonic()
-        if now < self._next:
-            return
-        self._next = now + self._interval
-        fraction = min(max(done / self.total, 0.0), 1.0)
-        filled = int(round(fraction * self._width))
-        bar = "#" * filled + "-" * (self._width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {fraction * 100:5.1f}%  {note:<24.24}")
-        self.stream.flush()
-        self._drawn = True
+        done = min(max(done, 0.0), self.total)
+        self._bar.set_postfix_str(note, refresh=False)
+        self._bar.update(done - self._bar.n)
 
     def close(self) -> None:
-        if self._drawn:
-            self.stream.write("\r\033[K")
-            self.stream.flush()
-            self._drawn = False
+        self._bar.close()

@@ -3,12 +3,10 @@
 The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the controller
 sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
 arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
-Only datagrams from the configured controller address (and port, when one is configured)
-are served, and each channel is bound to the first sender heard on it: another port on the
-controller's address is foreign until the bound one has been silent for ``PEER_SILENCE``.
-Malformed or foreign datagrams are dropped and counted. Joint commands outside the cell's
-working or speed limits are refused whole; every reference passes the player's limit guard
-and the clearance guard (the cell's collision model).
+Only the controller's datagrams are served (:mod:`robot.link.egm_session` says which, and
+when a session starts anew); malformed, foreign or stale ones are dropped and counted. Joint
+commands outside the cell's working or speed limits are refused whole; every reference
+passes the player's limit guard and the clearance guard (the cell's collision model).
 
 No thread of the bridge dies of an exception unseen: one caught while serving a datagram or
 a command is an event, a counted internal error, the reason in the status's ``fault``, and a
@@ -37,6 +35,7 @@ from robot.cell import Cell
 from robot.errors import MessageError, RefusedCommand, RobotError
 from robot.link.config import LinkConfig
 from robot.link.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
+from robot.link.egm_session import NEW_PORT, RESTARTED, STALE, ControllerSessions
 from robot.link.latency import LatencyHistogram
 from robot.link.messages import BridgeStatus, JointState, Stamper, decode_joint_command
 from robot.link.realtime import request_realtime
@@ -46,18 +45,8 @@ from robot.model.kinematics import RobotModel
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
-SESSION_GAP = 2500
-"""A jump in the controller's sequence number beyond this (10 s of cycles), or back, is a
-new controller session."""
 LOCKSTEP_WAIT = 0.5
 """Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
-STALE_RUN = 25
-"""This many messages in a row numbered below one already answered (100 ms) mean the
-controller's numbering started again."""
-PEER_SILENCE = 1.0
-"""A channel bound to a controller's port is taken over by another port of the controller's
-address only after this long without a datagram from the bound one [s, monotonic clock] (a
-controller that restarted with a new port)."""
 FAILURES_TO_END = 250
 """This many failed rounds of the EGM thread in a row (a cycle's wait apart: about a second)
 end it: the fault is not passing, and ``robocue bridge`` exits on it."""
@@ -95,8 +84,8 @@ class EgmBridge:
                        "internal_errors": 0}
         self.fault = ""
         """The last exception caught on one of the bridge's threads ("" if none)."""
-        self._peers: dict[str, tuple[str, int]] = {}
-        self._heard: dict[str, float] = {}
+        self._sessions = ControllerSessions(config.egm.controller_address,
+                                            config.egm.controller_port)
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
         self._stop = threading.Event()
@@ -109,8 +98,6 @@ class EgmBridge:
         """Per channel, the next reply and the reference (positions, speeds) it carries."""
         self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         """Per channel, the reference of the last reply sent."""
-        self._controller_seq: dict[str, int] = {}
-        self._stale_run = 0
         self._session: zenoh.Session | None = None
         self._publishers: dict[str, object] = {}
         self._subscriber = None
@@ -260,7 +247,7 @@ class EgmBridge:
                 received_ns: int) -> None:
         """Answers one datagram. The reply was prepared when the previous one was answered, so
         the answer costs a decode and a send; the bookkeeping and the next reply follow."""
-        if not self._from_peer(channel, address):
+        if not self._sessions.belongs(channel, address):
             self.counts["dropped_foreign"] += 1
             return
         try:
@@ -268,24 +255,17 @@ class EgmBridge:
         except MessageError:
             self.counts["dropped_malformed"] += 1
             return
-        if self._peers.get(channel) != address:
-            self._bind(channel, address)
-        self._heard[channel] = time.monotonic()
+        verdict = self._sessions.admit(channel, address, decoded.header.seqno)
         self.counts["controller_messages"] += 1
-        seqno, previous = decoded.header.seqno, self._controller_seq.get(channel)
-        if previous is not None and 0 <= previous - seqno < SESSION_GAP:
-            self._stale_run += 1
-            if self._stale_run <= STALE_RUN:
-                # A duplicate or an overtaken message: answered already, and answering it
-                # again would play a cycle twice.
-                self.counts["dropped_stale"] += 1
-                return
-            previous = -SESSION_GAP  # old numbers for this long: a controller that restarted
-        self._stale_run = 0
-        self._controller_seq[channel] = seqno
-        if previous is not None and not 0 < seqno - previous < SESSION_GAP:
-            # The controller's numbering started again (a restart, or a new EGM session after
-            # a long silence): start from where it says the robot is.
+        if verdict == STALE:
+            self.counts["dropped_stale"] += 1
+            return
+        if verdict == NEW_PORT:
+            self.player.events.append(f"controller now at port {address[1]} on {channel}: "
+                                      "a new session")
+        if verdict in (NEW_PORT, RESTARTED):
+            # A new session (a new port, or the controller's numbering started again): start
+            # from where the controller says the robot is.
             self._restart()
         reply = self._prepared.pop(channel, None)
         message = None
@@ -329,29 +309,6 @@ class EgmBridge:
         if channel in self.players:
             self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
-
-    def _from_peer(self, channel: str, address: tuple[str, int]) -> bool:
-        """Whether a datagram from ``address`` belongs to the channel's controller session:
-        the controller's address (and port, if configured), and the port the channel is bound
-        to unless that one has been silent for PEER_SILENCE."""
-        egm = self.config.egm
-        if address[0] != egm.controller_address:
-            return False
-        if egm.controller_port and address[1] != egm.controller_port:
-            return False
-        bound = self._peers.get(channel)
-        # A bound channel has been heard from: binding and hearing happen together.
-        return (bound is None or bound == address
-                or time.monotonic() - self._heard[channel] > PEER_SILENCE)
-
-    def _bind(self, channel: str, address: tuple[str, int]) -> None:
-        """Binds the channel to the controller at ``address``; a new port is a new session."""
-        if channel in self._peers:
-            self.player.events.append(f"controller now at port {address[1]} on {channel}: "
-                                      "a new session")
-            self._controller_seq.pop(channel, None)
-            self._restart()
-        self._peers[channel] = address
 
     def _restart(self) -> None:
         self._prepared.clear()

@@ -35,16 +35,17 @@ from __future__ import annotations
 
 import collections
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
 from robot.cell import Cell
 from robot.link.clearance_guard import ClearanceGuard
+from robot.link.command_numbers import PublisherNumbers
 from robot.link.config import BridgeSettings
 from robot.link.limit_guard import LimitGuard
 from robot.link.messages import ReceivedCommand
+from robot.link.playback import Reference, brake, sample
 from robot.model.kinematics import RobotModel
 from robot.speed_window import velocity_window
 
@@ -70,31 +71,6 @@ LEAD_SMOOTHING = 0.5
 CAUGHT_UP = (5e-5, 1e-3)
 """A resuming reference has caught up with the stream within this position [m, rad] and
 speed [m/s, rad/s] on every axis."""
-SEQ_RESTART = 1000
-"""A command numbered this far below the newest one taken from its publisher is not late:
-the publisher started its numbering again."""
-SOURCES = 16
-"""Publishers whose numbering is remembered: a late command from one of them is recognised
-even after the stream has switched to another, or stopped."""
-
-
-def brake(position: np.ndarray, velocity: np.ndarray, deceleration: np.ndarray,
-          cycle: float) -> tuple[np.ndarray, np.ndarray]:
-    """One cycle [s] of braking every axis at ``deceleration`` [m/s², rad/s²] toward rest,
-    with no planner: the fallback when a jerk-limited stop cannot be computed."""
-    step = np.minimum(np.abs(velocity), deceleration * cycle)
-    braked = velocity - np.sign(velocity) * step
-    return position + 0.5 * (velocity + braked) * cycle, braked
-
-
-@dataclass(frozen=True, slots=True)
-class Reference:
-    """One controller cycle's reference: positions and velocities of the seven axes (SI) and
-    the player's state."""
-
-    positions: np.ndarray
-    velocities: np.ndarray
-    state: str
 
 
 class ReferencePlayer:
@@ -113,8 +89,7 @@ class ReferencePlayer:
         self.state = WAITING
         self._stream: collections.deque[tuple[float, np.ndarray, np.ndarray]] = collections.deque()
         self._source: str | None = None
-        self._seqs: dict[str, int] = {}
-        """The newest command number taken from each publisher (the SOURCES most recent)."""
+        self._numbers = PublisherNumbers()
         self._last_arrival = -math.inf
         self._tau = 0.0
         self.rate = 1.0
@@ -143,15 +118,14 @@ class ReferencePlayer:
         False when it was dropped as late or duplicated (counted in ``commands_late``)."""
         command = received.command
         newest = self._stream[-1][0] if self._stream else None
-        lost = 0
-        last = self._seqs.get(received.source)
-        if received.seq and last:
-            if received.seq <= last and last - received.seq < SEQ_RESTART:
-                self.counts["commands_late"] += 1
-                return False
-            if received.source == self._source and newest is not None:
-                lost = max(received.seq - last - 1, 0)
-        self._remember(received.source, received.seq)
+        numbers, lost = self._numbers, 0
+        if numbers.is_late(received.source, received.seq):
+            self.counts["commands_late"] += 1
+            return False
+        last = numbers.last(received.source)
+        if received.seq and last and received.source == self._source and newest is not None:
+            lost = max(received.seq - last - 1, 0)
+        numbers.take(received.source, received.seq)
         # A gap its numbering explains (commands lost on the way) is bridged up to the
         # watchdog's age; a larger one, or a jump in the publisher's clock, is a new stream.
         span = len(command) * command.cycle
@@ -186,15 +160,7 @@ class ReferencePlayer:
     def refused(self, source: str, seq: int) -> None:
         """Command ``seq`` of publisher ``source`` was refused by the bridge: its number is
         taken, so the next one is not counted as following a loss."""
-        last = self._seqs.get(source)
-        if seq and (last is None or seq > last):
-            self._remember(source, seq)
-
-    def _remember(self, source: str, seq: int) -> None:
-        self._seqs.pop(source, None)
-        self._seqs[source] = seq
-        if len(self._seqs) > SOURCES:
-            del self._seqs[next(iter(self._seqs))]  # the publisher heard from longest ago
+        self._numbers.refused(source, seq)
 
     # -- output (the EGM thread, once per controller cycle) ---------------------------------
 
@@ -336,24 +302,7 @@ class ReferencePlayer:
             self._stream.clear()
 
     def _sample(self, tau: float) -> tuple[np.ndarray, np.ndarray] | None:
-        """The stream at trajectory time tau (cubic Hermite), None if tau is past its end."""
-        stream = self._stream
-        while len(stream) >= 2 and stream[1][0] <= tau:
-            stream.popleft()
-        if not stream or tau > stream[-1][0] + 1e-9:
-            return None
-        t0, p0, v0 = stream[0]
-        if len(stream) == 1 or tau <= t0:
-            return p0.copy(), v0.copy()
-        t1, p1, v1 = stream[1]
-        h = t1 - t0
-        s = (tau - t0) / h
-        s2, s3 = s * s, s * s * s
-        position = ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * v0
-                    + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * v1)
-        velocity = ((6 * s2 - 6 * s) * p0 / h + (3 * s2 - 4 * s + 1) * v0
-                    + (-6 * s2 + 6 * s) * p1 / h + (3 * s2 - 2 * s) * v1)
-        return position, velocity
+        return sample(self._stream, tau)
 
     def _ruckig(self, target: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray]:
         """One cycle of a jerk-limited motion from the current reference: toward ``target``

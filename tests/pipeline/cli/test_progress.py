@@ -1,4 +1,5 @@
-"""The progress bar draws only where asked and clears its line when done."""
+"""The progress bar draws only where asked, with its fraction, rate and note, and clears its
+line when done."""
 
 import io
 
@@ -22,8 +23,10 @@ def test_draws_fraction_and_note_on_a_terminal():
     stream = Terminal()
     bar = ProgressBar(10.0, "flight", stream=stream, hz=1e9)
     bar.update(5.0, "cruise")
-    assert "[###############---------------]  50.0%  cruise" in stream.getvalue()
-    bar.update(20.0)
-    assert "100.0%" in stream.getvalue()
+    drawn = stream.getvalue()
+    assert "flight  50.0%|" in drawn and "5/10 s" in drawn and "cruise" in drawn
+    bar.update(20.0)  # past the total: all of it
+    assert "100.0%|" in stream.getvalue() and "10/10 s" in stream.getvalue()
     bar.close()
-    assert stream.getvalue().endswith("\r\033[K")
+    drawn = stream.getvalue()
+    assert drawn.endswith("\r") and drawn.rsplit("\r", 2)[-2].strip() == ""  # the line blanked

@@ -266,9 +266,9 @@ def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge
     """The bound port falls silent for longer than PEER_SILENCE; the controller comes back
     from another port: served from where it reports the robot, as a new session. Before the
     silence is over the new port is foreign."""
-    import robot.link.bridge
+    import robot.link.egm_session
 
-    monkeypatch.setattr(robot.link.bridge, "PEER_SILENCE", 0.3)
+    monkeypatch.setattr(robot.link.egm_session, "PEER_SILENCE", 0.3)
     cell = load_cell()
     moved = cell.neutral.copy()
     moved[1] += 0.1

@@ -8,10 +8,10 @@ import time
 import numpy as np
 import pytest
 
-import robot.link.bridge
+import robot.link.egm_session
 from robot.cell import load_cell
-from robot.link.bridge import SESSION_GAP, STALE_RUN
 from robot.link.egm import parse_sensor
+from robot.link.egm_session import SESSION_GAP, STALE_RUN
 from robot.link.messages import JointState, decode
 from tests.robot.link.bridge_support import (
     Listener,
@@ -97,7 +97,7 @@ def test_only_the_configured_controller_port_is_served(tmp_path):
         with controller() as other, controller(port=port) as sock:
             assert exchange(other, bridge, robot_message(1, a), timeout=0.1) is None
             replies = [exchange(sock, bridge, robot_message(n, a)) for n in range(1, 6)]
-            time.sleep(robot.link.bridge.PEER_SILENCE + 0.1)
+            time.sleep(robot.link.egm_session.PEER_SILENCE + 0.1)
             late = exchange(other, bridge, robot_message(7, a), timeout=0.1)
             again = exchange(sock, bridge, robot_message(8, a))
         time.sleep(0.05)

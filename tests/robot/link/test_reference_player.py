@@ -14,6 +14,7 @@ from robot.joint_command import JointCommand
 from robot.link.config import load_link
 from robot.link.messages import ReceivedCommand
 from robot.link.mock.servo_model import ServoModel
+from robot.link.playback import brake
 from robot.link.reference_player import (
     FOLLOWING,
     HOLDING,
@@ -22,7 +23,6 @@ from robot.link.reference_player import (
     STOPPING,
     WAITING,
     ReferencePlayer,
-    brake,
 )
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -416,7 +416,7 @@ def test_covers_next_and_the_numbering_of_refused_commands(cell, commands):
 def test_the_numbering_of_the_sixteen_most_recent_publishers_is_remembered(cell, commands):
     """A late command is recognised from each of the SOURCES publishers heard from most
     recently; the one heard from longest ago is forgotten first."""
-    from robot.link.reference_player import SOURCES
+    from robot.link.command_numbers import SOURCES
 
     player = ReferencePlayer(cell, _settings(lead=0.02, watchdog=10.0), 0.004)
     for s in range(SOURCES + 1):

@@ -11,14 +11,13 @@ import pytest
 
 from robot.cell import load_cell
 from robot.joint_command import JointCommand
+from robot.link.command_numbers import SEQ_RESTART, SOURCES
 from robot.link.config import load_link
 from robot.link.messages import ReceivedCommand
 from robot.link.reference_player import (
     FOLLOWING,
     HOLDING,
     RESUMING,
-    SEQ_RESTART,
-    SOURCES,
     STOPPING,
     ReferencePlayer,
 )

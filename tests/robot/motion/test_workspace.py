@@ -9,7 +9,7 @@ import pytest
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
 from robot.motion.workspace import envelope_score, head_envelope, largest_rectangle, recommend_neutral
-from tests.pipeline.cli.test_main import robocue
+from tests.pipeline.cli.test_flight import robocue
 
 BUDGET = np.array([0.5, 0.4, 0.3, math.radians(15), math.radians(15), math.radians(20)])
 

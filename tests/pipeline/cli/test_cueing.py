@@ -10,7 +10,7 @@ from aircraft.csv_layout import write_csv
 from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
 from pipeline.cueing.cue_file import COLUMNS
-from tests.pipeline.cli.test_main import assert_one_line_error, robocue
+from tests.pipeline.cli.test_flight import assert_one_line_error, robocue
 
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
                       alt_agl=300.0, airspeed=50.0, ground=False)

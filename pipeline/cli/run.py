@@ -1,0 +1,126 @@
+"""The whole-chain commands: ``robocue run`` (a scenario through the chain to the controller)
+and ``robocue live`` (flown live, pilot in the loop)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from aircraft.output_path import check_outputs
+from aircraft.recording import check_run_database
+from aircraft.scenario import load_scenario
+from pipeline.cli.exits import EXIT_RUN_FAILED
+from pipeline.cli.link import stop_on_signals
+from pipeline.cli.options import add_algorithm, add_cell, default_database, positive_seconds, tuned_filters
+from pipeline.cli.progress import ProgressBar
+from robot.motion.neutral_check import load_checked_cell
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pipeline.chain.report import write_run_report
+    from pipeline.chain.run import run
+    from pipeline.cueing.config import load_config
+
+    filters = tuned_filters(args)
+    config = load_config(Path(args.config) if args.config else None)
+    cell = load_checked_cell(args.cell)
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else default_database(args.scenario)
+    report_path = Path(args.report) if args.report else out.with_suffix(".html")
+    # Before the run, not after it: a report that cannot be written would lose the run's end.
+    check_outputs([args.scenario, args.config, args.filter, args.cell], files=[out, report_path])
+    check_run_database(out)
+    bar = ProgressBar(scenario.nominal_duration, "run")
+    try:
+        outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
+                      lambda t: bar.update(t, f"t = {t:.0f} s"))
+    finally:
+        bar.close()
+    report = write_run_report(report_path, outcome, cell)
+    s = outcome.summary
+    latency = s["stage_latency"]
+    print(f"{s['scenario']}: {s['frames']} frames ({s['duration_s']:.1f} s) through the whole chain "
+          f"-> {out} (run {s['run_id']})")
+    print("  sensed correlation   " + ", ".join(f"{a} {c['perceived_correlation']:.2f}"
+                                               for a, c in s["fidelity"].items()))
+    print(f"  total sensed error   {s['total_perceived_rms_error']:.3f} (threshold units)")
+    print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s["workspace"]["peak_displacement_m"])
+          + " m; inside budget " + ("yes" if s["workspace"]["inside_budget"] else "NO"))
+    print(f"  closest to a limit   axis {s['closest_to_a_limit']['axis']} at "
+          f"{s['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range; "
+          f"limit violations {s['limit_violations']}")
+    print(f"  closest to obstacle  {s['closest_to_an_obstacle_m']:.3f} m; "
+          f"setpoints inside the margin {s['inside_collision_margin']}")
+    print(f"  controller           {s['controller']['faults']} faults, "
+          f"{s['controller']['missed_replies']} cycles without a reply of {s['controller']['cycles']}")
+    bridge = s["bridge"]
+    print(f"  bridge               {bridge['limit_stops']} limit and {bridge['clearance_stops']} "
+          f"clearance stops, {bridge['commands_refused']} commands refused, "
+          f"{bridge['commands_late']} late, {bridge['commands_lost']} lost, "
+          f"{bridge['internal_errors']} internal errors")
+    print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v['p99_us']:.0f} us"
+                                               for name, v in latency.items()))
+    print(f"  report               {report}")
+    return EXIT_RUN_FAILED if outcome.failures else 0
+
+
+def _cmd_live(args: argparse.Namespace) -> int:
+    import tempfile
+    from pathlib import Path
+
+    from aircraft.catalog import aircraft_profile
+    from pipeline.chain.live import PygameControls, live
+    from pipeline.chain.motion_chain import MotionChain
+    from pipeline.cueing.config import load_config
+    from pipeline.cueing.washouts.registry import make_stage
+    from robot.model.kinematics import RobotModel
+    from robot.motion.stage import RobotMotionStage
+
+    filters = tuned_filters(args)
+    cell = load_checked_cell(args.cell)
+    profile = aircraft_profile(args.aircraft)
+    chain = MotionChain(make_stage(args.algo, load_config(args.cueing), filters=filters),
+                        RobotMotionStage(RobotModel(cell)))
+    source = None
+    if args.controls != "zenoh":
+        source = PygameControls(profile.engines)
+    stop = stop_on_signals()
+    print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from {args.controls}; "
+          "pause, resume and reset from the controls", flush=True)
+    with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
+        outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
+                       Path(directory), stop, source)
+    print(json.dumps(outcome.__dict__), flush=True)
+    return 0 if outcome.controller_faults == 0 else 1
+
+
+def register(sub) -> None:
+    """Adds this family's commands to the ``robocue`` parser's subcommands."""
+    p = sub.add_parser("run", help="fly a scenario through the whole chain to the mock controller",
+                       description="Fly a scenario with JSBSim through cueing, robot motion, "
+                       "Zenoh, the EGM bridge and the mock controller (both started as their own "
+                       "processes on loopback); record everything in a run database, print a "
+                       "summary and write an HTML report. Offline (the default) the controller "
+                       "runs on simulated time in lockstep; --realtime holds 60 Hz and 4 ms.")
+    p.add_argument("scenario", help="shipped scenario name or a .toml file")
+    add_algorithm(p)
+    p.add_argument("--realtime", action="store_true", help="60 Hz and the controller's 4 ms clock")
+    p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
+    p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
+    p.add_argument("--config", metavar="FILE", help="cueing configuration")
+    add_cell(p)
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
+                       description="Fly in real time at 60 Hz with the pilot's controls from "
+                       "Zenoh (pilot/controls), a joystick or the keyboard (pygame), through "
+                       "cueing, robot motion, the EGM bridge and the mock controller.")
+    p.add_argument("--aircraft", default="c172p")
+    p.add_argument("--airport", default="LROP")
+    p.add_argument("--runway", default="08R")
+    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
+    add_algorithm(p)
+    p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    add_cell(p)
+    p.set_defaults(func=_cmd_live)

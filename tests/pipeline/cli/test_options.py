@@ -1,0 +1,49 @@
+"""The options every command shares: the algorithms offered are the registry's, and one that
+needs a filter file refuses to run without one, in every command that runs an algorithm."""
+
+import argparse
+
+import pytest
+
+from pipeline.cli import options
+from pipeline.cli.main import build_parser, main
+from pipeline.cli.options import tuned_filters
+from pipeline.cueing.washouts import registry
+from pipeline.errors import CueInputError
+
+
+def _choices(command: str) -> tuple:
+    sub = build_parser()._subparsers._group_actions[0].choices[command]
+    return next(a.choices for a in sub._actions if a.dest == "algo")
+
+
+@pytest.mark.parametrize("command", ["cue", "run", "live", "motion"])
+def test_every_command_offers_the_registrys_algorithms(command, monkeypatch):
+    assert tuple(_choices(command)) == tuple(registry.REGISTRY)
+    extra = registry.Algorithm("test-only", "an algorithm added for this test", False,
+                               registry.REGISTRY["optimal"].build)
+    grown = {**registry.REGISTRY, extra.name: extra}
+    monkeypatch.setattr(options, "REGISTRY", grown)
+    monkeypatch.setattr(options, "ALGORITHMS", tuple(grown))
+    assert _choices(command)[-1] == "test-only"
+
+
+@pytest.mark.parametrize("argv", [
+    ["cue", "x.db", "--algo", "ga"],
+    ["run", "lrop-08r-circuit", "--algo", "ga"],
+    ["motion", "--algo", "ga"],
+    ["live", "--algo", "ga"],
+])
+def test_an_algorithm_that_needs_a_filter_file_refuses_to_run_without_one(argv, capsys, tmp_path,
+                                                                        monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["robocue: error: --algo ga needs --filter FILTER.toml (written by robocue tune)"]
+
+
+def test_without_a_filter_an_algorithm_that_needs_none_runs_as_it_is():
+    args = argparse.Namespace(algo="optimal", filter=None)
+    assert tuned_filters(args) is None
+    with pytest.raises(CueInputError):
+        tuned_filters(argparse.Namespace(algo="ga", filter=None))
