@@ -288,6 +288,11 @@ def test_in_real_time_playback_joins_lead_behind_and_trims_its_rate_within_half_
     player.next(6.0, None)
     assert player.counts["resyncs"] == 1
     assert player.lead == pytest.approx(0.05 - 0.004, abs=1e-9)
+    sent += 20
+    for k in range(sent, sent + 20):  # and again: counted again
+        player.add(ReceivedCommand(commands[k], k + 1, 0, "a"), 6.004)
+    player.next(6.004, None)
+    assert player.counts["resyncs"] == 2 and player.state in (RESUMING, FOLLOWING)
 
 
 def _live(player, stream, cycles, until, start=0, cycle=0.004, feedback=None):

@@ -359,3 +359,59 @@ def test_when_the_planner_fails_the_stop_brakes_at_full_deceleration(cell):
     decel = cell.axes[2].acceleration * CYCLE
     assert np.diff(speeds) == pytest.approx([-decel] * 5)
     assert player.counts["ruckig_errors"] == 5
+
+
+# -- after a stop, fresh commands are joined on their own -----------------------------------
+
+@pytest.mark.parametrize("stop", ["underruns", "watchdog_stops"])
+def test_after_a_stop_on_stale_or_missing_commands_a_stream_needs_its_own_lead(cell, stop):
+    """The stream ends (the buffer runs dry, or the commands go stale with setpoints still
+    buffered) and the player stops and rests. The publisher then goes on where its clock
+    left off: the setpoints buffered before the stop are not counted toward the lead, so the
+    stream is joined only once the fresh ones span it."""
+    lead, watchdog = (0.02, 10.0) if stop == "underruns" else (0.15, 0.1)
+    player = _player(cell, lead=lead, watchdog=watchdog)
+    seq, t = 0, 0.0
+    for n in range(150):
+        now = n * CYCLE
+        if n % 4 == 0:
+            seq += 1
+            _add(player, _held(cell.neutral, t), seq, now=now)
+            t += 4 * CYCLE
+        player.next(now, cell.neutral)
+    for n in range(150, 400):
+        player.next(n * CYCLE, None)
+    assert player.state == HOLDING and player.counts[stop] == 1
+    now = 400 * CYCLE
+    # Commands of 4 setpoints to span the lead: (4 n - 1) cycles from the first to the last.
+    needed = int(np.ceil((lead / CYCLE + 1) / 4 - 1e-9))
+    for k in range(needed):
+        assert player.state == HOLDING, f"joined after {k} fresh command(s)"
+        seq += 1
+        _add(player, _held(cell.neutral, t), seq, now=now)
+        t += 4 * CYCLE
+        player.next(now, None)
+        now += CYCLE
+    assert player.state in (RESUMING, FOLLOWING)
+
+
+def test_a_stream_is_joined_as_soon_as_it_spans_the_lead(cell):
+    """lead 26 ms, commands of four 4 ms setpoints (12 ms each): one command is not enough,
+    two (28 ms from the first setpoint to the last) are."""
+    player = _player(cell, lead=0.026)
+    _add(player, _held(cell.neutral, 0.0), 1)
+    assert player.next(0.0, cell.neutral).state == "waiting"
+    _add(player, _held(cell.neutral, 4 * CYCLE), 2, now=CYCLE)
+    assert player.next(CYCLE, None).state in (RESUMING, FOLLOWING)
+
+
+def test_in_lockstep_a_cycle_is_covered_up_to_the_last_setpoint(cell):
+    """One command of four setpoints: its first three cycles are covered (the next setpoint
+    is there), the fourth leaves nothing for the cycle after it."""
+    player = _player(cell, lockstep=True)
+    _add(player, _held(cell.neutral, 0.0), 1)
+    covered = []
+    for n in range(4):
+        player.next(n * CYCLE, cell.neutral)
+        covered.append(player.covers_next())
+    assert covered == [True, True, True, False]
