@@ -120,16 +120,16 @@ def test_a_message_whose_values_are_unusable_is_dropped_and_counted(bridge):
     already made, and each counts as malformed once."""
     a, _, _ = _feedbacks()
     with controller() as sock:
-        first = exchange(sock, bridge, _broken(1, a), timeout=0.1)
+        first = [exchange(sock, bridge, _broken(n, a), timeout=0.1) for n in (1, 2)]
         time.sleep(0.02)
-        assert bridge.counts["dropped_malformed"] == 1 and first is None
-        assert exchange(sock, bridge, robot_message(2, a)) is not None
-        later = [exchange(sock, bridge, _broken(n, a)) for n in (3, 4)]
-        assert exchange(sock, bridge, robot_message(5, a)) is not None
+        assert bridge.counts["dropped_malformed"] == 2 and first == [None, None]
+        assert exchange(sock, bridge, robot_message(3, a)) is not None
+        later = [exchange(sock, bridge, _broken(n, a)) for n in (4, 5)]
+        assert exchange(sock, bridge, robot_message(6, a)) is not None
     time.sleep(0.05)
     assert all(r is not None for r in later)
-    assert bridge.counts["dropped_malformed"] == 3
-    assert bridge.counts["replies"] == 4 and bridge.counts["controller_messages"] == 5
+    assert bridge.counts["dropped_malformed"] == 4
+    assert bridge.counts["replies"] == 4 and bridge.counts["controller_messages"] == 6
 
 
 def _without_planned_track(data: bytes) -> bytes:
@@ -141,24 +141,34 @@ def _without_planned_track(data: bytes) -> bytes:
     return message.SerializeToString()
 
 
+def _without_clock(data: bytes) -> bytes:
+    from robot.proto import egm_pb2
+
+    message = egm_pb2.EgmRobot()
+    message.ParseFromString(data)
+    message.feedBack.ClearField("time")
+    return message.SerializeToString()
+
+
 def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge):
     """The feedback changes in mid-session: joints/state carries each message's feedback
-    and plan; a zero clock says zero; a planned track of exactly 0 m says 0, and a message
-    without a planned track says the measured one."""
+    and plan; a zero clock says zero, and so does a message without one; a planned track of
+    exactly 0 m says 0, and a message without a planned track says the measured one."""
     a, b, _ = _feedbacks()
     a[0], b[0] = 0.37, 0.41
     planned_zero = b.copy()
     planned_zero[0] = 0.0
     messages = [robot_message(1, a, time_s=0.0), robot_message(2, a, time_s=0.0),
                 robot_message(3, b, time_s=0.0, planned=planned_zero),
-                _without_planned_track(robot_message(4, b, time_s=0.0))]
+                _without_planned_track(robot_message(4, b, time_s=0.0)),
+                _without_clock(robot_message(5, b, time_s=3.0))]
     with Listener(bridge, bridge.keys.joint_state) as listener:
         time.sleep(0.2)
         with controller() as sock:
             for data in messages:
                 assert exchange(sock, bridge, data) is not None
-        states = [decode(JointState, s) for s in listener.wait_for(4)]
-    assert len(states) == 4
+        states = [decode(JointState, s) for s in listener.wait_for(5)]
+    assert len(states) == 5
     assert list(states[1].positions) == pytest.approx(a.tolist(), abs=1e-9)
     assert list(states[3].positions) == pytest.approx(b.tolist(), abs=1e-9)
     assert all(s.controller_time == 0.0 for s in states)

@@ -147,9 +147,10 @@ def test_an_exception_on_the_egm_thread_names_what_it_was_serving(bridge):
 
 
 def test_failures_end_the_egm_thread_only_when_they_come_in_a_row(tmp_path, monkeypatch):
-    """FAILURES_TO_END = 3: reads that fail every other time leave it serving; three in a
-    row end it, after exactly three, and say so."""
-    monkeypatch.setattr(robot.link.bridge, "FAILURES_TO_END", 3)
+    """FAILURES_TO_END = 2: reads that fail every other time leave it serving (a good round
+    between them starts the count again); two in a row end it, after exactly two, and say
+    so."""
+    monkeypatch.setattr(robot.link.bridge, "FAILURES_TO_END", 2)
     feedback = load_cell().neutral
     for pattern, ends in (("alternate", False), ("always", True)):
         bridge = make_bridge(tmp_path)
@@ -172,8 +173,8 @@ def test_failures_end_the_egm_thread_only_when_they_come_in_a_row(tmp_path, monk
             time.sleep(0.1)
             assert bridge.serving is not ends
             if ends:
-                assert bridge.counts["internal_errors"] == 3
-                assert bridge.status().fault.startswith("the EGM thread ended after 3 failures")
+                assert bridge.counts["internal_errors"] == 2
+                assert bridge.status().fault.startswith("the EGM thread ended after 2 failures")
             else:
                 assert bridge.counts["internal_errors"] >= 5
         finally:
