@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from robot.link.launcher import HilCell, HilSettings
+from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.udp_impairment import Impairment
 
 
@@ -24,8 +24,8 @@ def main() -> None:
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--loss", type=float, default=0.0, help="EGM packet loss (0..1)")
     args = parser.parse_args()
-    settings = HilSettings(impairment=Impairment(loss=args.loss, seed=1) if args.loss else None)
-    with tempfile.TemporaryDirectory() as directory, HilCell(Path(directory), settings) as cell:
+    settings = LaunchSettings(impairment=Impairment(loss=args.loss, seed=1) if args.loss else None)
+    with tempfile.TemporaryDirectory() as directory, LinkProcesses(Path(directory), settings) as cell:
         cell.start_publisher()
         end = time.monotonic() + args.minutes * 60
         while time.monotonic() < end:

@@ -30,7 +30,7 @@ from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
 from pipeline.chain.motion_chain import MotionChain
 from robot.errors import MessageError
-from robot.link.launcher import HilCell, HilSettings
+from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.messages import PilotControls, Stamper, decode, encode_joint_command
 from robot.link.realtime import release_realtime, request_realtime
 
@@ -99,7 +99,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME, realtime=True)
     model = JSBSimFlightModel(aircraft)
-    with HilCell(directory, HilSettings()) as link:
+    with LinkProcesses(directory, LaunchSettings()) as link:
         sample = model.start(initial)
         source = controls_source or ZenohControls(model.engines)
         link.watch(link.keys.pilot_controls, source.on_sample)

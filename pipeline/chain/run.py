@@ -39,7 +39,7 @@ from pipeline.cueing.washouts.filter_set import FilterSet
 from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import RunError
 from robot.cell import Cell
-from robot.link.launcher import HilCell, HilSettings
+from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.messages import JointState, Stamper, decode, encode_joint_command
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.model.collision import CollisionFilter
@@ -153,7 +153,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     model = RobotModel(cell)
     feedback_rows: list[list[float]] = []  # (t [s], track [m], q1..q6 [rad]) for the report
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
-            HilCell(Path(directory), HilSettings(lockstep=not realtime)) as link, \
+            LinkProcesses(Path(directory), LaunchSettings(lockstep=not realtime)) as link, \
             RunRecorder(out) as recorder:
         # Offline, no command may be lost (the controller waits for them); live, a late one
         # is worth less than the next frame.

@@ -1,12 +1,13 @@
-"""The hardware-in-the-loop harness: the bridge, the mock controller and the command
-publisher as separate processes over real UDP and Zenoh on loopback, with fault injection
+"""The link's processes on loopback: the bridge and the mock controller (and, on demand, a
+command publisher) as processes of their own over real UDP and Zenoh, with fault injection
 (EGM impairment between controller and bridge; the publisher killed and restarted; the
-controller restarted). The test suite and ``tools/soak_egm.py`` drive it.
+controller restarted). ``robocue run`` and ``robocue live`` launch the link with it; the
+test suite and ``tools/soak_egm.py`` drive it as a hardware-in-the-loop harness.
 
-Every port is picked free on 127.0.0.1; :meth:`HilCell.close` stops every process (SIGTERM,
-then SIGKILL), closes the harness's own Zenoh session and leaves nothing behind. The processes
-are tied to the harness's process by a lifeline (:mod:`robot.link.lifeline`): should it end without
-closing the harness (SIGKILL), they stop on their own and free their ports.
+Every port is picked free on 127.0.0.1; :meth:`LinkProcesses.close` stops every process
+(SIGTERM, then SIGKILL), closes the launcher's own Zenoh session and leaves nothing behind.
+The processes are tied to the launching process by a lifeline (:mod:`robot.link.lifeline`):
+should it end without closing them (SIGKILL), they stop on their own and free their ports.
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ def free_port(kind: int = socket.SOCK_STREAM) -> int:
 
 
 @dataclass
-class HilSettings:
-    """What the harness sets up: track channel set-up, mock cycle [s], watchdog [s], the
+class LaunchSettings:
+    """What the launcher sets up: track channel set-up, mock cycle [s], watchdog [s], the
     impairment between controller and bridge (None: direct)."""
 
     track: str = "same"
@@ -134,11 +135,11 @@ class _Process:
         return self.popen.returncode
 
 
-class HilCell:
+class LinkProcesses:
     """A bridge and a mock controller (and, on demand, a publisher) on loopback."""
 
-    def __init__(self, directory: Path, settings: HilSettings | None = None):
-        self.settings = settings = settings or HilSettings()
+    def __init__(self, directory: Path, settings: LaunchSettings | None = None):
+        self.settings = settings = settings or LaunchSettings()
         self.directory = Path(directory)
         zenoh_port, bridge_port, track_port = (free_port(), free_port(socket.SOCK_DGRAM),
                                                free_port(socket.SOCK_DGRAM))
@@ -176,7 +177,7 @@ class HilCell:
 
     # -- processes ------------------------------------------------------------------------
 
-    def start(self) -> "HilCell":
+    def start(self) -> "LinkProcesses":
         try:
             self.bridge = _Process("bridge", ["bridge", "--config", str(self.bridge_config)],
                                    self._lifeline)
@@ -270,7 +271,7 @@ class HilCell:
         self._proxies = []
         self._lifeline.close()
 
-    def __enter__(self) -> "HilCell":
+    def __enter__(self) -> "LinkProcesses":
         return self.start()
 
     def __exit__(self, *exc) -> None:

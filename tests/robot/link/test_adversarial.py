@@ -27,7 +27,7 @@ from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.config import load_link
 from robot.link.egm import robot_bytes, sensor_bytes
-from robot.link.launcher import HilCell, free_port, link_toml
+from robot.link.launcher import LinkProcesses, free_port, link_toml
 from robot.link.messages import JointState, Stamper, decode, encode_aircraft_state, encode_joint_command
 from robot.link.mock.controller import MockController
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
@@ -153,7 +153,7 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
     delivered = Delivered()
     sent = {"legit": 0, "taken": 0, "refused": 0, "late": 0, "foreign": 0}
     intrusion = range(int(0.3 * SECONDS / CYCLE), int(0.65 * SECONDS / CYCLE))
-    with HilCell(tmp_path) as hil, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as intruder:
+    with LinkProcesses(tmp_path) as hil, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as intruder:
         intruder.bind(("127.0.0.1", 0))
         bridge = (hil.config.egm.bridge_address, hil.config.egm.bridge_port)
         hil.watch(hil.keys.joint_state, delivered)
@@ -260,7 +260,7 @@ def test_hostile_aircraft_states_through_the_motion_chain_leave_the_robot_safe(t
     delivered = Delivered()
     sent = {"taken": 0, "refused": 0, "stale": 0, "jump": 0}
     chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(cell)))
-    with HilCell(tmp_path) as hil:
+    with LinkProcesses(tmp_path) as hil:
         hil.watch(hil.keys.joint_state, delivered)
         stop, ready, result = threading.Event(), threading.Event(), {}
         motion = threading.Thread(target=lambda: result.update(

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from robot.link.launcher import HilCell, HilSettings
+from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.udp_impairment import Impairment
 
 pytestmark = pytest.mark.hil
@@ -29,7 +29,7 @@ def _no_fault(cell):
 
 
 def test_thirty_seconds_of_following(tmp_path, no_leftovers):
-    with HilCell(tmp_path) as cell:
+    with LinkProcesses(tmp_path) as cell:
         cell.start_publisher()
         time.sleep(30)
         cell.wait_for(lambda c: c.controller_status.cycles > 6000, 5, "controller status")
@@ -46,9 +46,9 @@ def test_thirty_seconds_of_following(tmp_path, no_leftovers):
 
 
 def test_five_percent_packet_loss_gives_no_fault(tmp_path, no_leftovers):
-    settings = HilSettings(impairment=Impairment(loss=0.05, duplicate=0.01, reorder=0.01,
+    settings = LaunchSettings(impairment=Impairment(loss=0.05, duplicate=0.01, reorder=0.01,
                                                  jitter=0.0005, seed=11))
-    with HilCell(tmp_path, settings) as cell:
+    with LinkProcesses(tmp_path, settings) as cell:
         cell.start_publisher()
         time.sleep(10)
         cell.wait_for(lambda c: c.controller_status.cycles > 2000, 5, "controller status")
@@ -58,7 +58,7 @@ def test_five_percent_packet_loss_gives_no_fault(tmp_path, no_leftovers):
 
 
 def test_publisher_killed_then_back(tmp_path, no_leftovers):
-    with HilCell(tmp_path) as cell:
+    with LinkProcesses(tmp_path) as cell:
         cell.start_publisher()
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(3)
@@ -78,7 +78,7 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
 
 
 def test_controller_restarted(tmp_path, no_leftovers):
-    with HilCell(tmp_path) as cell:
+    with LinkProcesses(tmp_path) as cell:
         cell.start_publisher()
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         cell.restart_controller()
@@ -89,7 +89,7 @@ def test_controller_restarted(tmp_path, no_leftovers):
 
 
 def test_mock_controller_driven_like_a_teach_pendant(tmp_path, no_leftovers):
-    with HilCell(tmp_path) as cell:
+    with LinkProcesses(tmp_path) as cell:
         cell.wait_for(lambda c: c.controller_status.cycles > 50, 10, "controller")
         cell.control("rapid_stop")
         cell.wait_for(lambda c: c.controller_status.mci_state == "stopped", 3, "EGM stopped")
@@ -104,7 +104,7 @@ def test_mock_controller_driven_like_a_teach_pendant(tmp_path, no_leftovers):
 
 
 def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
-    with HilCell(tmp_path, HilSettings(track="own")) as cell:
+    with LinkProcesses(tmp_path, LaunchSettings(track="own")) as cell:
         cell.start_publisher()
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(3)
