@@ -369,15 +369,20 @@ def test_after_a_stop_on_stale_or_missing_commands_a_stream_needs_its_own_lead(c
     buffered) and the player stops and rests. The publisher then goes on where its clock
     left off: the setpoints buffered before the stop are not counted toward the lead, so the
     stream is joined only once the fresh ones span it."""
-    lead, watchdog = (0.02, 10.0) if stop == "underruns" else (0.15, 0.1)
+    # The underrun leaves the last setpoint played in the buffer: a lead of 3.9 cycles needs two
+    # fresh commands (3 then 7 cycles), one with that setpoint (4 cycles).
+    lead, watchdog = (0.0155, 10.0) if stop == "underruns" else (0.15, 0.1)
     player = _player(cell, lead=lead, watchdog=watchdog)
+    # A command a cycle (one setpoint) for the short lead, a command of four every four
+    # cycles for the long one: the buffer never runs dry while they come.
+    per = 1 if stop == "underruns" else 4
     seq, t = 0, 0.0
     for n in range(150):
         now = n * CYCLE
-        if n % 4 == 0:
+        if n % per == 0:
             seq += 1
-            _add(player, _held(cell.neutral, t), seq, now=now)
-            t += 4 * CYCLE
+            _add(player, _held(cell.neutral, t, points=per), seq, now=now)
+            t += per * CYCLE
         player.next(now, cell.neutral)
     for n in range(150, 400):
         player.next(n * CYCLE, None)
