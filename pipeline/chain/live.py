@@ -91,15 +91,16 @@ class ZenohControls:
 
 def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | None,
          directory: Path, stop: threading.Event, controls_source=None,
-         on_frame=None, on_started=None) -> LiveOutcome:
+         on_frame=None, on_started=None, link_file: Path | None = None) -> LiveOutcome:
     """Flies live until ``stop`` is set or ``seconds`` have passed. ``on_started(link)``
-    is called once the bridge and the controller serve (a scripted pilot starts there)."""
+    is called once the bridge and the controller serve (a scripted pilot starts there); they
+    start from the link file ``link_file`` (None: the shipped one)."""
     rw = runway(runway_ident)
     lat, lon = rw.to_geodetic(0.0, 0.0)
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME, realtime=True)
     model = JSBSimFlightModel(aircraft)
-    with LinkProcesses(directory, LaunchSettings()) as link:
+    with LinkProcesses(directory, LaunchSettings(link=link_file)) as link:
         sample = model.start(initial)
         source = controls_source or ZenohControls(model.engines)
         link.watch(link.keys.pilot_controls, source.on_sample)

@@ -146,14 +146,16 @@ def _near_obstacles(collision: CollisionFilter, levers: np.ndarray,
 
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
         filters: FilterSet | None = None, realtime: bool = False, progress=None,
-        on_started=None) -> RunOutcome:
-    """Flies ``scenario_name`` through the whole chain into the run database ``out``.
+        on_started=None, link_file: Path | None = None) -> RunOutcome:
+    """Flies ``scenario_name`` through the whole chain into the run database ``out``; the
+    bridge and the mock controller start from the link file ``link_file`` (None: the shipped
+    one).
     ``on_started(link)`` is called once the processes serve (tests inject faults with it)."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
     feedback_rows: list[list[float]] = []  # (t [s], track [m], q1..q6 [rad]) for the report
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
-            LinkProcesses(Path(directory), LaunchSettings(lockstep=not realtime)) as link, \
+            LinkProcesses(Path(directory), LaunchSettings(link=link_file, lockstep=not realtime)) as link, \
             RunRecorder(out) as recorder:
         # Offline, no command may be lost (the controller waits for them); live, a late one
         # is worth less than the next frame.

@@ -77,6 +77,25 @@ def add_cell(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
 
 
+def add_link(parser: argparse.ArgumentParser) -> None:
+    """``--link``: the link file the bridge and the mock controller start from."""
+    parser.add_argument("--link", metavar="FILE",
+                        help="link configuration the bridge and the mock controller start from "
+                        "(default: the shipped one; on loopback its addresses and ports are "
+                        "replaced by free ones)")
+
+
+def link_file(args: argparse.Namespace) -> Path | None:
+    """The ``--link`` file, read once here so that a bad one is a one-line error before any
+    process starts (None: the shipped one)."""
+    if not args.link:
+        return None
+    from robot.link.config import load_link
+
+    load_link(Path(args.link))
+    return Path(args.link)
+
+
 def add_json(parser: argparse.ArgumentParser, what: str = "the report") -> None:
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON")
 

@@ -12,7 +12,15 @@ from aircraft.recording import check_run_database
 from aircraft.scenario import load_scenario
 from pipeline.cli.exits import EXIT_RUN_FAILED
 from pipeline.cli.link import stop_on_signals
-from pipeline.cli.options import add_algorithm, add_cell, default_database, positive_seconds, tuned_filters
+from pipeline.cli.options import (
+    add_algorithm,
+    add_cell,
+    add_link,
+    default_database,
+    link_file,
+    positive_seconds,
+    tuned_filters,
+)
 from pipeline.cli.progress import ProgressBar
 from robot.motion.neutral_check import load_checked_cell
 
@@ -23,18 +31,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from pipeline.cueing.config import load_config
 
     filters = tuned_filters(args)
+    link = link_file(args)
     config = load_config(Path(args.config) if args.config else None)
     cell = load_checked_cell(args.cell)
     scenario = load_scenario(args.scenario)
     out = Path(args.out) if args.out else default_database(args.scenario)
     report_path = Path(args.report) if args.report else out.with_suffix(".html")
     # Before the run, not after it: a report that cannot be written would lose the run's end.
-    check_outputs([args.scenario, args.config, args.filter, args.cell], files=[out, report_path])
+    check_outputs([args.scenario, args.config, args.filter, args.cell, args.link],
+                  files=[out, report_path])
     check_run_database(out)
     bar = ProgressBar(scenario.nominal_duration, "run")
     try:
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
-                      lambda t: bar.update(t, f"t = {t:.0f} s"))
+                      lambda t: bar.update(t, f"t = {t:.0f} s"), link_file=link)
     finally:
         bar.close()
     report = write_run_report(report_path, outcome, cell)
@@ -78,6 +88,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
     from robot.motion.stage import RobotMotionStage
 
     filters = tuned_filters(args)
+    link = link_file(args)
     cell = load_checked_cell(args.cell)
     profile = aircraft_profile(args.aircraft)
     chain = MotionChain(make_stage(args.algo, load_config(args.cueing), filters=filters),
@@ -90,7 +101,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
           "pause, resume and reset from the controls", flush=True)
     with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
         outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
-                       Path(directory), stop, source)
+                       Path(directory), stop, source, link_file=link)
     print(json.dumps(outcome.__dict__), flush=True)
     return 0 if outcome.controller_faults == 0 else 1
 
@@ -110,6 +121,7 @@ def register(sub) -> None:
     p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
     p.add_argument("--config", metavar="FILE", help="cueing configuration")
     add_cell(p)
+    add_link(p)
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
                        description="Fly in real time at 60 Hz with the pilot's controls from "
@@ -123,4 +135,5 @@ def register(sub) -> None:
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
     p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
     add_cell(p)
+    add_link(p)
     p.set_defaults(func=_cmd_live)

@@ -23,7 +23,9 @@ from pathlib import Path
 
 import zenoh
 
-from robot.link.config import load_link
+from aircraft.toml_table import read_toml, toml_text
+from robot.errors import LinkConfigError
+from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
 from robot.link.messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
 from robot.link.udp_impairment import Impairment, UdpImpairment
@@ -40,57 +42,45 @@ def free_port(kind: int = socket.SOCK_STREAM) -> int:
 
 @dataclass
 class LaunchSettings:
-    """What the launcher sets up: track channel set-up, mock cycle [s], watchdog [s], the
-    impairment between controller and bridge (None: direct)."""
+    """What the launcher sets up: the link file the processes start from (None: the shipped
+    one) and, where not None, what to use instead of its track channel set-up, cycle [s]
+    (the mock's and the bridge's), watchdog [s] and lockstep; the impairment between
+    controller and bridge (None: direct)."""
 
-    track: str = "same"
-    mock_cycle: float = 0.004
-    watchdog: float = 0.1
+    link: Path | None = None
+    track: str | None = None
+    mock_cycle: float | None = None
+    watchdog: float | None = None
     impairment: Impairment | None = None
-    lockstep: bool = False
+    lockstep: bool | None = None
     cell_name: str = field(default_factory=lambda: f"hil{os.getpid()}")
 
 
-def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int, track: str,
-              mock_cycle: float, watchdog: float, priority: int = 50,
-              lockstep: bool = False) -> str:
-    return f"""[link]
-prefix = "robocue"
-cell = "{cell}"
-
-[zenoh]
-config = ""
-listen = ["tcp/127.0.0.1:{zenoh_port}"]
-connect = ["tcp/127.0.0.1:{zenoh_port}"]
-
-[egm]
-bridge_address = "127.0.0.1"
-bridge_port = {bridge_port}
-controller_address = "127.0.0.1"
-track = "{track}"
-track_port = {track_port}
-cycle_s = {mock_cycle}
-lockstep = {"true" if lockstep else "false"}
-
-[bridge]
-watchdog_s = {watchdog}
-lead_s = 0.05
-max_lead_s = 0.25
-status_hz = 10.0
-speed_tolerance = 1.02
-realtime_priority = {priority}
-
-[mock]
-cycle_s = {mock_cycle}
-position_gain = 5.0
-filter_hz = 20.0
-delay_cycles = 2
-comm_timeout_s = 1.0
-speed_tolerance = 1.05
-max_step_cycles = 3.0
-status_hz = 10.0
-realtime_priority = {priority}
-"""
+def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
+              track: str | None = None, mock_cycle: float | None = None,
+              watchdog: float | None = None, priority: int | None = None,
+              lockstep: bool | None = None, base: Path | None = None) -> str:
+    """A link file for the processes on loopback: ``base`` (the shipped ``link.toml`` by
+    default) with the cell named ``cell``, the Zenoh and EGM ports given, every address on
+    127.0.0.1, EGM accepted from any port of it, and each of the other arguments that is not
+    None in place of the file's value. Everything else is the file's."""
+    base = DEFAULT_LINK if base is None else Path(base)
+    data, _ = read_toml(base, LinkConfigError)
+    data["link"]["cell"] = cell
+    zenoh_file = data["zenoh"].get("config", "")
+    if zenoh_file:  # relative to the link file it was written in
+        data["zenoh"]["config"] = str((base.parent / zenoh_file).resolve())
+    data["zenoh"]["listen"] = data["zenoh"]["connect"] = [f"tcp/127.0.0.1:{zenoh_port}"]
+    data["egm"].update(bridge_address="127.0.0.1", controller_address="127.0.0.1",
+                       controller_port=0, bridge_port=bridge_port, track_port=track_port)
+    for table, key, value in (("egm", "track", track), ("egm", "cycle_s", mock_cycle),
+                              ("mock", "cycle_s", mock_cycle), ("egm", "lockstep", lockstep),
+                              ("bridge", "watchdog_s", watchdog),
+                              ("bridge", "realtime_priority", priority),
+                              ("mock", "realtime_priority", priority)):
+        if value is not None:
+            data[table][key] = value
+    return toml_text(data)
 
 
 class _Process:
@@ -144,24 +134,26 @@ class LinkProcesses:
         zenoh_port, bridge_port, track_port = (free_port(), free_port(socket.SOCK_DGRAM),
                                                free_port(socket.SOCK_DGRAM))
         self.bridge_config = self.directory / "bridge.toml"
-        self.bridge_config.write_text(link_toml(settings.cell_name, zenoh_port, bridge_port,
-                                                track_port, settings.track, settings.mock_cycle,
-                                                settings.watchdog, lockstep=settings.lockstep))
+        def written(name: str, bridge: int, track: int) -> Path:
+            path = self.directory / name
+            path.write_text(link_toml(settings.cell_name, zenoh_port, bridge, track,
+                                      settings.track, settings.mock_cycle, settings.watchdog,
+                                      lockstep=settings.lockstep, base=settings.link))
+            return path
+
+        self.bridge_config = written("bridge.toml", bridge_port, track_port)
+        self.config = load_link(self.bridge_config)
         self.controller_config = self.bridge_config
         self._proxies: list[UdpImpairment] = []
         if settings.impairment is not None:
             ports = {bridge_port: free_port(socket.SOCK_DGRAM)}
-            if settings.track == "own":
+            if self.config.egm.track == "own":
                 ports[track_port] = free_port(socket.SOCK_DGRAM)
             for real, front in ports.items():
                 self._proxies.append(UdpImpairment(("127.0.0.1", front), ("127.0.0.1", real),
                                                    settings.impairment))
-            self.controller_config = self.directory / "controller.toml"
-            self.controller_config.write_text(link_toml(
-                settings.cell_name, zenoh_port, ports[bridge_port],
-                ports.get(track_port, track_port), settings.track, settings.mock_cycle,
-                settings.watchdog, lockstep=settings.lockstep))
-        self.config = load_link(self.bridge_config)
+            self.controller_config = written("controller.toml", ports[bridge_port],
+                                             ports.get(track_port, track_port))
         self.keys = Keys.of(self.config)
         self.bridge: _Process | None = None
         self.controller: _Process | None = None

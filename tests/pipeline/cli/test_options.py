@@ -47,3 +47,13 @@ def test_without_a_filter_an_algorithm_that_needs_none_runs_as_it_is():
     assert tuned_filters(args) is None
     with pytest.raises(CueInputError):
         tuned_filters(argparse.Namespace(algo="ga", filter=None))
+
+
+@pytest.mark.parametrize("command", [["run", "lrop-08r-circuit"], ["live"]])
+def test_a_bad_link_file_is_one_line_before_anything_starts(command, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    bad = tmp_path / "link.toml"
+    bad.write_text("[link]\nprefix = 3\n")
+    assert main([*command, "--link", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("robocue: error: ") and "link.toml" in err[0]

@@ -27,8 +27,7 @@ def make_bridge(tmp_path, track: str = "same", lockstep: bool = False,
     text = link_toml(f"t{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
                      free_port(socket.SOCK_DGRAM), track, 0.004, 0.1, lockstep=lockstep)
     if controller_port:
-        text = text.replace('controller_address = "127.0.0.1"',
-                            f'controller_address = "127.0.0.1"\ncontroller_port = {controller_port}')
+        text = text.replace("controller_port = 0", f"controller_port = {controller_port}")
     path.write_text(text)
     return EgmBridge(load_link(path), load_cell())
 

@@ -115,3 +115,42 @@ def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
     # this short window costs a sixth of them).
     assert controller.replies > 0.5 * controller.cycles, controller
     assert bridge.controller_messages > 1.9 * controller.cycles * 0.5, bridge
+
+
+def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
+    """The processes start from the link file given (the shipped one by default): its values
+    reach the configuration they are given, with the cell named, every address on loopback,
+    free ports, EGM from any port, and a Zenoh file found relative to the link file."""
+    import tomllib
+
+    from robot.link.config import DEFAULT_LINK, load_link
+
+    shipped = load_link(DEFAULT_LINK)
+    (tmp_path / "a").mkdir()
+    processes = LinkProcesses(tmp_path / "a")  # not started: the configuration only
+    processes.close()
+    launched = processes.config
+    assert launched.bridge == shipped.bridge and launched.mock == shipped.mock
+    assert launched.egm.track == shipped.egm.track and launched.egm.cycle == shipped.egm.cycle
+
+    data = tomllib.loads(DEFAULT_LINK.read_text())
+    data["bridge"]["lead_s"], data["mock"]["position_gain"] = 0.07, 7.5
+    data["egm"].update(controller_address="10.0.0.9", controller_port=6515, track="own")
+    (tmp_path / "zenoh.json5").write_text("{}")
+    data["zenoh"]["config"] = "zenoh.json5"
+    from aircraft.toml_table import toml_text
+
+    edited = tmp_path / "edited.toml"
+    edited.write_text(toml_text(data))
+    (tmp_path / "b").mkdir()
+    processes = LinkProcesses(tmp_path / "b", LaunchSettings(link=edited, watchdog=0.3))
+    processes.close()
+    config = processes.config
+    assert config.bridge.lead == 0.07 and config.mock.position_gain == 7.5
+    assert config.bridge.watchdog == 0.3  # a launch setting in place of the file's
+    assert config.egm.track == "own"
+    assert config.egm.controller_address == config.egm.bridge_address == "127.0.0.1"
+    assert config.egm.controller_port == 0 and config.egm.bridge_port != shipped.egm.bridge_port
+    assert config.cell.startswith("hil") and config.cell != shipped.cell
+    assert config.zenoh.listen[0].startswith("tcp/127.0.0.1:")
+    assert Path(config.zenoh.config) == (tmp_path / "zenoh.json5").resolve()
