@@ -476,6 +476,11 @@ def test_with_the_cell_model_a_stream_into_the_track_is_stopped_clear_of_it(cell
     closest = min(collision.clearance(r.positions).distance for r in references[::5])
     assert closest >= collision.margin
     assert any(e.startswith("stopping: clearance guard: ") for e in player.events)
+    # Stopped near the track, not before: the stream was followed well clear of it first.
+    stop = next(k for k, r in enumerate(references) if r.state == STOPPING)
+    assert {r.state for r in references[:stop]} <= {RESUMING, FOLLOWING}
+    assert collision.clearance(references[stop].positions).distance < 0.3
+    assert abs(references[stop].positions[3] - cell.neutral[3]) > 0.1
 
 
 @given(seed=st.integers(0, 2**31 - 1),
