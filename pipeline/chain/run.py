@@ -260,11 +260,11 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     summary = {
         "scenario": scenario_name, "algorithm": algo, "run_id": run_id, "frames": len(frames),
         "duration_s": result.samples[-1].t, "realtime": realtime,
-        "fidelity": {axis: {"perceived_correlation": c["perceived_correlation"],
-                            "perceived_rms_error": c["perceived_rms_error"]}
-                     for axis, c in metrics["channels"].items()},
-        "total_perceived_rms_error": metrics["total_perceived_rms_error"],
-        "workspace": metrics["workspace"],
+        "fidelity": {axis: {"perceived_correlation": c.perceived_correlation,
+                            "perceived_rms_error": c.perceived_rms_error}
+                     for axis, c in metrics.channels.items()},
+        "total_perceived_rms_error": metrics.total_perceived_rms_error,
+        "workspace": metrics.to_json()["workspace"],
         "closest_to_a_limit": {"axis": closest_limit,
                                "fraction_of_range": float(margin.min())},
         "closest_to_an_obstacle_m": float(closest_obstacle),

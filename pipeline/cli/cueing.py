@@ -34,9 +34,10 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     stage = make_stage(args.algo, config, filters=filters)
     series = stage.run(samples)
     dt = float(np.median(np.diff(series.t))) if len(series) > 1 else 1 / 60
-    metrics = evaluate(series, config.vestibular.thresholds, config.budget,
-                       config.tilt_rate_limit, dt)
-    metrics = {"input": str(source), "algorithm": args.algo, **metrics}
+    measured = evaluate(series, config.vestibular.thresholds, config.budget,
+                        config.tilt_rate_limit, dt)
+    # What is written and what is printed are this one object.
+    metrics = {"input": str(source), "algorithm": args.algo, **measured.to_json()}
     write_cues(series, out)
     metrics_path.write_text(json.dumps(metrics, indent=2))
     plots = []

@@ -17,6 +17,7 @@ the workspace budget, peak tilt rate [rad/s] and time above its limit [s].
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass
 
@@ -59,8 +60,26 @@ def _delay(reference: np.ndarray, signal: np.ndarray, dt: float, max_lag_s: floa
     return float((np.argmax(lags / overlap) - max_lag) * dt)
 
 
+@dataclass(frozen=True, slots=True)
+class ChannelMetrics:
+    """One channel: RMS errors raw and sensed [the channel's unit: m/s², rad/s] and normalised
+    by the aircraft's RMS, Pearson correlations raw and sensed, the delay [s], and the seconds
+    of false, missing and reversed cues."""
+
+    rms_error: float
+    rms_error_normalised: float
+    perceived_rms_error: float
+    perceived_rms_error_normalised: float
+    correlation: float
+    perceived_correlation: float
+    delay_s: float
+    false_cue_s: float
+    missing_cue_s: float
+    reversed_cue_s: float
+
+
 def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np.ndarray,
-                    sensed_sim: np.ndarray, threshold: float, dt: float) -> dict[str, float]:
+                    sensed_sim: np.ndarray, threshold: float, dt: float) -> ChannelMetrics:
     """Metrics of one channel; signals of shape (N,)."""
     raw_err = simulator - reference
     per_err = sensed_sim - sensed_ref
@@ -71,55 +90,98 @@ def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np
     reversed_ = above_ref & above_sim & (np.sign(sensed_ref) != np.sign(sensed_sim))
     raw_rms = float(np.sqrt(np.mean(raw_err**2)))
     per_rms = float(np.sqrt(np.mean(per_err**2)))
-    return {
-        "rms_error": raw_rms,
-        "rms_error_normalised": raw_rms / ref_rms if ref_rms > 0 else float("nan"),
-        "perceived_rms_error": per_rms,
-        "perceived_rms_error_normalised": per_rms / per_ref_rms if per_ref_rms > 0 else float("nan"),
-        "correlation": _pearson(reference, simulator),
-        "perceived_correlation": _pearson(sensed_ref, sensed_sim),
-        "delay_s": _delay(sensed_ref, sensed_sim, dt),
-        "false_cue_s": float(np.sum(above_sim & ~above_ref) * dt),
-        "missing_cue_s": float(np.sum(above_ref & ~above_sim) * dt),
-        "reversed_cue_s": float(np.sum(reversed_) * dt),
-    }
+    return ChannelMetrics(
+        rms_error=raw_rms,
+        rms_error_normalised=raw_rms / ref_rms if ref_rms > 0 else float("nan"),
+        perceived_rms_error=per_rms,
+        perceived_rms_error_normalised=per_rms / per_ref_rms if per_ref_rms > 0 else float("nan"),
+        correlation=_pearson(reference, simulator),
+        perceived_correlation=_pearson(sensed_ref, sensed_sim),
+        delay_s=_delay(sensed_ref, sensed_sim, dt),
+        false_cue_s=float(np.sum(above_sim & ~above_ref) * dt),
+        missing_cue_s=float(np.sum(above_ref & ~above_sim) * dt),
+        reversed_cue_s=float(np.sum(reversed_) * dt),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class WorkspaceUse:
+    """The head's excursions: peak and RMS displacement per axis (x, y, z) [m] and rotation
+    (roll, pitch, yaw) [rad], the budget, whether the peaks stay inside it, and the tilt rate
+    [rad/s] against its limit (seconds above it)."""
+
+    peak_displacement_m: tuple[float, float, float]
+    rms_displacement_m: tuple[float, float, float]
+    peak_rotation_rad: tuple[float, float, float]
+    rms_rotation_rad: tuple[float, float, float]
+    budget_displacement_m: tuple[float, float, float]
+    budget_rotation_rad: tuple[float, float, float]
+    inside_budget: bool
+    peak_tilt_rate_rad_s: float
+    tilt_rate_limit_rad_s: float
+    time_above_tilt_rate_limit_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class CueMetrics:
+    """What :func:`evaluate` measures of a cue series; :meth:`to_json` is what ``robocue
+    cue`` writes and ``robocue run`` summarises."""
+
+    frames: int
+    duration_s: float
+    channels: dict[str, ChannelMetrics]
+    total_perceived_rms_error: float
+    workspace: WorkspaceUse
+    held_frames: int
+    events: tuple[dict, ...]
+
+    def to_json(self) -> dict:
+        """A JSON-ready dict (tuples as lists), the fields in their order."""
+        return json.loads(json.dumps(asdict(self)))
+
+    def mean_perceived_correlation(self) -> float:
+        """The mean over the channels of the sensed correlation (NaN channels left out)."""
+        return float(np.nanmean([c.perceived_correlation for c in self.channels.values()]))
 
 
 def evaluate(series: CueSeries, thresholds: np.ndarray, budget: WorkspaceBudget,
-             tilt_rate_limit: float, dt: float) -> dict:
-    """The JSON-ready metrics of a cue series. thresholds: the six perception thresholds."""
+             tilt_rate_limit: float, dt: float) -> CueMetrics:
+    """The metrics of a cue series. thresholds: the six perception thresholds."""
     raw_ref, raw_sim = series.raw_signals()
-    channels = {}
-    for k, axis in enumerate(AXES):
-        channels[axis] = channel_metrics(raw_ref[:, k], raw_sim[:, k], series.sensed_aircraft[:, k],
-                                         series.sensed_simulator[:, k], float(thresholds[k]), dt)
+    channels = {axis: channel_metrics(raw_ref[:, k], raw_sim[:, k], series.sensed_aircraft[:, k],
+                                      series.sensed_simulator[:, k], float(thresholds[k]), dt)
+                for k, axis in enumerate(AXES)}
     disp = series.position
     rot = series.attitude
     tilt_rate = np.max(np.abs(series.tilt_rate), axis=1) if len(series) else np.zeros(0)
-    workspace = {
-        "peak_displacement_m": np.max(np.abs(disp), axis=0).tolist(),
-        "rms_displacement_m": np.sqrt(np.mean(disp**2, axis=0)).tolist(),
-        "peak_rotation_rad": np.max(np.abs(rot), axis=0).tolist(),
-        "rms_rotation_rad": np.sqrt(np.mean(rot**2, axis=0)).tolist(),
-        "budget_displacement_m": list(budget.displacement),
-        "budget_rotation_rad": list(budget.rotation),
-        "inside_budget": bool(np.all(np.max(np.abs(disp), axis=0) <= budget.displacement)
-                              and np.all(np.max(np.abs(rot), axis=0) <= budget.rotation)),
-        "peak_tilt_rate_rad_s": float(tilt_rate.max()) if len(tilt_rate) else 0.0,
-        "tilt_rate_limit_rad_s": tilt_rate_limit,
-        "time_above_tilt_rate_limit_s": float(np.sum(tilt_rate > tilt_rate_limit * (1 + 1e-9)) * dt),
-    }
+
+    def per_axis(values) -> tuple[float, float, float]:
+        return tuple(float(v) for v in values)
+
+    workspace = WorkspaceUse(
+        peak_displacement_m=per_axis(np.max(np.abs(disp), axis=0)),
+        rms_displacement_m=per_axis(np.sqrt(np.mean(disp**2, axis=0))),
+        peak_rotation_rad=per_axis(np.max(np.abs(rot), axis=0)),
+        rms_rotation_rad=per_axis(np.sqrt(np.mean(rot**2, axis=0))),
+        budget_displacement_m=per_axis(budget.displacement),
+        budget_rotation_rad=per_axis(budget.rotation),
+        inside_budget=bool(np.all(np.max(np.abs(disp), axis=0) <= budget.displacement)
+                           and np.all(np.max(np.abs(rot), axis=0) <= budget.rotation)),
+        peak_tilt_rate_rad_s=float(tilt_rate.max()) if len(tilt_rate) else 0.0,
+        tilt_rate_limit_rad_s=tilt_rate_limit,
+        time_above_tilt_rate_limit_s=float(np.sum(tilt_rate > tilt_rate_limit * (1 + 1e-9)) * dt),
+    )
     # The total weighs each channel's perceived error by its threshold: the same measure the
     # LQR design minimises, and one in which a channel with almost no motion (the lateral
     # channel of a coordinated flight) does not dominate.
-    total = float(np.sqrt(sum((channels[a]["perceived_rms_error"] / thresholds[k]) ** 2
+    total = float(np.sqrt(sum((channels[a].perceived_rms_error / thresholds[k]) ** 2
                               for k, a in enumerate(AXES))))
-    return {
-        "frames": len(series),
-        "duration_s": float(series.t[-1] - series.t[0]) if len(series) else 0.0,
-        "channels": channels,
-        "total_perceived_rms_error": total,
-        "workspace": workspace,
-        "held_frames": int(np.sum(series.held)),
-        "events": [asdict(e) for e in series.events],
-    }
+    return CueMetrics(
+        frames=len(series),
+        duration_s=float(series.t[-1] - series.t[0]) if len(series) else 0.0,
+        channels=channels,
+        total_perceived_rms_error=total,
+        workspace=workspace,
+        held_frames=int(np.sum(series.held)),
+        events=tuple(asdict(e) for e in series.events),
+    )

@@ -18,6 +18,7 @@ from scipy.signal import step
 
 from aircraft.sample import SAMPLE_FIELDS, AircraftSample
 from pipeline.cueing.config import CueingConfig
+from pipeline.cueing.metrics import CueMetrics
 from pipeline.cueing.vestibular import AXES
 from pipeline.cueing.washouts.filter_set import FilterSet
 from pipeline.errors import CueInputError, FilterDesignError
@@ -203,15 +204,13 @@ def _keeps(tuned: dict, lqr: dict) -> bool:
             and tuned["peak_displacement_m"] <= lqr["peak_displacement_m"])
 
 
-def summary(metrics: dict) -> dict:
-    """The numbers a tuning report compares, from :func:`pipeline.cueing.metrics.evaluate`'s
-    output."""
-    channels = metrics["channels"]
+def summary(metrics: CueMetrics) -> dict:
+    """The numbers a tuning report compares, from :func:`pipeline.cueing.metrics.evaluate`."""
+    channels, workspace = metrics.channels, metrics.workspace
     return {
-        "total_perceived_rms_error": metrics["total_perceived_rms_error"],
-        "mean_perceived_correlation": float(np.nanmean(
-            [channels[a]["perceived_correlation"] for a in AXES])),
-        **{f"perceived_correlation_{a}": channels[a]["perceived_correlation"] for a in AXES},
-        "peak_displacement_m": max(metrics["workspace"]["peak_displacement_m"]),
-        "peak_rotation_deg": math.degrees(max(metrics["workspace"]["peak_rotation_rad"])),
+        "total_perceived_rms_error": metrics.total_perceived_rms_error,
+        "mean_perceived_correlation": metrics.mean_perceived_correlation(),
+        **{f"perceived_correlation_{a}": channels[a].perceived_correlation for a in AXES},
+        "peak_displacement_m": max(workspace.peak_displacement_m),
+        "peak_rotation_deg": math.degrees(max(workspace.peak_rotation_rad)),
     }

@@ -1,5 +1,6 @@
 """Cueing real JSBSim flights: the LROP circuit and the cruise sequence, both algorithms."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -34,12 +35,12 @@ def cued(fly_jsbsim, config):
 @pytest.mark.parametrize("algo", ALGORITHMS)
 def test_cues_and_metrics_are_produced(cued, scenario, algo):
     series, metrics = cued[scenario, algo]
-    assert len(series) == metrics["frames"] > 2000
+    assert len(series) == metrics.frames > 2000
     for name in ("position", "attitude", "f_simulator", "sensed_simulator"):
         assert np.isfinite(getattr(series, name)).all()
-    for channel in metrics["channels"].values():
-        assert all(math.isfinite(v) for v in channel.values())
-    assert not series.held.any() and metrics["events"] == []
+    for channel in metrics.channels.values():
+        assert all(math.isfinite(v) for v in dataclasses.astuple(channel))
+    assert not series.held.any() and metrics.events == ()
 
 
 @pytest.mark.parametrize("scenario", ["lrop-08r-circuit", "cruise-1c"])
@@ -47,12 +48,12 @@ def test_cues_and_metrics_are_produced(cued, scenario, algo):
 def test_tilt_rate_never_above_its_limit(cued, config, scenario, algo):
     series, metrics = cued[scenario, algo]
     assert np.abs(series.tilt_rate).max() <= config.tilt_rate_limit * (1 + 1e-9)
-    assert metrics["workspace"]["time_above_tilt_rate_limit_s"] == 0.0
+    assert metrics.workspace.time_above_tilt_rate_limit_s == 0.0
 
 
 def test_optimal_keeps_the_circuit_inside_the_budget(cued):
     _, metrics = cued["lrop-08r-circuit", "optimal"]
-    assert metrics["workspace"]["inside_budget"]
+    assert metrics.workspace.inside_budget
 
 
 @pytest.mark.parametrize("scenario", ["lrop-08r-circuit", "cruise-1c"])
@@ -61,14 +62,14 @@ def test_optimal_total_error_no_larger_than_classical(cued, scenario):
     classical filter's, with no more head displacement."""
     _, optimal = cued[scenario, "optimal"]
     _, classical = cued[scenario, "classical"]
-    assert optimal["total_perceived_rms_error"] <= classical["total_perceived_rms_error"]
-    assert max(optimal["workspace"]["peak_displacement_m"]) <= max(
-        classical["workspace"]["peak_displacement_m"])
+    assert optimal.total_perceived_rms_error <= classical.total_perceived_rms_error
+    assert max(optimal.workspace.peak_displacement_m) <= max(
+        classical.workspace.peak_displacement_m)
 
 
 def test_optimal_keeps_the_cruise_inside_the_budget(cued):
     _, metrics = cued["cruise-1c", "optimal"]
-    assert metrics["workspace"]["inside_budget"]
+    assert metrics.workspace.inside_budget
 
 
 def test_rotation_weight_buys_rotational_cues(fly_jsbsim, config):
@@ -88,5 +89,5 @@ def test_rotation_weight_buys_rotational_cues(fly_jsbsim, config):
         series = make_stage("optimal", cfg).run(samples)
         metrics = evaluate(series, cfg.vestibular.thresholds, cfg.budget, cfg.tilt_rate_limit,
                            1 / 60)
-        rho[name] = metrics["channels"]["roll"]["perceived_correlation"]
+        rho[name] = metrics.channels["roll"].perceived_correlation
     assert rho["boosted"] >= 0.85 > rho["default"]
