@@ -189,12 +189,26 @@ class RunRecorder:
     def flush(self) -> None:
         # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back and
         # leaves the samples to be written whole by the flush of the clean stop.
-        with self._db:
-            if self._pending:
-                self._db.executemany(self._insert, self._pending)
-            self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
-                             (self._frames, self._last_t, self._run_id))
+        try:
+            with self._db:
+                if self._pending:
+                    self._db.executemany(self._insert, self._pending)
+                self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
+                                 (self._frames, self._last_t, self._run_id))
+        except BaseException:
+            if self._committed():
+                self._pending.clear()
+            raise
         self._pending.clear()
+
+    def _committed(self) -> bool:
+        """Whether the pending samples are in the database already: an interrupt can arrive
+        just after the commit, before the flush has taken note (its first frame tells)."""
+        if not self._pending:
+            return False
+        run, frame = self._pending[0][:2]
+        return self._db.execute("SELECT 1 FROM samples WHERE run_id = ? AND frame = ?",
+                                (run, frame)).fetchone() is not None
 
     def finish(self, status: str, message: str = "", late_frames: int = 0) -> None:
         """Closes the run with ``status`` ('completed', 'diverged', 'failed', 'interrupted')."""

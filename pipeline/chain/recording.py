@@ -86,11 +86,26 @@ class MotionRecorder:
                                [(self.run_id, *row) for row in feedback])
                 db.executemany("INSERT INTO stage_costs VALUES (?, ?, ?, ?, ?, ?)", self._costs)
         except BaseException:
-            self._feedback[:0] = feedback
+            if self._committed():
+                self._clear()  # the interrupt came just after the commit: the batch is in
+            else:
+                self._feedback[:0] = feedback
             raise
+        self._clear()
+
+    def _clear(self) -> None:
         self._cues.clear()
         self._commands.clear()
         self._costs.clear()
+
+    def _committed(self) -> bool:
+        """Whether the batch being flushed is in the database already: an interrupt can
+        arrive just after the commit, before the flush has taken note (its first cue tells;
+        a batch of feedback alone, the clean stop's, cannot tell and is written again)."""
+        if not self._cues:
+            return False
+        return self._db.execute("SELECT 1 FROM cues WHERE run_id = ? AND frame = ?",
+                                (self.run_id, self._cues[0][1])).fetchone() is not None
 
     def close(self) -> None:
         if self._db is not None:

@@ -207,6 +207,40 @@ class _InterruptedOnce:
         return getattr(self._db, name)
 
 
+class InterruptedAfterCommit(_InterruptedOnce):
+    """A connection whose first transaction commits and then raises KeyboardInterrupt, as a
+    signal arriving just after the commit, before the writer has taken note, does."""
+
+    def __init__(self, db):
+        super().__init__(db, at=-1)
+        self._done = False
+
+    def __exit__(self, *exc):
+        result = self._db.__exit__(*exc)
+        if not self._done and exc[0] is None:
+            self._done = True
+            raise KeyboardInterrupt
+        return result
+
+
+def test_an_interrupt_just_after_a_batch_is_committed_writes_it_once(tmp_path):
+    """The batch is in the database when the interrupt arrives: the clean stop does not
+    write it again (no duplicate frame, no integrity error), and nothing is lost."""
+    path = tmp_path / "run.db"
+    rec = RunRecorder(path, batch=60)
+    rec.begin("test", "mock", 60, 120, False)
+    real = rec._db
+    rec._db = InterruptedAfterCommit(real)
+    with pytest.raises(KeyboardInterrupt):
+        for s in _samples(90):
+            rec.append(s)
+    rec._db = real
+    rec.finish("interrupted", "stopped")
+    rec.close()
+    info, back = read_run(path)
+    assert len(back) == 60 == info.frames and [s.t for s in back] == sorted({s.t for s in back})
+
+
 def test_an_interrupt_in_the_middle_of_a_batch_loses_nothing_and_locks_nothing(tmp_path):
     """Interrupted between the batch's samples and its run update: the half-written batch is
     rolled back, the clean stop writes it whole (no duplicate), and another writer of the

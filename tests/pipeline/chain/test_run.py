@@ -126,7 +126,7 @@ def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys
     neutral = shipped.neutral.copy()
     neutral[2] = math.radians(40.0)
     cell = dataclasses.replace(shipped, neutral=neutral)
-    monkeypatch.setattr("robot.motion.neutral_check.load_checked_cell", lambda path=None: cell)
+    monkeypatch.setattr("pipeline.cli.run.load_checked_cell", lambda path=None: cell)
     scenario = tmp_path / "short-final.toml"
     scenario.write_text(SHORT_FINAL)
     assert main(["run", str(scenario), "--out", str(tmp_path / "short.db")]) == 1
