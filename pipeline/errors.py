@@ -36,3 +36,7 @@ class WashoutOverflow(RunError):
         self.t = t
         super().__init__(f"the {washout} washout's output is not finite from t={t:.3f} s "
                          "(the filter overflows on this input); no cues written")
+
+
+class ControlsError(PipelineError):
+    """The pilot's controls cannot be read (a joystick or keyboard without pygame)."""

@@ -20,6 +20,16 @@ class LinkConfigError(RobotError):
     range (names the file, key and line)."""
 
 
+class LinkProcessError(RobotError):
+    """A process of the link (the bridge, the mock controller, a publisher) did not start,
+    or ended while it was needed."""
+
+
+class LinkTimeout(LinkProcessError):
+    """The link's processes did not reach a state in time (names the state awaited and the
+    last status of each)."""
+
+
 class MessageError(RobotError):
     """A message from the network could not be decoded or carries values out of range."""
 

@@ -29,7 +29,8 @@ from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
 from pipeline.chain.motion_chain import MotionChain
-from robot.errors import MessageError
+from pipeline.errors import ControlsError
+from robot.errors import LinkProcessError, MessageError
 from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.messages import PilotControls, Stamper, decode, encode_joint_command
 from robot.link.realtime import release_realtime, request_realtime
@@ -144,7 +145,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                 frames += 1
                 for process in (link.bridge, link.controller):
                     if process.popen.poll() is not None:
-                        raise RuntimeError(f"the {process.name} process ended")
+                        raise LinkProcessError(f"the {process.name} process ended")
         finally:
             if prioritised:
                 release_realtime()
@@ -170,7 +171,7 @@ class PygameControls:
         try:
             import pygame
         except ImportError:
-            raise RuntimeError("--controls joystick/keyboard needs pygame "
+            raise ControlsError("--controls joystick/keyboard needs pygame "
                                "(pip install pygame)") from None
         self._pygame = pygame
         pygame.init()

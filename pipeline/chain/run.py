@@ -39,6 +39,7 @@ from pipeline.cueing.washouts.filter_set import FilterSet
 from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import RunError
 from robot.cell import Cell
+from robot.errors import LinkTimeout
 from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.messages import JointState, Stamper, decode, encode_joint_command
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
@@ -228,7 +229,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                 link.wait_for(lambda c: c.bridge_status.state == "holding"
                               and c.bridge_status.commands >= len(frames), DRAIN_TIMEOUT,
                               "the controller to play the last commands")
-            except AssertionError:
+            except LinkTimeout:
                 recorder.finish("failed", "the controller did not play the last commands")
                 raise RunError("the controller did not play the last commands within "
                                f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None

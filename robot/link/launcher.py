@@ -24,7 +24,7 @@ from pathlib import Path
 import zenoh
 
 from aircraft.toml_table import read_toml, toml_text
-from robot.errors import LinkConfigError
+from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout
 from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
 from robot.link.messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
@@ -106,7 +106,7 @@ class _Process:
 
     def wait_ready(self, timeout: float = 20.0) -> None:
         if not self._ready.wait(timeout) or self.popen.poll() is not None:
-            raise RuntimeError(f"{self.name} did not start: {' | '.join(self.lines[-5:])}")
+            raise LinkProcessError(f"{self.name} did not start: {' | '.join(self.lines[-5:])}")
 
     def kill(self) -> None:
         if self.popen.poll() is None:
@@ -247,7 +247,7 @@ class LinkProcesses:
             except (AttributeError, TypeError):
                 pass
             time.sleep(0.05)
-        raise AssertionError(f"timed out after {timeout} s waiting for {what}; bridge: "
+        raise LinkTimeout(f"timed out after {timeout} s waiting for {what}; bridge: "
                              f"{self.bridge_status}; controller: {self.controller_status}")
 
     # -- teardown -------------------------------------------------------------------------
