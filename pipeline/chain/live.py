@@ -101,7 +101,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME, realtime=True)
     model = JSBSimFlightModel(aircraft)
-    with LinkProcesses(directory, LaunchSettings(link=link_file)) as link:
+    with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
         sample = model.start(initial)
         source = controls_source or ZenohControls(model.engines)
         link.watch(link.keys.pilot_controls, source.on_sample)

@@ -62,14 +62,14 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
               lockstep: bool | None = None, base: Path | None = None) -> str:
     """A link file for the processes on loopback: ``base`` (the shipped ``link.toml`` by
     default) with the cell named ``cell``, the Zenoh and EGM ports given, every address on
-    127.0.0.1, EGM accepted from any port of it, and each of the other arguments that is not
-    None in place of the file's value. Everything else is the file's."""
+    127.0.0.1, EGM accepted from any port of it, no Zenoh file (one written for several
+    hosts, routers or access control has no place on loopback), and each of the other
+    arguments that is not None in place of the file's value. Everything else is the
+    file's."""
     base = DEFAULT_LINK if base is None else Path(base)
     data, _ = read_toml(base, LinkConfigError)
     data["link"]["cell"] = cell
-    zenoh_file = data["zenoh"].get("config", "")
-    if zenoh_file:  # relative to the link file it was written in
-        data["zenoh"]["config"] = str((base.parent / zenoh_file).resolve())
+    data["zenoh"]["config"] = ""
     data["zenoh"]["listen"] = data["zenoh"]["connect"] = [f"tcp/127.0.0.1:{zenoh_port}"]
     data["egm"].update(bridge_address="127.0.0.1", controller_address="127.0.0.1",
                        controller_port=0, bridge_port=bridge_port, track_port=track_port)

@@ -6,14 +6,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from pipeline.cueing.config import CueingConfig
-from pipeline.cueing.stage import CueingStage
-from pipeline.cueing.washouts.base import Washout
-from pipeline.cueing.washouts.classical import ClassicalWashout
-from pipeline.cueing.washouts.filter_set import FilterSet
-from pipeline.cueing.washouts.ga import TunedWashout
-from pipeline.cueing.washouts.optimal import OptimalWashout
+if TYPE_CHECKING:  # the algorithms are imported when built: the names are light to read
+    from pipeline.cueing.config import CueingConfig
+    from pipeline.cueing.stage import CueingStage
+    from pipeline.cueing.washouts.base import Washout
+    from pipeline.cueing.washouts.filter_set import FilterSet
 
 
 @dataclass(frozen=True)
@@ -28,7 +27,23 @@ class Algorithm:
     build: Callable[[CueingConfig, FilterSet | None], Washout]
 
 
+def _classical(config: CueingConfig, _filters: FilterSet | None) -> Washout:
+    from pipeline.cueing.washouts.classical import ClassicalWashout
+
+    return ClassicalWashout(config.classical)
+
+
+def _optimal(config: CueingConfig, _filters: FilterSet | None) -> Washout:
+    from pipeline.cueing.washouts.optimal import OptimalWashout
+
+    return OptimalWashout(config.optimal)
+
+
 def _ga(config: CueingConfig, filters: FilterSet | None) -> Washout:
+    from pipeline.cueing.washouts.filter_set import FilterSet
+    from pipeline.cueing.washouts.ga import TunedWashout
+    from pipeline.cueing.washouts.optimal import OptimalWashout
+
     # Without a filter set: the LQR design's own transfer functions (the GA's untuned start).
     return TunedWashout(filters if filters is not None
                         else FilterSet.from_optimal(OptimalWashout(config.optimal)))
@@ -36,9 +51,9 @@ def _ga(config: CueingConfig, filters: FilterSet | None) -> Washout:
 
 REGISTRY: dict[str, Algorithm] = {a.name: a for a in (
     Algorithm("classical", "the classical washout (high-pass filters, tilt coordination)", False,
-              lambda config, _filters: ClassicalWashout(config.classical)),
+              _classical),
     Algorithm("optimal", "the LQR optimal washout with the vestibular model (the default)", False,
-              lambda config, _filters: OptimalWashout(config.optimal)),
+              _optimal),
     Algorithm("ga", "the optimal washout tuned by the genetic algorithm (needs --filter)", True, _ga),
 )}
 
@@ -58,6 +73,8 @@ def make_washout(algo: str, config: CueingConfig, filters: FilterSet | None = No
 def make_stage(algo: str, config: CueingConfig, dt: float = 1 / 60,
                filters: FilterSet | None = None) -> CueingStage:
     """A cueing stage for ``algo`` configured by ``config``; dt the frame period [s]."""
+    from pipeline.cueing.stage import CueingStage
+
     return CueingStage(make_washout(algo, config, filters), config.scaling, dt,
                        tilt_rate_limit=config.tilt_rate_limit, vestibular=config.vestibular,
                        hold_s=config.hold_s, recover_frames=config.recover_frames,
