@@ -16,15 +16,7 @@ from robot.link.zenoh_session import open_session
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from tests.robot.link.bridge_support import controller as _controller
-from tests.robot.link.bridge_support import exchange, make_bridge
-
-
-@pytest.fixture()
-def bridge(tmp_path):
-    bridge = make_bridge(tmp_path)
-    bridge.start()
-    yield bridge
-    bridge.close()
+from tests.robot.link.bridge_support import exchange
 
 
 def _exchange(sock, bridge, data):

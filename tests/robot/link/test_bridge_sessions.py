@@ -22,14 +22,6 @@ from tests.robot.link.bridge_support import (
 )
 
 
-@pytest.fixture()
-def bridge(tmp_path):
-    bridge = make_bridge(tmp_path)
-    bridge.start()
-    yield bridge
-    bridge.close()
-
-
 def _feedbacks():
     cell = load_cell()
     a, b, c = cell.neutral.copy(), cell.neutral.copy(), cell.neutral.copy()

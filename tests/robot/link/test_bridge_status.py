@@ -27,14 +27,6 @@ from tests.robot.link.bridge_support import (
 )
 
 
-@pytest.fixture()
-def bridge(tmp_path):
-    bridge = make_bridge(tmp_path)
-    bridge.start()
-    yield bridge
-    bridge.close()
-
-
 def test_the_status_is_published_at_its_rate_with_no_controller(bridge):
     """status_hz = 10: about ten a second, with no datagram to wake the EGM thread."""
     assert bridge.config.bridge.status_hz == 10.0
