@@ -29,7 +29,8 @@ from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
 from pipeline.cueing.config import load_config
-from pipeline.cueing.washouts.filter_set import CHANNELS, INPUTS, FilterSet
+from pipeline.cueing.washouts.base import CHANNELS
+from pipeline.cueing.washouts.filter_set import INPUTS, FilterSet
 from pipeline.cueing.washouts.ga import INPUT_INDEX
 from pipeline.cueing.washouts.optimal import OptimalWashout
 from pipeline.tuning.config import load_tuning

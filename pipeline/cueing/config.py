@@ -17,8 +17,9 @@ from aircraft.toml_table import Table, read_toml
 from pipeline.cueing.metrics import WorkspaceBudget
 from pipeline.cueing.scaling import AxisScaling, PolynomialScaling
 from pipeline.cueing.vestibular import CanalParams, OtolithParams, VestibularParams
+from pipeline.cueing.washouts.base import CHANNELS
 from pipeline.cueing.washouts.classical import ClassicalParams
-from pipeline.cueing.washouts.optimal import CHANNELS, ChannelWeights, OptimalParams
+from pipeline.cueing.washouts.optimal import ChannelWeights, OptimalParams
 from pipeline.errors import CueingConfigError
 
 AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")

@@ -38,7 +38,8 @@ from scipy.signal import bilinear_zpk, lfilter, tf2zpk, zpk2sos
 from aircraft.units import G0
 from pipeline.cueing.metrics import WorkspaceBudget
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
-from pipeline.cueing.washouts.filter_set import CHANNELS, INPUTS, FilterSet
+from pipeline.cueing.washouts.base import CHANNELS
+from pipeline.cueing.washouts.filter_set import INPUTS, FilterSet
 from pipeline.cueing.washouts.ga import INPUT_INDEX
 from pipeline.tuning.kernels import rate_limit_batch, sos_batch
 

@@ -29,6 +29,9 @@ TILT_TARGET = slice(15, 17)
 ROLL_TILT, PITCH_TILT = 15, 16
 OUTPUTS = 17
 
+CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
+"""The channels an optimal (and GA-tuned) washout is designed in, one LQR problem each."""
+
 
 class Washout(abc.ABC):
     """A washout filter realised as one discrete LTI system with the output layout above."""

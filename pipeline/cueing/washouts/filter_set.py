@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.toml_table import Table, read_toml
+from pipeline.cueing.washouts.base import CHANNELS
 from pipeline.errors import CueingConfigError, FilterDesignError
 
-CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
 INPUTS = {"surge-pitch": ("q", "ax"), "sway-roll": ("p", "ay"), "heave": ("az",), "yaw": ("r",)}
 OUTPUTS = {"surge-pitch": ("pitch_rate", "surge_acceleration"),
            "sway-roll": ("roll_rate", "sway_acceleration"),

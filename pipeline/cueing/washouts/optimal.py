@@ -32,8 +32,6 @@ from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams, sis
 from pipeline.cueing.washouts.base import Washout
 from pipeline.errors import FilterDesignError
 
-CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
-
 
 @dataclass(frozen=True, slots=True)
 class ChannelWeights:

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from pipeline.cueing.washouts import base as layout
+from pipeline.cueing.washouts.base import CHANNELS
 from pipeline.cueing.washouts.classical import ClassicalParams, ClassicalWashout
-from pipeline.cueing.washouts.optimal import CHANNELS, OptimalWashout
+from pipeline.cueing.washouts.optimal import OptimalWashout
 
 DT = 1 / 60
 G0 = 9.80665
