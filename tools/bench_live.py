@@ -12,8 +12,9 @@ import tempfile
 import threading
 from pathlib import Path
 
-from pipeline.chain.live import ScriptedPilot, live
+from pipeline.chain.live import live
 from pipeline.chain.motion_chain import MotionChain
+from pipeline.chain.scripted_pilot import ScriptedPilot
 from pipeline.cueing.config import load_config
 from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell

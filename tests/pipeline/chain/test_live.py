@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.chain.live import ScriptedPilot, live
+from pipeline.chain.live import live
 from pipeline.chain.motion_chain import MotionChain
+from pipeline.chain.scripted_pilot import ScriptedPilot
 from pipeline.cueing.config import load_config
 from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
