@@ -106,18 +106,18 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
     """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to ``path``."""
     summary = outcome.summary
     rows = [
-        ("scenario", summary["scenario"]), ("washout", summary["algorithm"]),
-        ("duration", f"{summary['duration_s']:.1f} s, {summary['frames']} frames"),
-        ("total sensed error", f"{summary['total_perceived_rms_error']:.3f} (threshold units)"),
+        ("scenario", summary.scenario), ("washout", summary.algorithm),
+        ("duration", f"{summary.duration_s:.1f} s, {summary.frames} frames"),
+        ("total sensed error", f"{summary.total_perceived_rms_error:.3f} (threshold units)"),
         ("peak head displacement", ", ".join(f"{v:.3f}" for v in
-                                             summary["workspace"]["peak_displacement_m"]) + " m"),
+                                             summary.workspace.peak_displacement_m) + " m"),
         ("closest approach to a limit",
-         f"axis {summary['closest_to_a_limit']['axis']}, "
-         f"{summary['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range"),
-        ("closest approach to an obstacle", f"{summary['closest_to_an_obstacle_m']:.3f} m"),
-        ("limit violations", str(summary["limit_violations"])),
-        ("controller faults", str(summary["controller"]["faults"])),
-        ("whole-frame cost p99", f"{summary['stage_latency']['whole_frame']['p99_us']:.0f} us"),
+         f"axis {summary.closest_to_a_limit.axis}, "
+         f"{summary.closest_to_a_limit.fraction_of_range * 100:.1f} % of its range"),
+        ("closest approach to an obstacle", f"{summary.closest_to_an_obstacle_m:.3f} m"),
+        ("limit violations", str(summary.limit_violations)),
+        ("controller faults", str(summary.controller.faults)),
+        ("whole-frame cost p99", f"{summary.stage_latency['whole_frame'].p99_us:.0f} us"),
     ]
     table = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
                       for k, v in rows)
@@ -129,10 +129,10 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
 <html lang="en"><head><meta charset="utf-8"><title>robocue run {outcome.run_id}</title>
 <style>body{{font-family:sans-serif;margin:2em}}th{{text-align:left;padding-right:2em}}
 img{{max-width:100%}}figure{{margin:2em 0}}</style></head>
-<body><h1>robocue run {outcome.run_id}: {html.escape(summary['scenario'])}</h1>
+<body><h1>robocue run {outcome.run_id}: {html.escape(summary.scenario)}</h1>
 <table>{table}</table>
 {figures}
-<h2>Summary (JSON)</h2><pre>{html.escape(json.dumps(summary, indent=2))}</pre>
+<h2>Summary (JSON)</h2><pre>{html.escape(json.dumps(summary.to_json(), indent=2))}</pre>
 <script>
 // Counts the figures that decoded, for anyone (or any test) checking the report renders.
 window.addEventListener("load", () => {{

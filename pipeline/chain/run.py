@@ -33,6 +33,14 @@ from aircraft.recording import RunRecorder
 from aircraft.scenario import load_scenario
 from pipeline.chain.motion_chain import STAGES, MotionChain
 from pipeline.chain.recording import MotionRecorder
+from pipeline.chain.run_summary import (
+    BridgeSummary,
+    ChannelFidelity,
+    ControllerSummary,
+    Cost,
+    LimitApproach,
+    RunSummary,
+)
 from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.metrics import evaluate
 from pipeline.cueing.washouts.filter_set import FilterSet
@@ -95,7 +103,7 @@ DRAIN_TIMEOUT = 120.0
 class RunOutcome:
     run_id: int
     database: Path
-    summary: dict
+    summary: RunSummary
     frames: list = field(default_factory=list, repr=False)
     frame_costs: np.ndarray | None = field(default=None, repr=False)
     series: object = field(default=None, repr=False)
@@ -104,23 +112,7 @@ class RunOutcome:
     @property
     def failures(self) -> list[str]:
         """Why the run failed, one phrase each (empty: it passed)."""
-        s = self.summary
-        bridge = s["bridge"]
-        # The bridge's own guards stopping the robot mean the chain sent what it should not.
-        counts = ((s["controller"]["faults"], "controller faults"),
-                  (s["limit_violations"], "setpoints beyond a working limit"),
-                  (s["inside_collision_margin"], "setpoints inside the collision margin"),
-                  (bridge["limit_stops"], "stops by the bridge's limit guard"),
-                  (bridge["clearance_stops"], "stops by the bridge's clearance guard"),
-                  (bridge["commands_refused"], "joint commands refused by the bridge"),
-                  (bridge["internal_errors"], "internal errors in the bridge"))
-        return [f"{n} {what}" for n, what in counts if n]
-
-
-def _percentiles(values: np.ndarray) -> dict:
-    us = np.asarray(values) * 1e6
-    return {"p50_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99)),
-            "max_us": float(us.max())}
+        return self.summary.failures
 
 
 def _near_obstacles(collision: CollisionFilter, levers: np.ndarray,
@@ -258,31 +250,27 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     collision = CollisionFilter(model)
     inside_margin, closest_obstacle = _near_obstacles(collision, chain_levers(model), frames)
     costs = np.array([f.costs for f in frames])
-    summary = {
-        "scenario": scenario_name, "algorithm": algo, "run_id": run_id, "frames": len(frames),
-        "duration_s": result.samples[-1].t, "realtime": realtime,
-        "fidelity": {axis: {"perceived_correlation": c.perceived_correlation,
-                            "perceived_rms_error": c.perceived_rms_error}
-                     for axis, c in metrics.channels.items()},
-        "total_perceived_rms_error": metrics.total_perceived_rms_error,
-        "workspace": metrics.to_json()["workspace"],
-        "closest_to_a_limit": {"axis": closest_limit,
-                               "fraction_of_range": float(margin.min())},
-        "closest_to_an_obstacle_m": float(closest_obstacle),
-        "inside_collision_margin": inside_margin,
-        "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
-        "controller": {"faults": controller.faults, "fault": controller.fault,
-                       "missed_replies": controller.missed_replies, "cycles": controller.cycles},
-        "bridge": {"limit_stops": bridge.limit_stops, "clearance_stops": bridge.clearance_stops,
-                   "watchdog_stops": bridge.watchdog_stops, "underruns": bridge.underruns,
-                   "commands_refused": bridge.commands_refused,
-                   "commands_late": bridge.commands_late, "commands_lost": bridge.commands_lost,
-                   "internal_errors": bridge.internal_errors, "fault": bridge.fault,
-                   "reply_p99_us": bridge.reply_p99_us},
-        "stage_latency": {name: _percentiles(costs[:, k]) for k, name in enumerate(STAGES)}
-        | {"whole_frame": _percentiles(frame_costs)},
-        "robot_events": len(chain.robot.events),
-    }
+    summary = RunSummary(
+        scenario=scenario_name, algorithm=algo, run_id=run_id, frames=len(frames),
+        duration_s=result.samples[-1].t, realtime=realtime,
+        fidelity={axis: ChannelFidelity(c.perceived_correlation, c.perceived_rms_error)
+                  for axis, c in metrics.channels.items()},
+        total_perceived_rms_error=metrics.total_perceived_rms_error,
+        workspace=metrics.workspace,
+        closest_to_a_limit=LimitApproach(closest_limit, float(margin.min())),
+        closest_to_an_obstacle_m=float(closest_obstacle),
+        inside_collision_margin=inside_margin,
+        limit_violations=int(np.sum((positions < cell.lower) | (positions > cell.upper))),
+        controller=ControllerSummary(controller.faults, controller.fault,
+                                     controller.missed_replies, controller.cycles),
+        bridge=BridgeSummary(bridge.limit_stops, bridge.clearance_stops, bridge.watchdog_stops,
+                             bridge.underruns, bridge.commands_refused, bridge.commands_late,
+                             bridge.commands_lost, bridge.internal_errors, bridge.fault,
+                             bridge.reply_p99_us),
+        stage_latency={name: Cost.of(costs[:, k]) for k, name in enumerate(STAGES)}
+        | {"whole_frame": Cost.of(frame_costs)},
+        robot_events=len(chain.robot.events),
+    )
     feedback = np.array(feedback_rows) if feedback_rows else None
     return RunOutcome(run_id, out, summary, frames, frame_costs=np.array(frame_costs),
                       series=series, feedback=feedback)

@@ -49,28 +49,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
         bar.close()
     report = write_run_report(report_path, outcome, cell)
     s = outcome.summary
-    latency = s["stage_latency"]
-    print(f"{s['scenario']}: {s['frames']} frames ({s['duration_s']:.1f} s) through the whole chain "
-          f"-> {out} (run {s['run_id']})")
-    print("  sensed correlation   " + ", ".join(f"{a} {c['perceived_correlation']:.2f}"
-                                               for a, c in s["fidelity"].items()))
-    print(f"  total sensed error   {s['total_perceived_rms_error']:.3f} (threshold units)")
-    print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s["workspace"]["peak_displacement_m"])
-          + " m; inside budget " + ("yes" if s["workspace"]["inside_budget"] else "NO"))
-    print(f"  closest to a limit   axis {s['closest_to_a_limit']['axis']} at "
-          f"{s['closest_to_a_limit']['fraction_of_range'] * 100:.1f} % of its range; "
-          f"limit violations {s['limit_violations']}")
-    print(f"  closest to obstacle  {s['closest_to_an_obstacle_m']:.3f} m; "
-          f"setpoints inside the margin {s['inside_collision_margin']}")
-    print(f"  controller           {s['controller']['faults']} faults, "
-          f"{s['controller']['missed_replies']} cycles without a reply of {s['controller']['cycles']}")
-    bridge = s["bridge"]
-    print(f"  bridge               {bridge['limit_stops']} limit and {bridge['clearance_stops']} "
-          f"clearance stops, {bridge['commands_refused']} commands refused, "
-          f"{bridge['commands_late']} late, {bridge['commands_lost']} lost, "
-          f"{bridge['internal_errors']} internal errors")
-    print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v['p99_us']:.0f} us"
-                                               for name, v in latency.items()))
+    print(f"{s.scenario}: {s.frames} frames ({s.duration_s:.1f} s) through the whole chain "
+          f"-> {out} (run {s.run_id})")
+    print("  sensed correlation   " + ", ".join(f"{a} {c.perceived_correlation:.2f}"
+                                               for a, c in s.fidelity.items()))
+    print(f"  total sensed error   {s.total_perceived_rms_error:.3f} (threshold units)")
+    print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s.workspace.peak_displacement_m)
+          + " m; inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
+    print(f"  closest to a limit   axis {s.closest_to_a_limit.axis} at "
+          f"{s.closest_to_a_limit.fraction_of_range * 100:.1f} % of its range; "
+          f"limit violations {s.limit_violations}")
+    print(f"  closest to obstacle  {s.closest_to_an_obstacle_m:.3f} m; "
+          f"setpoints inside the margin {s.inside_collision_margin}")
+    print(f"  controller           {s.controller.faults} faults, "
+          f"{s.controller.missed_replies} cycles without a reply of {s.controller.cycles}")
+    bridge = s.bridge
+    print(f"  bridge               {bridge.limit_stops} limit and {bridge.clearance_stops} "
+          f"clearance stops, {bridge.commands_refused} commands refused, "
+          f"{bridge.commands_late} late, {bridge.commands_lost} lost, "
+          f"{bridge.internal_errors} internal errors")
+    print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v.p99_us:.0f} us"
+                                               for name, v in s.stage_latency.items()))
     print(f"  report               {report}")
     return EXIT_RUN_FAILED if outcome.failures else 0
 

@@ -1,0 +1,112 @@
+"""What ``robocue run`` found: one typed value that the command prints, the report shows and
+:meth:`RunSummary.to_json` gives as plain data."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from pipeline.cueing.metrics import WorkspaceUse
+
+
+@dataclass(frozen=True, slots=True)
+class ChannelFidelity:
+    """One channel's sensed correlation and sensed RMS error [the channel's unit]."""
+
+    perceived_correlation: float
+    perceived_rms_error: float
+
+
+@dataclass(frozen=True, slots=True)
+class LimitApproach:
+    """The axis (0 track, 1-6 joints) that came closest to a working limit, and how close
+    (fraction of its range)."""
+
+    axis: int
+    fraction_of_range: float
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerSummary:
+    """The mock controller's supervision: faults (and the first), cycles without a reply,
+    cycles in all."""
+
+    faults: int
+    fault: str
+    missed_replies: int
+    cycles: int
+
+
+@dataclass(frozen=True, slots=True)
+class BridgeSummary:
+    """The bridge's counters at the end of the run, its fault, and its reply latency p99 [us]."""
+
+    limit_stops: int
+    clearance_stops: int
+    watchdog_stops: int
+    underruns: int
+    commands_refused: int
+    commands_late: int
+    commands_lost: int
+    internal_errors: int
+    fault: str
+    reply_p99_us: float
+
+
+@dataclass(frozen=True, slots=True)
+class Cost:
+    """A per-frame cost's median, 99th percentile and maximum [us]."""
+
+    p50_us: float
+    p99_us: float
+    max_us: float
+
+    @classmethod
+    def of(cls, seconds: np.ndarray) -> Cost:
+        us = np.asarray(seconds) * 1e6
+        return cls(float(np.median(us)), float(np.percentile(us, 99)), float(us.max()))
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """A run through the whole chain: what was flown, what the pilot would sense, how the
+    cell was used, and what the controller and the bridge saw; costs per stage and of the
+    whole frame."""
+
+    scenario: str
+    algorithm: str
+    run_id: int
+    frames: int
+    duration_s: float
+    realtime: bool
+    fidelity: dict[str, ChannelFidelity]
+    total_perceived_rms_error: float
+    workspace: WorkspaceUse
+    closest_to_a_limit: LimitApproach
+    closest_to_an_obstacle_m: float
+    inside_collision_margin: int
+    limit_violations: int
+    controller: ControllerSummary
+    bridge: BridgeSummary
+    stage_latency: dict[str, Cost]
+    robot_events: int
+
+    def to_json(self) -> dict:
+        """Plain data (tuples as lists), the fields in their order."""
+        return json.loads(json.dumps(asdict(self)))
+
+    @property
+    def failures(self) -> list[str]:
+        """Why the run failed, one phrase each (empty: it passed). The bridge's own guards
+        stopping the robot or refusing a command mean the chain sent what it should not."""
+        bridge = self.bridge
+        counts = ((self.controller.faults, "controller faults"),
+                  (self.limit_violations, "setpoints beyond a working limit"),
+                  (self.inside_collision_margin, "setpoints inside the collision margin"),
+                  (bridge.limit_stops, "stops by the bridge's limit guard"),
+                  (bridge.clearance_stops, "stops by the bridge's clearance guard"),
+                  (bridge.commands_refused, "joint commands refused by the bridge"),
+                  (bridge.internal_errors, "internal errors in the bridge"))
+        return [f"{n} {what}" for n, what in counts if n]
