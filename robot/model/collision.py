@@ -133,10 +133,6 @@ class CollisionFilter:
         self._scene.setup()
         self._base_scene.registerObjects(base_scene)
         self._base_scene.setup()
-        self._measured = [fixed for fixed, objects in ((self._scene, scene),
-                                                       (self._base_scene, base_scene)) if objects]
-        """The scenes with something in them (FCL's distance to an empty one is its
-        initial value, between no objects)."""
         # Each capsule is rigid in the frame of the joint that carries it: its pose there is
         # computed once (at neutral), and each query only composes it with the joint's pose.
         m, d = model.model, model.data
@@ -150,6 +146,12 @@ class CollisionFilter:
             self._capsules.append((joint, local))
         args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
         self._exact = _MovingSet(*args, 0.0)
+        # The distance queries: the scene against the moving set, the base against what it
+        # does not stand on; only scenes with something in them (FCL's distance to an empty
+        # one is its initial value, between no objects).
+        self._queries = [(fixed, moving) for fixed, moving, objects in (
+            (self._scene, self._exact.manager, scene),
+            (self._base_scene, self._exact.base, base_scene)) if objects]
         for shape, name in _pairs(self._exact.link_shapes, _LINKS):
             self._name(shape, name)
         self._name(self._exact.cabin_shape, "cabin")
@@ -217,10 +219,7 @@ class CollisionFilter:
         :attr:`SELF_CARRIERS`). Distances [m]; FCL reports -1 for objects in contact."""
         self._place(q, self._exact)
         scene = Clearance(math.inf, ("", ""))
-        for fixed, moving in ((self._scene, self._exact.manager),
-                              (self._base_scene, self._exact.base)):
-            if fixed not in self._measured:
-                continue
+        for fixed, moving in self._queries:
             data = fcl.DistanceData()  # distances only, no nearest points
             fixed.distance(moving, data, fcl.defaultDistanceCallback)
             if data.result.min_distance < scene.distance:
