@@ -11,30 +11,23 @@ import pytest
 from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.egm import parse_sensor, robot_bytes
-from robot.link.messages import Stamper, encode_joint_command
-from robot.link.zenoh_session import open_session
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
-from tests.robot.link.bridge_support import controller as _controller
-from tests.robot.link.bridge_support import exchange
-
-
-def _exchange(sock, bridge, data):
-    return exchange(sock, bridge, data)
+from tests.robot.link.bridge_support import Listener, Publisher, at_rest, controller, exchange
 
 
 def test_bad_datagrams_are_dropped_and_counted(bridge):
     cell = load_cell()
     rng = np.random.default_rng(3)
     good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
-    with _controller() as sock:
+    with controller() as sock:
         # The bad ones first, then a good one: in order on loopback, so the one reply that
         # comes back must be the good one's (none of the bad ones was answered).
         address = (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port)
         for _ in range(20):
             sock.sendto(rng.bytes(int(rng.integers(1, 200))), address)
         sock.sendto(good[:-3], address)  # truncated inside its last field
-        reply = _exchange(sock, bridge, good)
+        reply = exchange(sock, bridge, good)
         sock.settimeout(0.1)
         with pytest.raises(TimeoutError):
             sock.recv(65535)
@@ -48,42 +41,35 @@ def test_bad_datagrams_are_dropped_and_counted(bridge):
 def test_egm_from_a_foreign_address_is_ignored(bridge):
     cell = load_cell()
     good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
-    with _controller("127.0.0.2") as sock:
-        assert _exchange(sock, bridge, good) is None
+    with controller("127.0.0.2") as sock:
+        assert exchange(sock, bridge, good) is None
     assert bridge.counts["dropped_foreign"] == 1 and bridge.counts["replies"] == 0
 
 
 def test_a_command_beyond_a_limit_never_reaches_the_controller(bridge):
     cell = load_cell()
-    session = open_session(bridge.config)
-    publisher = session.declare_publisher(bridge.keys.joint_command)
-    stamper = Stamper()
     position = cell.neutral.copy()
     replies = []
-    try:
-        with _controller() as sock:
-            for n in range(400):
-                if n % 4 == 0:
-                    # A stream that walks joint 3 up at 0.3 rad/s and then far past its limit.
-                    k = np.arange(4)[:, None]
-                    setpoints = np.repeat(position[None, :], 4, axis=0)
-                    setpoints[:, 3] = position[3] + (k[:, 0] + 1) * 0.004 * 0.3
-                    position = setpoints[-1].copy()
-                    if n > 200:
-                        setpoints[:, 3] = cell.upper[3] + 0.5
-                    velocity = np.zeros_like(setpoints)
-                    velocity[:, 3] = 0.3
-                    command = JointCommand(n * 0.004, 0.004, setpoints, velocity, np.zeros_like(setpoints))
-                    publisher.put(encode_joint_command(command, stamper, "test"))
-                data = robot_bytes(n + 1, n * 4, cell.neutral, cell.neutral, True, "running",
-                                   "running", n * 0.004)
-                reply = _exchange(sock, bridge, data)
-                if reply is not None:
-                    replies.append(parse_sensor(reply))
-                time.sleep(0.004)
-    finally:
-        publisher.undeclare()
-        session.close()
+    with Publisher(bridge, source="test") as publisher, controller() as sock:
+        for n in range(400):
+            if n % 4 == 0:
+                # A stream that walks joint 3 up at 0.3 rad/s and then far past its limit.
+                k = np.arange(4)[:, None]
+                setpoints = np.repeat(position[None, :], 4, axis=0)
+                setpoints[:, 3] = position[3] + (k[:, 0] + 1) * 0.004 * 0.3
+                position = setpoints[-1].copy()
+                if n > 200:
+                    setpoints[:, 3] = cell.upper[3] + 0.5
+                velocity = np.zeros_like(setpoints)
+                velocity[:, 3] = 0.3
+                command = JointCommand(n * 0.004, 0.004, setpoints, velocity, np.zeros_like(setpoints))
+                publisher.put(command)
+            data = robot_bytes(n + 1, n * 4, cell.neutral, cell.neutral, True, "running",
+                               "running", n * 0.004)
+            reply = exchange(sock, bridge, data)
+            if reply is not None:
+                replies.append(parse_sensor(reply))
+            time.sleep(0.004)
     joints = np.array([r.joints for r in replies])
     assert len(replies) == 400
     assert np.all(joints <= cell.upper[1:] + 1e-9) and np.all(joints >= cell.lower[1:] - 1e-9)
@@ -110,29 +96,22 @@ def _drive(bridge, cycles, stream, before_cycle=None, feedback=None):
     joint commands of ``stream(n)`` published on Zenoh; returns the parsed replies (None for
     a cycle without one). ``before_cycle(n, sock)`` runs first in every cycle."""
     cell = load_cell()
-    session = open_session(bridge.config)
-    publisher = session.declare_publisher(bridge.keys.joint_command)
-    stamper = Stamper()
     replies = []
     position = cell.neutral.copy() if feedback is None else feedback
-    try:
-        with _controller() as sock:
-            for n in range(cycles):
-                if before_cycle is not None:
-                    before_cycle(n, sock)
-                command = stream(n)
-                if command is not None:
-                    publisher.put(encode_joint_command(command, stamper, "test"))
-                data = robot_bytes(n + 1, n * 4, position, position, True, "running",
-                                   "running", n * 0.004)
-                reply = _exchange(sock, bridge, data)
-                replies.append(None if reply is None else parse_sensor(reply))
-                if reply is not None:
-                    position = np.concatenate(([position[0]], replies[-1].joints))
-                time.sleep(0.004)
-    finally:
-        publisher.undeclare()
-        session.close()
+    with Publisher(bridge, source="test") as publisher, controller() as sock:
+        for n in range(cycles):
+            if before_cycle is not None:
+                before_cycle(n, sock)
+            command = stream(n)
+            if command is not None:
+                publisher.put(command)
+            data = robot_bytes(n + 1, n * 4, position, position, True, "running",
+                               "running", n * 0.004)
+            reply = exchange(sock, bridge, data)
+            replies.append(None if reply is None else parse_sensor(reply))
+            if reply is not None:
+                position = np.concatenate(([position[0]], replies[-1].joints))
+            time.sleep(0.004)
     return replies
 
 
@@ -199,7 +178,7 @@ def test_egm_from_another_port_of_the_controller_address_is_foreign(bridge):
     off = cell.neutral.copy()
     off[1] += 1.0
     rng = np.random.default_rng(11)
-    intruder = _controller()
+    intruder = controller()
     heard = []
 
     def intrude(n, sock):
@@ -244,7 +223,7 @@ def test_a_fault_that_does_not_pass_ends_the_egm_thread(bridge):
     bridge._drain = broken
     cell = load_cell()
     good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
-    with _controller() as sock:
+    with controller() as sock:
         deadline = time.monotonic() + 20.0
         while bridge.serving and time.monotonic() < deadline:
             sock.sendto(good, (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port))
@@ -264,15 +243,15 @@ def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge
     cell = load_cell()
     moved = cell.neutral.copy()
     moved[1] += 0.1
-    with _controller() as first, _controller() as second:
+    with controller() as first, controller() as second:
         for n in range(20):
             data = robot_bytes(n + 1, n * 4, cell.neutral, cell.neutral, True, "running",
                                "running", n * 0.004)
-            assert _exchange(first, bridge, data) is not None
+            assert exchange(first, bridge, data) is not None
         early = robot_bytes(1, 0, moved, moved, True, "running", "running", 0.0)
-        assert _exchange(second, bridge, early) is None  # still foreign
+        assert exchange(second, bridge, early) is None  # still foreign
         time.sleep(0.4)
-        replies = [_exchange(second, bridge, robot_bytes(n + 1, n * 4, moved, moved, True,
+        replies = [exchange(second, bridge, robot_bytes(n + 1, n * 4, moved, moved, True,
                                                          "running", "running", n * 0.004))
                    for n in range(1, 20)]
     assert all(r is not None for r in replies)
@@ -290,16 +269,16 @@ def test_a_repeated_or_overtaken_egm_message_is_not_answered(bridge):
                            n * 0.004)
 
     unanswered = 0
-    with _controller() as sock:
+    with controller() as sock:
         for n in range(1, 11):
-            assert _exchange(sock, bridge, message(n)) is not None
+            assert exchange(sock, bridge, message(n)) is not None
             sock.settimeout(0.05)
-            unanswered += _exchange(sock, bridge, message(n)) is None
+            unanswered += exchange(sock, bridge, message(n)) is None
             sock.settimeout(0.3)
         sock.settimeout(0.05)
-        late = _exchange(sock, bridge, message(5))
+        late = exchange(sock, bridge, message(5))
         sock.settimeout(0.3)
-        assert _exchange(sock, bridge, message(11)) is not None  # the stream goes on
+        assert exchange(sock, bridge, message(11)) is not None  # the stream goes on
     time.sleep(0.05)  # the bridge counts a reply just after sending it
     assert unanswered == 10 and late is None
     assert bridge.counts["dropped_stale"] == 11 and bridge.counts["replies"] == 11
@@ -314,10 +293,10 @@ def test_replies_are_numbered_one_by_one_on_the_bridges_clock_with_the_track(bri
     feedback[0] = 0.37
     started = time.monotonic()
     numbers, clocks, sent = [], [], []
-    with _controller() as sock:
+    with controller() as sock:
         for n in range(1, 31):
             sent.append(time.monotonic())
-            reply = _exchange(sock, bridge, robot_bytes(n, n * 4, feedback, feedback, True,
+            reply = exchange(sock, bridge, robot_bytes(n, n * 4, feedback, feedback, True,
                                                         "running", "running", n * 0.004))
             assert reply is not None
             time.sleep(0.005)
@@ -344,21 +323,13 @@ def _publish_at_rest(bridge, count, beyond=None, pause=0.05):
     """Publishes ``count`` commands at rest at neutral as publisher "pub", numbered from 1,
     ``pause`` [s] apart; command ``beyond`` puts joint 1 at 1000 rad."""
     cell = load_cell()
-    session = open_session(bridge.config)
-    publisher = session.declare_publisher(bridge.keys.joint_command)
-    stamper = Stamper()
-    try:
+    with Publisher(bridge) as publisher:
         for n in range(1, count + 1):
-            setpoints = np.repeat(cell.neutral[None, :], 4, axis=0)
+            position = cell.neutral.copy()
             if n == beyond:
-                setpoints[:, 1] = 1000.0
-            command = JointCommand(n * 0.016, 0.004, setpoints, np.zeros_like(setpoints),
-                                   np.zeros_like(setpoints))
-            publisher.put(encode_joint_command(command, stamper, "pub"))
+                position[1] = 1000.0
+            publisher.put(at_rest(position, n * 0.016))
             time.sleep(pause)
-    finally:
-        publisher.undeclare()
-        session.close()
 
 
 def test_a_refused_command_takes_its_number_from_its_publisher(bridge):
@@ -403,22 +374,13 @@ def test_the_joint_state_carries_the_controllers_time_feedback_and_plan(bridge):
     feedback, planned = cell.neutral.copy(), cell.neutral.copy()
     feedback[0], planned[0] = 0.31, 0.33
     planned[1:] += 0.01
-    states = []
-    session = open_session(bridge.config)
-    subscriber = session.declare_subscriber(
-        bridge.keys.joint_state, lambda sample: states.append(sample.payload.to_bytes()))
-    try:
+    with Listener(bridge, bridge.keys.joint_state) as listener:
         time.sleep(0.2)
-        with _controller() as sock:
+        with controller() as sock:
             for n in range(1, 6):
-                assert _exchange(sock, bridge, robot_bytes(n, n * 4, feedback, planned, True,
-                                                           "running", "running", 12.5 + n)) is not None
-        deadline = time.monotonic() + 2.0
-        while len(states) < 5 and time.monotonic() < deadline:
-            time.sleep(0.01)
-    finally:
-        subscriber.undeclare()
-        session.close()
+                assert exchange(sock, bridge, robot_bytes(n, n * 4, feedback, planned, True,
+                                                          "running", "running", 12.5 + n)) is not None
+        states = listener.wait_for(5)
     state = decode(JointState, states[-1])
     assert state.controller_time == pytest.approx(12.5 + 5)
     assert list(state.positions) == pytest.approx(feedback.tolist(), abs=1e-9)
