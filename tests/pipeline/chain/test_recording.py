@@ -34,10 +34,12 @@ def _frame(k: int):
                            motion=SimpleNamespace(command=command), costs=(0.0, 0.0, 0.0, 0.0))
 
 
-def test_an_interrupt_in_the_middle_of_a_batch_writes_it_once_at_the_clean_stop(tmp_path):
-    """Ctrl-C or SIGTERM between a batch's cues and its commands: the batch is rolled back
-    and written whole, once, by the flush of the clean stop; feedback is kept too."""
-    from tests.aircraft.test_recording import _InterruptedOnce
+@pytest.mark.parametrize("when", ["in the middle", "just after the commit"])
+def test_an_interrupt_during_a_batch_writes_it_once(tmp_path, when):
+    """Ctrl-C or SIGTERM between a batch's cues and its commands (the batch is rolled back
+    and written whole by the flush of the clean stop), or just after its commit (it is in
+    the database, and the clean stop does not write it again): each row once, feedback too."""
+    from tests.aircraft.test_recording import InterruptedAfterCommit, _InterruptedOnce
 
     path = tmp_path / "run.db"
     with RunRecorder(path) as runs:
@@ -45,31 +47,8 @@ def test_an_interrupt_in_the_middle_of_a_batch_writes_it_once_at_the_clean_stop(
         motion = MotionRecorder(path, run_id, batch=10)
         motion.feedback(0.0, np.zeros(7), True, "running")
         real = motion._db
-        motion._db = _InterruptedOnce(real, at=2)
-        with pytest.raises(KeyboardInterrupt):
-            for k in range(10):
-                motion.frame(_frame(k))
-        motion._db = real
-        motion.close()
-        runs.finish("interrupted", "stopped")
-    db = sqlite3.connect(path)
-    counts = [db.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
-              for t in ("cues", "joint_commands", "controller_feedback", "stage_costs")]
-    assert counts == [10, 40, 1, 10]
-
-
-def test_an_interrupt_just_after_a_batch_is_committed_writes_it_once(tmp_path):
-    """The batch (cues, commands, feedback, costs) is in the database when the interrupt
-    arrives: the clean stop does not write it again, and nothing is lost."""
-    from tests.aircraft.test_recording import InterruptedAfterCommit
-
-    path = tmp_path / "run.db"
-    with RunRecorder(path) as runs:
-        run_id = runs.begin("test", "mock", 60, 120, False)
-        motion = MotionRecorder(path, run_id, batch=10)
-        motion.feedback(0.0, np.zeros(7), True, "running")
-        real = motion._db
-        motion._db = InterruptedAfterCommit(real)
+        motion._db = (_InterruptedOnce(real, at=2) if when == "in the middle"
+                      else InterruptedAfterCommit(real))
         with pytest.raises(KeyboardInterrupt):
             for k in range(10):
                 motion.frame(_frame(k))
