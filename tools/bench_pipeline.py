@@ -26,9 +26,9 @@ from pipeline.chain.motion_chain import STAGES, MotionChain
 from pipeline.cueing.config import load_config
 from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
+from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import load_link
 from robot.link.launcher import free_port, link_toml
-from robot.link.messages import Stamper, encode_joint_command
 from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -45,14 +45,9 @@ def main() -> None:
         path.write_text(link_toml("bench", free_port(), free_port(), free_port(), "same", 0.004, 0.1))
         link = load_link(path)
         session = open_session(link, listen=True)
-        publisher = session.declare_publisher(Keys.of(link).joint_command, express=True)
-        stamper = Stamper()
-
-        def publish(command) -> None:
-            publisher.put(encode_joint_command(command, stamper, "bench"))
-
+        publisher = JointCommandPublisher(session, Keys.of(link), "bench")
         chain = MotionChain(make_stage(args.algo, load_config()),
-                            RobotMotionStage(RobotModel(load_cell())), publish)
+                            RobotMotionStage(RobotModel(load_cell())), publisher.put)
         frames = []
         clock = time.perf_counter
         mark = [clock()]

@@ -30,9 +30,10 @@ from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.errors import ControlsError
-from robot.errors import LinkProcessError, MessageError
+from robot.errors import MessageError
+from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.messages import PilotControls, Stamper, decode, encode_joint_command
+from robot.link.messages import PilotControls, decode
 from robot.link.realtime import release_realtime, request_realtime
 
 FRAME = 1 / 60
@@ -105,8 +106,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
         sample = model.start(initial)
         source = controls_source or ZenohControls(model.engines)
         link.watch(link.keys.pilot_controls, source.on_sample)
-        publisher = link.session.declare_publisher(link.keys.joint_command, express=True)
-        stamper, name = Stamper(), f"live-{time.time_ns()}"
+        publisher = JointCommandPublisher(link.session, link.keys, "live")
         paused, pauses, resets, frames = False, 0, 0, 0
         chain.reset(sample)
         if on_started is not None:
@@ -139,13 +139,11 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                     motion = chain.robot.step(t, np.zeros(3), np.eye(3))
                 else:
                     motion = chain.step(sample, flight).motion
-                publisher.put(encode_joint_command(motion.command, stamper, name))
+                publisher.put(motion.command)
                 if on_frame is not None:
                     on_frame(frames, paused)
                 frames += 1
-                for process in (link.bridge, link.controller):
-                    if process.popen.poll() is not None:
-                        raise LinkProcessError(f"the {process.name} process ended")
+                link.check_alive()
         finally:
             if prioritised:
                 release_realtime()

@@ -23,10 +23,10 @@ import zenoh
 
 from aircraft.flight_model import FRAME_RATE
 from pipeline.chain.motion_chain import MotionChain
-from pipeline.chain.synthetic_publisher import source_id
 from robot.errors import MessageError
+from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import LinkConfig
-from robot.link.messages import Stamper, decode_aircraft_state, encode_joint_command
+from robot.link.messages import decode_aircraft_state
 from robot.link.zenoh_session import Keys, close_session, open_session
 
 
@@ -97,10 +97,8 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
     def on_state(sample: zenoh.Sample) -> None:
         samples.put(sample.payload.to_bytes())
 
-    publisher = session.declare_publisher(keys.joint_command, express=True,
-                                          congestion_control=zenoh.CongestionControl.BLOCK)
+    publisher = JointCommandPublisher(session, keys, "motion", lossless=True)
     subscriber = session.declare_subscriber(keys.aircraft_state, on_state)
-    stamper, source = Stamper(), f"motion-{source_id()}"
     clock = StateClock()
     if ready is not None:
         ready()
@@ -121,7 +119,7 @@ def serve_motion(config: LinkConfig, chain: MotionChain, stop: threading.Event,
             if verdict == "retimed":
                 counts["retimed"] += 1
             frame = chain.step(aircraft)
-            publisher.put(encode_joint_command(frame.motion.command, stamper, source))
+            publisher.put(frame.motion.command)
             counts["frames"] += 1
     finally:
         close_session(session, (subscriber, publisher))

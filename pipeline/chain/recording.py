@@ -6,11 +6,11 @@ writes (same file, WAL mode, written in batches so that a crash loses at most a 
 from __future__ import annotations
 
 import sqlite3
-from pathlib import Path
+import threading
 
 import numpy as np
 
-from aircraft.recording import check_run_database
+from aircraft.recording import RunRecorder, check_run_database
 from pipeline.chain.motion_chain import ChainFrame
 
 _SCHEMA = """
@@ -35,20 +35,26 @@ CREATE TABLE IF NOT EXISTS stage_costs (
 
 
 class MotionRecorder:
-    """Appends the motion side of run ``run_id`` to the database at ``path``."""
+    """Appends the motion side of the run that ``runs`` records, into the same database
+    (nothing is written before that run has begun: its id is taken from ``runs``)."""
 
-    def __init__(self, path: Path, run_id: int, batch: int = 60):
-        self.run_id = run_id
-        check_run_database(path)
-        self._db = sqlite3.connect(str(path), timeout=30, check_same_thread=False)
+    def __init__(self, runs: RunRecorder, batch: int = 60):
+        self._runs = runs
+        check_run_database(runs.path)
+        self._db = sqlite3.connect(str(runs.path), timeout=30, check_same_thread=False)
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.executescript(_SCHEMA)
         self._batch = batch
         self._cues: list[tuple] = []
         self._commands: list[tuple] = []
         self._feedback: list[tuple] = []
+        self._feedback_lock = threading.Lock()  # feedback comes from another thread
         self._costs: list[tuple] = []
         self._frame = 0
+
+    @property
+    def run_id(self) -> int | None:
+        return self._runs.run_id
 
     def frame(self, frame: ChainFrame) -> None:
         cue, run = frame.cue, self.run_id
@@ -67,13 +73,15 @@ class MotionRecorder:
         """One controller message as the bridge reported it (any thread): committed with the
         next batch of frames, under the run id then set (messages from before the run began
         belong to it too)."""
-        self._feedback.append((t, *np.asarray(positions, float).tolist(), int(motors_on),
-                               mci_state))
+        row = (t, *np.asarray(positions, float).tolist(), int(motors_on), mci_state)
+        with self._feedback_lock:
+            self._feedback.append(row)
 
     def flush(self) -> None:
-        if self.run_id < 0:
+        if self.run_id is None:
             return  # no run begun: nothing to attach the controller's messages to
-        feedback, self._feedback = self._feedback, []
+        with self._feedback_lock:
+            feedback, self._feedback = self._feedback, []
         db = self._db
         try:
             # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back
@@ -89,7 +97,8 @@ class MotionRecorder:
             if self._committed():
                 self._clear()  # the interrupt came just after the commit: the batch is in
             else:
-                self._feedback[:0] = feedback
+                with self._feedback_lock:
+                    self._feedback[:0] = feedback
             raise
         self._clear()
 

@@ -17,7 +17,6 @@ the collision margin, or the bridge's guards had to stop the robot or refuse a c
 
 from __future__ import annotations
 
-import math
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -30,28 +29,21 @@ from aircraft.flight_model import FRAME_DT
 from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.recording import RunRecorder
-from aircraft.scenario import load_scenario
-from pipeline.chain.motion_chain import STAGES, MotionChain
+from aircraft.scenario import Scenario, load_scenario
+from pipeline.chain.feedback import ControllerFeedback
+from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.recording import MotionRecorder
-from pipeline.chain.run_summary import (
-    BridgeSummary,
-    ChannelFidelity,
-    ControllerSummary,
-    Cost,
-    LimitApproach,
-    RunSummary,
-)
+from pipeline.chain.run_analysis import FlownRun, summarise
+from pipeline.chain.run_summary import RunSummary
 from pipeline.cueing.config import CueingConfig
-from pipeline.cueing.metrics import evaluate
+from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.filter_set import FilterSet
 from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import RunError
 from robot.cell import Cell
-from robot.errors import LinkTimeout
+from robot.errors import LinkProcessError, LinkTimeout
+from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.messages import JointState, Stamper, decode, encode_joint_command
-from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
-from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
@@ -101,12 +93,15 @@ DRAIN_TIMEOUT = 120.0
 
 @dataclass
 class RunOutcome:
+    """A finished run: its id in ``database``, its summary, and for the report the frames,
+    the cost of each whole frame [s], the cues and the controller's feedback (N, 8)."""
+
     run_id: int
     database: Path
     summary: RunSummary
     frames: list = field(default_factory=list, repr=False)
     frame_costs: np.ndarray | None = field(default=None, repr=False)
-    series: object = field(default=None, repr=False)
+    series: CueSeries | None = field(default=None, repr=False)
     feedback: np.ndarray | None = field(default=None, repr=False)
 
     @property
@@ -115,26 +110,84 @@ class RunOutcome:
         return self.summary.failures
 
 
-def _near_obstacles(collision: CollisionFilter, levers: np.ndarray,
-                    frames: list) -> tuple[int, float]:
-    """The setpoints of the frames' commands that come inside the collision margin, and the
-    closest approach of any of them to an obstacle [m] (inf if none was measured), to within
-    the filter's distance tolerance. A clearance anchor vouches for most setpoints at once,
-    both that they keep the margin and that none comes closer than the closest distance
-    measured so far; the others are measured one by one."""
-    anchor, inside, closest = ClearanceAnchor(collision, levers), 0, math.inf
-    tolerance = collision.DISTANCE_TOLERANCE
-    for frame in frames:
-        positions = frame.motion.command.positions
-        # Certified with ``extra``: every setpoint keeps the margin plus the tolerance plus
-        # extra, that is more than the margin and more than closest less the tolerance.
-        extra = max(0.0, closest - collision.margin - 2 * tolerance)
-        if not anchor.cover(positions, extra):
-            distances = [collision.clearance(q).distance for q in positions
-                         if not anchor.certifies(np.abs(q - anchor.q), extra)]
-            inside += sum(d < collision.margin for d in distances)
-            closest = min((closest, *distances))
-    return inside, closest
+class _FrameLoop:
+    """The per-frame work of a run, as :func:`aircraft.flight.fly` calls it: the frame
+    through the chain (the command published), into the recording, the progress shown, the
+    link's processes checked; the wall time of each whole frame kept [s], from the second
+    on: from the end of one frame to the end of the next (the autopilot, the flight model,
+    the input guard, the aircraft recording, cueing, robot, publish, the motion recording),
+    less the pacing."""
+
+    def __init__(self, chain: MotionChain, motion: MotionRecorder, link: LinkProcesses,
+                 pacing: _PacedClock, progress=None):
+        self.chain, self._motion, self._link = chain, motion, link
+        self.pacing, self._progress = pacing, progress
+        self.frames: list = []
+        self.frame_costs: list[float] = []
+        self._models: list[_TimedModel] = []
+        self._last_end: float | None = None
+
+    def model(self, name: str) -> _TimedModel:
+        """The flight model factory for :func:`aircraft.flight.fly`."""
+        self._models.append(_TimedModel(JSBSimFlightModel(name)))
+        return self._models[-1]
+
+    def __call__(self, sample, _phase) -> None:
+        frame = self.chain.step(sample, self._models[-1].last_step if self._models else 0.0)
+        self.frames.append(frame)
+        self._motion.frame(frame)
+        if self._progress is not None:
+            self._progress(sample.t)
+        try:
+            self._link.check_alive()
+        except LinkProcessError as exc:
+            raise RunError(f"{exc} during the run") from None
+        end = time.perf_counter()
+        if self._last_end is not None:
+            self.frame_costs.append(end - self._last_end - self.pacing.waited)
+        self._last_end = end
+
+    @property
+    def t(self) -> float:
+        """Simulated time of the last frame [s] (0 before the first)."""
+        return self.frames[-1].sample.t if self.frames else 0.0
+
+
+def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: RunRecorder,
+         realtime: bool) -> None:
+    """Flies ``scenario`` frame by frame through ``loop``, then lets the controller play the
+    last commands; a failure or an interrupt on the way is recorded as the run's end."""
+    try:
+        try:
+            fly(scenario, loop.model, recorder=recorder, realtime=realtime,
+                         on_frame=loop, clock=loop.pacing)
+        except RunError as exc:
+            recorder.event(loop.t, "run", str(exc))
+            recorder.finish("failed", str(exc))
+            raise RunError(f"{exc} at t={loop.t:.1f} s; the run stopped there (the recording "
+                           "up to that point is kept)") from None
+        # The controller plays the last commands, then the bridge brings it to rest.
+        try:
+            link.wait_for(lambda c: c.bridge_status.state == "holding"
+                          and c.bridge_status.commands >= len(loop.frames), DRAIN_TIMEOUT,
+                          "the controller to play the last commands")
+        except LinkTimeout:
+            recorder.finish("failed", "the controller did not play the last commands")
+            raise RunError("the controller did not play the last commands within "
+                           f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
+        time.sleep(0.3)  # the last statuses and feedback
+    except KeyboardInterrupt as exc:
+        # Also while the controller plays the last commands, after the flight recorded
+        # itself completed.
+        if recorder.run_id is not None:
+            recorder.finish("interrupted", str(exc) or "stopped by the user")
+        raise
+
+
+def _record_unreadable(recorder: RunRecorder, feedback: ControllerFeedback, t: float) -> None:
+    if feedback.unreadable:
+        recorder.event(t, "feedback", f"{feedback.unreadable} controller state messages could "
+                       f"not be read (not recorded); the first: {feedback.first_fault}")
 
 
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
@@ -142,135 +195,36 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         on_started=None, link_file: Path | None = None) -> RunOutcome:
     """Flies ``scenario_name`` through the whole chain into the run database ``out``; the
     bridge and the mock controller start from the link file ``link_file`` (None: the shipped
-    one).
-    ``on_started(link)`` is called once the processes serve (tests inject faults with it)."""
+    one). ``progress(t)`` is called every frame with its simulated time [s];
+    ``on_started(link)`` once the processes serve (tests inject faults with it)."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
-    feedback_rows: list[list[float]] = []  # (t [s], track [m], q1..q6 [rad]) for the report
+    settings = LaunchSettings(link=link_file, lockstep=not realtime)
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
-            LinkProcesses(Path(directory), LaunchSettings(link=link_file, lockstep=not realtime)) as link, \
-            RunRecorder(out) as recorder:
+            LinkProcesses(Path(directory), settings) as link, RunRecorder(out) as recorder:
         # Offline, no command may be lost (the controller waits for them); live, a late one
         # is worth less than the next frame.
-        import zenoh
-
-        congestion = zenoh.CongestionControl.DROP if realtime else zenoh.CongestionControl.BLOCK
-        publisher = link.session.declare_publisher(link.keys.joint_command, express=True,
-                                                   congestion_control=congestion)
-        stamper, source = Stamper(), f"run-{time.time_ns()}"
-        motion = MotionRecorder(out, -1)  # run id set once the flight has begun
-
-        def on_state(sample) -> None:
-            try:
-                state = decode(JointState, sample.payload.to_bytes())
-            except Exception:
-                return
-            if len(state.positions) == 7:
-                motion.feedback(state.controller_time, state.positions, state.motors_on,
-                                state.mci_state)
-                feedback_rows.append([state.controller_time, *state.positions])
-
-        link.watch(link.keys.joint_state, on_state)
+        publisher = JointCommandPublisher(link.session, link.keys, "run", lossless=not realtime)
+        motion = MotionRecorder(recorder)
+        feedback = ControllerFeedback(motion)
+        link.watch(link.keys.joint_state, feedback.on_sample)
         if on_started is not None:
             on_started(link)
         chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model),
-                            lambda command: publisher.put(encode_joint_command(command, stamper,
-                                                                               source)))
-        frames = []
-        timed: list[_TimedModel] = []
-        # Wall time of each whole frame [s], from the second on: from the end of one on_frame
-        # to the end of the next (the autopilot, the flight model, the input guard, the
-        # aircraft recording, cueing, robot, publish, the motion recording), less the pacing.
-        frame_costs: list[float] = []
-        pacing = _PacedClock(realtime)
-        last_end: float | None = None
-
-        def model_factory(name: str) -> _TimedModel:
-            timed.append(_TimedModel(JSBSimFlightModel(name)))
-            return timed[-1]
-
-        def on_frame(sample, _phase) -> None:
-            nonlocal last_end
-            if motion.run_id < 0:
-                motion.run_id = recorder.run_id
-            frame = chain.step(sample, timed[-1].last_step if timed else 0.0)
-            frames.append(frame)
-            motion.frame(frame)
-            if progress is not None:
-                progress(sample.t)
-            for process in (link.bridge, link.controller):
-                if process.popen.poll() is not None:
-                    raise RunError(f"the {process.name} process ended during the run")
-            end = time.perf_counter()
-            if last_end is not None:
-                frame_costs.append(end - last_end - pacing.waited)
-            last_end = end
-
+                            publisher.put)
+        loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress)
         try:
-            try:
-                result = fly(scenario, model_factory, recorder=recorder, realtime=realtime,
-                             on_frame=on_frame, clock=pacing)
-            except RunError as exc:
-                t = frames[-1].sample.t if frames else 0.0
-                recorder.event(t, "run", str(exc))
-                recorder.finish("failed", str(exc))
-                raise RunError(f"{exc} at t={t:.1f} s; the run stopped there (the recording up "
-                               "to that point is kept)") from None
-            # The controller plays the last commands, then the bridge brings it to rest.
-            try:
-                link.wait_for(lambda c: c.bridge_status.state == "holding"
-                              and c.bridge_status.commands >= len(frames), DRAIN_TIMEOUT,
-                              "the controller to play the last commands")
-            except LinkTimeout:
-                recorder.finish("failed", "the controller did not play the last commands")
-                raise RunError("the controller did not play the last commands within "
-                               f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
-            time.sleep(0.3)
-            bridge, controller = link.bridge_status, link.controller_status
-        except KeyboardInterrupt as exc:
-            # Also while the controller plays the last commands, after the flight recorded
-            # itself completed.
-            if recorder.run_id is not None:
-                recorder.finish("interrupted", str(exc) or "stopped by the user")
-            raise
+            _fly(scenario, loop, link, recorder, realtime)
         finally:
             publisher.undeclare()
             motion.close()
+            _record_unreadable(recorder, feedback, loop.t)
         for event in chain.robot.events:
             recorder.event(event.t, f"robot-{event.layer}", event.message)
-        run_id = recorder.run_id
-    series = make_stage(algo, config, filters=filters).run(result.samples)
-    dt = 1 / 60
-    metrics = evaluate(series, config.vestibular.thresholds, config.budget,
-                       config.tilt_rate_limit, dt)
-    positions = np.vstack([f.motion.command.positions for f in frames])
-    span = cell.upper - cell.lower
-    margin = np.minimum(positions - cell.lower, cell.upper - positions) / span
-    closest_limit = int(np.argmin(margin.min(axis=0)))
-    collision = CollisionFilter(model)
-    inside_margin, closest_obstacle = _near_obstacles(collision, chain_levers(model), frames)
-    costs = np.array([f.costs for f in frames])
-    summary = RunSummary(
-        scenario=scenario_name, algorithm=algo, run_id=run_id, frames=len(frames),
-        duration_s=result.samples[-1].t, realtime=realtime,
-        fidelity={axis: ChannelFidelity(c.perceived_correlation, c.perceived_rms_error)
-                  for axis, c in metrics.channels.items()},
-        total_perceived_rms_error=metrics.total_perceived_rms_error,
-        workspace=metrics.workspace,
-        closest_to_a_limit=LimitApproach(closest_limit, float(margin.min())),
-        closest_to_an_obstacle_m=float(closest_obstacle),
-        inside_collision_margin=inside_margin,
-        limit_violations=int(np.sum((positions < cell.lower) | (positions > cell.upper))),
-        controller=ControllerSummary(controller.faults, controller.fault,
-                                     controller.missed_replies, controller.cycles),
-        bridge=BridgeSummary(bridge.limit_stops, bridge.clearance_stops, bridge.watchdog_stops,
-                             bridge.underruns, bridge.commands_refused, bridge.commands_late,
-                             bridge.commands_lost, bridge.internal_errors, bridge.fault,
-                             bridge.reply_p99_us),
-        stage_latency={name: Cost.of(costs[:, k]) for k, name in enumerate(STAGES)}
-        | {"whole_frame": Cost.of(frame_costs)},
-        robot_events=len(chain.robot.events),
-    )
-    feedback = np.array(feedback_rows) if feedback_rows else None
-    return RunOutcome(run_id, out, summary, frames, frame_costs=np.array(frame_costs),
-                      series=series, feedback=feedback)
+        flown = FlownRun(scenario_name, algo, recorder.run_id, realtime, loop.frames,
+                         CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
+                         np.array(loop.frame_costs), link.bridge_status, link.controller_status,
+                         len(chain.robot.events), feedback.unreadable)
+    return RunOutcome(flown.run_id, out, summarise(flown, config, cell, model), flown.frames,
+                      frame_costs=flown.frame_costs, series=flown.series,
+                      feedback=feedback.positions())

@@ -31,12 +31,13 @@ class LimitApproach:
 @dataclass(frozen=True, slots=True)
 class ControllerSummary:
     """The mock controller's supervision: faults (and the first), cycles without a reply,
-    cycles in all."""
+    cycles in all; and the controller's state messages that could not be read (not recorded)."""
 
     faults: int
     fault: str
     missed_replies: int
     cycles: int
+    unreadable_feedback: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,5 +109,7 @@ class RunSummary:
                   (bridge.limit_stops, "stops by the bridge's limit guard"),
                   (bridge.clearance_stops, "stops by the bridge's clearance guard"),
                   (bridge.commands_refused, "joint commands refused by the bridge"),
-                  (bridge.internal_errors, "internal errors in the bridge"))
+                  (bridge.internal_errors, "internal errors in the bridge"),
+                  (self.controller.unreadable_feedback,
+                   "controller state messages that could not be read"))
         return [f"{n} {what}" for n, what in counts if n]

@@ -9,17 +9,14 @@ scales it (1: about a third of the reachable head envelope).
 from __future__ import annotations
 
 import math
-import os
-import socket
 import threading
-import time
 
 import numpy as np
 
 from aircraft.frame_clock import FrameClock
 from robot.cell import Cell, rpy_matrix
+from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import LinkConfig
-from robot.link.messages import Stamper, encode_joint_command
 from robot.link.zenoh_session import Keys, close_session, open_session
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -40,19 +37,13 @@ def synthetic_head(t: float, amplitude: float = 1.0) -> tuple[np.ndarray, np.nda
     return position, rotation
 
 
-def source_id() -> str:
-    """This publisher instance's name: host, process and start time."""
-    return f"{socket.gethostname()}-{os.getpid()}-{time.time_ns() // 1_000_000}"
-
-
 def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
                       seconds: float | None = None, amplitude: float = 1.0) -> int:
     """Publishes until ``stop`` is set or ``seconds`` have passed; returns the frames sent."""
     stage = RobotMotionStage(RobotModel(cell))
     stage.reset()
     session = open_session(config)
-    publisher = session.declare_publisher(Keys.of(config).joint_command, express=True)
-    stamper, source = Stamper(), source_id()
+    publisher = JointCommandPublisher(session, Keys.of(config), "publish-joints")
     clock = FrameClock(FRAME, realtime=True)
     frames = 0
     try:
@@ -60,7 +51,7 @@ def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
             clock.wait()
             position, rotation = synthetic_head(frames * FRAME, amplitude)
             frame = stage.step(frames * FRAME, position, rotation)
-            publisher.put(encode_joint_command(frame.command, stamper, source))
+            publisher.put(frame.command)
             frames += 1
     finally:
         close_session(session, (publisher,))

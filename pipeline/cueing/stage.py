@@ -74,6 +74,12 @@ class CueSeries:
     def cue(self, k: int) -> HeadCue:
         return HeadCue(*(getattr(self, name)[k] for name in HeadCue.__dataclass_fields__))
 
+    @classmethod
+    def of(cls, cues: list[HeadCue], events: list[CueEvent] = ()) -> CueSeries:
+        """The series of cues streamed frame by frame (by :meth:`CueingStage.step`)."""
+        return cls(*(np.array([getattr(c, name) for c in cues])
+                     for name in HeadCue.__dataclass_fields__), events=list(events))
+
 
 class CueingStage:
     """One washout with its conditioning, tilt coordination and vestibular models.

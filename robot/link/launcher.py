@@ -24,7 +24,7 @@ from pathlib import Path
 import zenoh
 
 from aircraft.toml_table import read_toml, toml_text
-from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout
+from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, MessageError
 from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
 from robot.link.messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
@@ -133,7 +133,6 @@ class LinkProcesses:
         self.directory = Path(directory)
         zenoh_port, bridge_port, track_port = (free_port(), free_port(socket.SOCK_DGRAM),
                                                free_port(socket.SOCK_DGRAM))
-        self.bridge_config = self.directory / "bridge.toml"
         def written(name: str, bridge: int, track: int) -> Path:
             path = self.directory / name
             path.write_text(link_toml(settings.cell_name, zenoh_port, bridge, track,
@@ -160,6 +159,7 @@ class LinkProcesses:
         self.publisher: _Process | None = None
         self.bridge_status: BridgeStatus | None = None
         self.controller_status: ControllerStatus | None = None
+        self.unreadable_statuses = 0
         self._session: zenoh.Session | None = None
         self._subscribers: list = []
         self._watchers: list = []
@@ -217,17 +217,27 @@ class LinkProcesses:
 
     # -- status ---------------------------------------------------------------------------
 
+    # A status that does not decode is counted and the last good one kept: the statuses
+    # are for supervision, and the next comes within a cycle.
+
     def _on_bridge(self, sample) -> None:
         try:
             self.bridge_status = decode(BridgeStatus, sample.payload.to_bytes())
-        except Exception:
-            pass
+        except MessageError:
+            self.unreadable_statuses += 1
 
     def _on_controller(self, sample) -> None:
         try:
             self.controller_status = decode(ControllerStatus, sample.payload.to_bytes())
-        except Exception:
-            pass
+        except MessageError:
+            self.unreadable_statuses += 1
+
+    def check_alive(self) -> None:
+        """Raises LinkProcessError if the bridge or the controller process has ended."""
+        for process in (self.bridge, self.controller):
+            if process is not None and process.popen.poll() is not None:
+                raise LinkProcessError(f"the {process.name} process ended "
+                                       f"(exit status {process.popen.returncode})")
 
     @property
     def session(self) -> zenoh.Session:

@@ -20,7 +20,7 @@ def test_another_programs_database_is_refused_before_anything_is_written(tmp_pat
     db.close()
     before = path.read_bytes()
     with pytest.raises(RecordingError, match="another program"):
-        MotionRecorder(path, 1)
+        MotionRecorder(SimpleNamespace(path=path, run_id=1))
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["other.db"]
 
@@ -43,8 +43,9 @@ def test_an_interrupt_during_a_batch_writes_it_once(tmp_path, when):
 
     path = tmp_path / "run.db"
     with RunRecorder(path) as runs:
-        run_id = runs.begin("test", "mock", 60, 120, False)
-        motion = MotionRecorder(path, run_id, batch=10)
+        motion = MotionRecorder(runs, batch=10)
+        motion.feedback(0.0, np.zeros(7), True, "running")  # before the run began: kept for it
+        runs.begin("test", "mock", 60, 120, False)
         motion.feedback(0.0, np.zeros(7), True, "running")
         real = motion._db
         motion._db = (_InterruptedOnce(real, at=2) if when == "in the middle"
@@ -58,4 +59,4 @@ def test_an_interrupt_during_a_batch_writes_it_once(tmp_path, when):
     db = sqlite3.connect(path)
     counts = [db.execute(f"SELECT COUNT(*) FROM {t}").fetchone()[0]
               for t in ("cues", "joint_commands", "controller_feedback", "stage_costs")]
-    assert counts == [10, 40, 1, 10]
+    assert counts == [10, 40, 2, 10]

@@ -13,22 +13,23 @@ from pipeline.chain.run_summary import (
 from pipeline.cueing.metrics import WorkspaceUse
 
 
-def _summary(faults=0, refused=0, inside=0):
+def _summary(faults=0, refused=0, inside=0, unreadable=0):
     workspace = WorkspaceUse((0.1, 0.0, 0.0), (0.05, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
                              (0.5, 0.4, 0.3), (0.26, 0.26, 0.35), True, 0.01, 0.05, 0.0)
     return RunSummary(
         "lrop-08r-circuit", "optimal", 1, 10, 0.15, False,
         {"x": ChannelFidelity(0.9, 0.1)}, 1.2, workspace, LimitApproach(5, 0.127), 0.269, inside,
-        0, ControllerSummary(faults, "", 0, 40),
+        0, ControllerSummary(faults, "", 0, 40, unreadable),
         BridgeSummary(0, 0, 0, 0, refused, 0, 0, 0, "", 12.0),
         {"robot": Cost.of([1e-4, 2e-4]), "whole_frame": Cost.of([3e-4])}, 0)
 
 
 def test_a_clean_run_has_no_failures_and_each_count_names_one():
     assert _summary().failures == []
-    assert _summary(faults=2, refused=1, inside=3).failures == [
+    assert _summary(faults=2, refused=1, inside=3, unreadable=4).failures == [
         "2 controller faults", "3 setpoints inside the collision margin",
-        "1 joint commands refused by the bridge"]
+        "1 joint commands refused by the bridge",
+        "4 controller state messages that could not be read"]
 
 
 def test_the_json_is_plain_data_in_field_order():
