@@ -82,6 +82,45 @@ def load_toml(path: Path, error: type[Exception] = ConfigError) -> "Table":
     return Table(data, str(path), "", text.splitlines(), error=error)
 
 
+def read_layered(shipped: Path, user: Path | None,
+                 error: type[Exception] = ConfigError) -> tuple[dict[str, Any], str, str]:
+    """(data, text, file): the shipped file ``shipped`` (where every default is written)
+    with the user's file ``user`` over it, and the text and name of the file errors should
+    point to (the user's; the shipped one's when there is no user file). The user's file sets
+    any subset of the shipped keys, and a key the shipped file does not have is an error;
+    tables merge key by key, any other value (arrays of tables too) replaces the shipped one
+    whole."""
+    data, text = read_toml(shipped, error)
+    file = str(shipped)
+    if user is not None:
+        override, text = read_toml(Path(user), error)
+        file = str(user)
+        data = _merged(data, override, "", file, error)
+    return data, text, file
+
+
+def load_layered(shipped: Path, user: Path | None,
+                 error: type[Exception] = ConfigError) -> "Table":
+    """:func:`read_layered` as a table."""
+    data, text, file = read_layered(shipped, user, error)
+    return Table(data, file, "", text.splitlines(), error=error)
+
+
+def _merged(base: dict, override: dict, where: str, file: str,
+            error: type[Exception]) -> dict:
+    merged = dict(base)
+    for key, value in override.items():
+        if key not in merged:
+            raise error(f"{file}: {where}{key}: unknown key")
+        if isinstance(merged[key], dict):
+            if not isinstance(value, dict):
+                raise error(f"{file}: {where}{key}: expected a table")
+            merged[key] = _merged(merged[key], value, f"{where}{key}.", file, error)
+        else:
+            merged[key] = value
+    return merged
+
+
 class Table:
     """One TOML table; ``where`` is the dotted key path from the file's root."""
 

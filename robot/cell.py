@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.attitude import rotation
 from aircraft.toml_table import Table, load_toml
 from robot.errors import CellConfigError
 
@@ -104,18 +105,6 @@ class Cell:
         return np.array([a.working[1] for a in self.axes])
 
 
-def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rz(yaw)·Ry(pitch)·Rx(roll), angles in [rad]."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
-
-
 def _check_pair(t: Table, key: str, pair: object, lo: float, hi: float) -> tuple[float, float]:
     if not isinstance(pair, list) or len(pair) != 2:
         raise t.error(key, f"expected [min, max], got {pair!r}")
@@ -189,7 +178,7 @@ def load_cell(path: Path | None = None,
     cab = root.table("cabin")
     roll, pitch, yaw = (rad(v) for v in cab.numbers("mount_rpy_deg", 3, -360, 360))
     mount = np.eye(4)
-    mount[:3, :3] = rpy_matrix(roll, pitch, yaw)
+    mount[:3, :3] = rotation(roll, pitch, yaw)
     mount[:3, 3] = cab.numbers("mount_xyz_m", 3, -10, 10)
     head = np.array(cab.numbers("head_xyz_m", 3, -10, 10))
     cab.finish()

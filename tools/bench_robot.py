@@ -21,14 +21,15 @@ import time
 
 import numpy as np
 
-from robot.cell import load_cell, rpy_matrix
+from aircraft.attitude import rotation as zyx_rotation
+from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
 
 def _clear(t: float) -> tuple[np.ndarray, np.ndarray]:
     position = np.array((0.3 * math.sin(0.5 * t), 0.0, 0.15 * math.sin(0.9 * t)))
-    return position, rpy_matrix(0.0, math.radians(10) * math.sin(0.3 * t), 0.0)
+    return position, zyx_rotation(0.0, math.radians(10) * math.sin(0.3 * t), 0.0)
 
 
 def _obstacle(t: float) -> tuple[np.ndarray, np.ndarray]:

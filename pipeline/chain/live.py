@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aircraft.flight_model import Controls, InitialCondition
+from aircraft.flight_model import FRAME_DT, Controls, InitialCondition
 from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
@@ -36,7 +36,6 @@ from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.messages import PilotControls, decode
 from robot.link.realtime import release_realtime, request_realtime
 
-FRAME = 1 / 60
 LIVE_PRIORITY = 40
 """SCHED_FIFO priority of the live frame loop where allowed (the EGM threads run at 50)."""
 
@@ -100,7 +99,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     rw = runway(runway_ident)
     lat, lon = rw.to_geodetic(0.0, 0.0)
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
-    clock = FrameClock(FRAME, realtime=True)
+    clock = FrameClock(FRAME_DT, realtime=True)
     model = JSBSimFlightModel(aircraft)
     with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
         sample = model.start(initial)
@@ -114,7 +113,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
         # The frame loop before every ordinary thread (below the EGM threads, at 50).
         prioritised = request_realtime(LIVE_PRIORITY, "live")
         try:
-            while not stop.is_set() and (seconds is None or frames * FRAME < seconds):
+            while not stop.is_set() and (seconds is None or frames * FRAME_DT < seconds):
                 clock.wait()
                 controls, commands = source.take()
                 for command in commands:
@@ -132,7 +131,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                 started = time.perf_counter()
                 if not paused:
                     sample = model.step(controls)
-                t = frames * FRAME
+                t = frames * FRAME_DT
                 flight = time.perf_counter() - started
                 if paused:
                     # Frozen: the head goes back to neutral through the robot stage.

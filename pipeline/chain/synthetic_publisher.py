@@ -13,15 +13,16 @@ import threading
 
 import numpy as np
 
+from aircraft.attitude import rotation as zyx_rotation
+from aircraft.flight_model import FRAME_DT
 from aircraft.frame_clock import FrameClock
-from robot.cell import Cell, rpy_matrix
+from robot.cell import Cell
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import LinkConfig
 from robot.link.zenoh_session import Keys, close_session, open_session
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
-FRAME = 1 / 60
 RAMP = 2.0
 """Seconds over which the synthetic motion ramps in from rest [s]."""
 
@@ -31,7 +32,7 @@ def synthetic_head(t: float, amplitude: float = 1.0) -> tuple[np.ndarray, np.nda
     ramp = min(1.0, t / RAMP) ** 2 * amplitude
     position = ramp * np.array((0.25 * math.sin(0.5 * t), 0.08 * math.sin(0.7 * t + 1.0),
                                 0.12 * math.sin(0.9 * t)))
-    rotation = rpy_matrix(ramp * math.radians(6) * math.sin(0.4 * t + 0.5),
+    rotation = zyx_rotation(ramp * math.radians(6) * math.sin(0.4 * t + 0.5),
                           ramp * math.radians(8) * math.sin(0.3 * t),
                           ramp * math.radians(5) * math.sin(0.25 * t + 2.0))
     return position, rotation
@@ -44,13 +45,13 @@ def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
     stage.reset()
     session = open_session(config)
     publisher = JointCommandPublisher(session, Keys.of(config), "publish-joints")
-    clock = FrameClock(FRAME, realtime=True)
+    clock = FrameClock(FRAME_DT, realtime=True)
     frames = 0
     try:
-        while not stop.is_set() and (seconds is None or frames * FRAME < seconds):
+        while not stop.is_set() and (seconds is None or frames * FRAME_DT < seconds):
             clock.wait()
-            position, rotation = synthetic_head(frames * FRAME, amplitude)
-            frame = stage.step(frames * FRAME, position, rotation)
+            position, rotation = synthetic_head(frames * FRAME_DT, amplitude)
+            frame = stage.step(frames * FRAME_DT, position, rotation)
             publisher.put(frame.command)
             frames += 1
     finally:

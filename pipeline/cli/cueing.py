@@ -10,13 +10,21 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.flight_model import FRAME_DT
 from aircraft.output_path import check_outputs
-from pipeline.cli.options import add_algorithm, load_cue_input, positive_int, tuned_filters
+from pipeline.cli.options import (
+    add_algorithm,
+    add_cueing,
+    add_tuning,
+    cueing_config,
+    load_cue_input,
+    positive_int,
+    tuned_filters,
+)
 from pipeline.cli.progress import ProgressBar
 
 
 def _cmd_cue(args: argparse.Namespace) -> int:
-    from pipeline.cueing.config import load_config
     from pipeline.cueing.cue_file import write_cues
     from pipeline.cueing.metrics import evaluate
     from pipeline.cueing.washouts.registry import make_stage
@@ -26,14 +34,14 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     source = Path(args.input)
     out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
     metrics_path = out.with_suffix(".metrics.json")
-    check_outputs([source, args.filter, args.config], files=[out, metrics_path], dirs=[args.plot])
-    config = load_config(Path(args.config) if args.config else None)
+    check_outputs([source, args.filter, args.cueing], files=[out, metrics_path], dirs=[args.plot])
+    config = cueing_config(args)
     label, samples = load_cue_input(source)
     if len(samples) < 2:
         raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
     stage = make_stage(args.algo, config, filters=filters)
     series = stage.run(samples)
-    dt = float(np.median(np.diff(series.t))) if len(series) > 1 else 1 / 60
+    dt = float(np.median(np.diff(series.t))) if len(series) > 1 else FRAME_DT
     measured = evaluate(series, config.vestibular.thresholds, config.budget,
                         config.tilt_rate_limit, dt)
     # What is written and what is printed are this one object.
@@ -74,7 +82,6 @@ def _cmd_cue(args: argparse.Namespace) -> int:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from pipeline.cueing.config import load_config
     from pipeline.cueing.washouts.filter_set import FilterSet
     from pipeline.cueing.washouts.ga import load_tuned_filters
     from pipeline.cueing.washouts.optimal import OptimalWashout
@@ -82,10 +89,10 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from pipeline.tuning.objective import INFEASIBLE
     from pipeline.tuning.tune import settling_time, tune, tuning_input
 
-    check_outputs([*args.inputs, args.holdout, args.config, args.cueing, args.filter],
+    check_outputs([*args.inputs, args.holdout, args.tuning, args.cueing, args.filter],
                   files=[args.out], dirs=[args.report])
-    config = load_config(Path(args.cueing) if args.cueing else None)
-    tuning = load_tuning(Path(args.config) if args.config else None)
+    config = cueing_config(args)
+    tuning = load_tuning(Path(args.tuning) if args.tuning else None)
     overrides = {k: v for k, v in (("generations", args.generations), ("seed", args.seed))
                  if v is not None}
     if overrides:
@@ -142,7 +149,7 @@ def register(sub) -> None:
                        "the metrics as JSON.")
     p.add_argument("input", metavar="INPUT", help="run database (.db) or aircraft CSV (.csv)")
     add_algorithm(p)
-    p.add_argument("--config", metavar="FILE", help="cueing configuration overriding the defaults")
+    add_cueing(p, former="--config")
     p.add_argument("--out", metavar="OUT.csv",
                    help="cue series (default: INPUT-ALGO-cues.csv; metrics beside it as .metrics.json)")
     p.add_argument("--plot", metavar="DIR", help="write one PNG figure per channel into DIR")
@@ -157,8 +164,8 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="FILTER.toml", help="filter file to write")
     p.add_argument("--generations", type=positive_int, metavar="N", help="generation limit")
     p.add_argument("--seed", type=int, metavar="S", help="random seed (same seed, same result)")
-    p.add_argument("--config", metavar="FILE", help="tuning configuration (GA and objective weights)")
-    p.add_argument("--cueing", metavar="FILE", help="cueing configuration (scaling, LQR weights)")
+    add_tuning(p, former="--config")
+    add_cueing(p)
     p.add_argument("--filter", metavar="FILTER.toml", help="start from this filter file, not the LQR design")
     p.add_argument("--holdout", metavar="INPUT", help="an input kept out of the tuning, for the report")
     p.add_argument("--report", metavar="DIR", help="write the comparison figures and tables into DIR")

@@ -16,7 +16,7 @@ from aircraft.output_path import check_outputs
 from aircraft.recording import RunRecorder, check_run_database, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
-from pipeline.cli.options import default_database, positive_seconds
+from pipeline.cli.options import add_link, default_database, positive_seconds
 from pipeline.cli.progress import ProgressBar
 
 
@@ -145,7 +145,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--publish", action="store_true",
                    help="publish every frame's aircraft state on Zenoh (for robocue motion)")
-    p.add_argument("--link", metavar="FILE", help="link configuration of --publish")
+    add_link(p)
     p.set_defaults(func=_cmd_fly)
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "

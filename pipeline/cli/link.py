@@ -16,8 +16,17 @@ import threading
 
 from google.protobuf.json_format import MessageToDict
 
-from pipeline.cli.options import add_algorithm, finite, positive_seconds, tuned_filters
-from robot.link.config import load_link
+from pipeline.cli.options import (
+    add_algorithm,
+    add_cell,
+    add_cueing,
+    add_link,
+    cueing_config,
+    finite,
+    link_config,
+    positive_seconds,
+    tuned_filters,
+)
 from robot.motion.neutral_check import load_checked_cell
 
 
@@ -57,7 +66,7 @@ def _serve_until_stopped(service, stop: threading.Event) -> int:
 def cmd_bridge(args: argparse.Namespace) -> int:
     from robot.link.bridge import EgmBridge
 
-    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    config, cell = link_config(args), load_checked_cell(args.cell)
     stop = stop_on_signals()
     bridge = EgmBridge(config, cell)
     _realtime_process()
@@ -72,7 +81,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
 def cmd_mock_robot(args: argparse.Namespace) -> int:
     from robot.link.mock.controller import MockController
 
-    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    config, cell = link_config(args), load_checked_cell(args.cell)
     stop = stop_on_signals()
     mock = MockController(config, cell)
     _realtime_process()
@@ -85,7 +94,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
 def cmd_publish_joints(args: argparse.Namespace) -> int:
     from pipeline.chain.synthetic_publisher import publish_synthetic
 
-    config, cell = load_link(args.config), load_checked_cell(args.cell)
+    config, cell = link_config(args), load_checked_cell(args.cell)
     stop = stop_on_signals()
     print(f"publish-joints: synthetic motion on {config.prefix}/{config.cell}/joints/command",
           flush=True)
@@ -97,14 +106,13 @@ def cmd_publish_joints(args: argparse.Namespace) -> int:
 def cmd_motion(args: argparse.Namespace) -> int:
     from pipeline.chain.motion_chain import MotionChain
     from pipeline.chain.motion_service import serve_motion
-    from pipeline.cueing.config import load_config
     from pipeline.cueing.washouts.registry import make_stage
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
     filters = tuned_filters(args)
-    config, cell = load_link(args.config), load_checked_cell(args.cell)
-    cueing = load_config(args.cueing)
+    config, cell = link_config(args), load_checked_cell(args.cell)
+    cueing = cueing_config(args)
     chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
                         RobotMotionStage(RobotModel(cell)))
     stop = stop_on_signals()
@@ -117,40 +125,37 @@ def cmd_motion(args: argparse.Namespace) -> int:
 
 def register(sub) -> None:
     """Adds this family's commands to the ``robocue`` parser's subcommands."""
-    common = {"--config": dict(metavar="FILE", help="link configuration (default: the shipped one)"),
-              "--cell": dict(metavar="FILE", help="cell description (default: the shipped cell)")}
+    def common(p) -> None:
+        add_link(p, former="--config")
+        add_cell(p)
 
     p = sub.add_parser("bridge", help="serve the robot controller over EGM from Zenoh joint commands",
                        description="The EGM bridge: subscribes to joint commands on Zenoh and "
                        "answers the controller's EGM messages over UDP, with a watchdog, its own "
                        "limit check and status on Zenoh. Runs until interrupted.")
-    for flag, options in common.items():
-        p.add_argument(flag, **options)
+    common(p)
     p.set_defaults(func=cmd_bridge)
 
     p = sub.add_parser("mock-robot", help="a mock IRC5 controller speaking EGM",
                        description="Stand in for the robot controller: send EgmRobot every "
                        "cycle, follow the references with a servo model, supervise them like the "
                        "controller, publish statistics on Zenoh. Runs until interrupted.")
-    for flag, options in common.items():
-        p.add_argument(flag, **options)
+    common(p)
     p.set_defaults(func=cmd_mock_robot)
 
     p = sub.add_parser("motion", help="cueing and robot motion as a process of its own",
                        description="Subscribe to aircraft states on Zenoh, run each through "
                        "the cueing and robot-motion stages and publish the joint commands (the "
                        "middle host of a distributed chain). Runs until interrupted.")
-    for flag, options in common.items():
-        p.add_argument(flag, **options)
+    common(p)
     add_algorithm(p)
-    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    add_cueing(p)
     p.set_defaults(func=cmd_motion)
 
     p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
                        description="Publish joint commands for a synthetic head motion through "
                        "the robot motion stage at 60 Hz in real time (bring-up and soak tests).")
-    for flag, options in common.items():
-        p.add_argument(flag, **options)
+    common(p)
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
     p.add_argument("--amplitude", type=finite, default=1.0, metavar="A",
                    help="scale of the motion (default 1)")

@@ -73,16 +73,72 @@ def add_algorithm(parser: argparse.ArgumentParser) -> None:
                         help="the filter file of --algo ga (written by robocue tune)")
 
 
+# Every file a command takes has one flag name in every command: --cueing (the cueing
+# configuration, over pipeline/data/cueing.toml), --tuning (the tuning configuration, over
+# pipeline/data/tuning.toml), --link (the link file, over robot/data/link.toml), --cell (a
+# cell description, whole) and --filter (a filter file written by tune).
+
+
+class _Renamed(argparse.Action):
+    """A flag's former name, still taken (into the new flag's value) with a warning; not in
+    the help."""
+
+    def __init__(self, option_strings, dest, now: str, **kwargs):
+        super().__init__(option_strings, dest, help=argparse.SUPPRESS, **kwargs)
+        self.now = now
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        print(f"robocue: warning: {option_string} is now {self.now}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def _file_option(parser: argparse.ArgumentParser, flag: str, help: str,
+                 former: str | None = None) -> None:
+    dest = flag.removeprefix("--")
+    parser.add_argument(flag, metavar="FILE", help=help)
+    if former is not None:
+        parser.add_argument(former, dest=dest, metavar="FILE", action=_Renamed, now=flag)
+
+
+def add_cueing(parser: argparse.ArgumentParser, former: str | None = None) -> None:
+    """``--cueing``: a cueing configuration, any subset of the shipped one's keys."""
+    _file_option(parser, "--cueing", "cueing configuration over the shipped "
+                 "pipeline/data/cueing.toml (any subset of its keys)", former)
+
+
+def add_tuning(parser: argparse.ArgumentParser, former: str | None = None) -> None:
+    """``--tuning``: a tuning configuration, any subset of the shipped one's keys."""
+    _file_option(parser, "--tuning", "tuning configuration (GA and objective weights) over "
+                 "the shipped pipeline/data/tuning.toml (any subset of its keys)", former)
+
+
 def add_cell(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--cell", metavar="FILE", help="cell description (default: the shipped cell)")
+    """``--cell``: a cell description (whole: it describes one installation)."""
+    _file_option(parser, "--cell", "cell description (default: the shipped robot/data/cell.toml)")
 
 
-def add_link(parser: argparse.ArgumentParser) -> None:
-    """``--link``: the link file the bridge and the mock controller start from."""
-    parser.add_argument("--link", metavar="FILE",
-                        help="link configuration the bridge and the mock controller start from "
-                        "(default: the shipped one; on loopback its addresses and ports are "
-                        "replaced by free ones)")
+def add_link(parser: argparse.ArgumentParser, loopback: bool = False,
+             former: str | None = None) -> None:
+    """``--link``: a link file, any subset of the shipped one's keys; ``loopback`` for the
+    commands that start the bridge and the mock controller themselves."""
+    where = ("; the bridge and the mock controller start from it on loopback, its addresses "
+             "and ports replaced by free ones" if loopback else "")
+    _file_option(parser, "--link", "link configuration over the shipped robot/data/link.toml "
+                 f"(any subset of its keys){where}", former)
+
+
+def cueing_config(args: argparse.Namespace):
+    """The ``--cueing`` configuration (the shipped one without the flag)."""
+    from pipeline.cueing.config import load_config
+
+    return load_config(Path(args.cueing) if args.cueing else None)
+
+
+def link_config(args: argparse.Namespace):
+    """The ``--link`` configuration (the shipped one without the flag)."""
+    from robot.link.config import load_link
+
+    return load_link(Path(args.link) if args.link else None)
 
 
 def link_file(args: argparse.Namespace) -> Path | None:
@@ -90,9 +146,7 @@ def link_file(args: argparse.Namespace) -> Path | None:
     process starts (None: the shipped one)."""
     if not args.link:
         return None
-    from robot.link.config import load_link
-
-    load_link(Path(args.link))
+    link_config(args)
     return Path(args.link)
 
 

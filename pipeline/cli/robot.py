@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.output_path import check_outputs
-from pipeline.cli.options import Parser, add_cell, finite, in_range
+from pipeline.cli.options import Parser, add_cell, add_cueing, cueing_config, finite, in_range
 
 
 def _cmd_robot_fk(args: argparse.Namespace) -> int:
@@ -40,8 +40,7 @@ def _cmd_robot_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_robot_ik(args: argparse.Namespace) -> int:
-    from scipy.spatial.transform import Rotation
-
+    from aircraft.attitude import rotation as zyx_rotation
     from robot.errors import UnreachablePose
     from robot.model.kinematics import RobotModel
     from robot.motion.ik import HeadIK
@@ -50,7 +49,7 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
     cell = load_checked_cell(args.cell)
     x, y, z, roll, pitch, yaw = args.pose
     target = np.eye(4)
-    target[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix()
+    target[:3, :3] = zyx_rotation(*np.radians((roll, pitch, yaw)))
     target[:3, 3] = np.array((x, y, z)) / 1000
     result = HeadIK(RobotModel(cell), args.frame).solve(
         target, track=None if args.track is None else args.track / 1000)
@@ -67,39 +66,33 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
 
 
 def _cmd_workspace(args: argparse.Namespace) -> int:
-    from pipeline.cueing.config import load_config
     from robot.cell import load_cell
     from robot.model.collision import CollisionFilter
     from robot.model.kinematics import RobotModel
     from robot.motion.workspace import (
         AXES,
         envelope_score,
+        free_wrist_ranges,
         head_envelope,
-        largest_rectangle,
         recommend_neutral,
         wrist_space,
     )
 
-    check_outputs([args.cell], dirs=[args.out])
+    check_outputs([args.cell, args.cueing], dirs=[args.out])
     # Unchecked: the workspace is where a new neutral pose is looked for.
     cell = load_cell(args.cell)
     model = RobotModel(cell)
-    budget_cfg = load_config().budget
+    budget_cfg = cueing_config(args).budget
     budget = np.array([*budget_cfg.displacement, *budget_cfg.rotation])
     envelope = head_envelope(model, cell.neutral)
     neutral, best_envelope, best_score = recommend_neutral(model, budget)
     space = wrist_space(model, CollisionFilter(model), args.step)
-    window = math.radians(args.window)
-    near2 = np.abs(space.q2 - cell.neutral[2]) <= window + 1e-9
-    near3 = np.abs(space.q3 - cell.neutral[3]) <= window + 1e-9
-    everywhere = space.free[np.ix_(near2, near3)].all(axis=(0, 1))
-    rect = largest_rectangle(everywhere)
+    ranges = free_wrist_ranges(space, cell.neutral, math.radians(args.window))
     deg = np.degrees
     wrist = None
-    if rect is not None:
-        q4, q5 = space.q4[rect[0]], space.q5[rect[1]]
-        wrist = {"q4_deg": [float(deg(q4[0])), float(deg(q4[-1]))],
-                 "q5_deg": [float(deg(q5[0])), float(deg(q5[-1]))]}
+    if ranges.block is not None:
+        wrist = {"q4_deg": [float(deg(v)) for v in ranges.q4],
+                 "q5_deg": [float(deg(v)) for v in ranges.q5]}
 
     def reach(env):
         return {a: {"minus": float(env.minus[k] if k < 3 else deg(env.minus[k])),
@@ -117,8 +110,9 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     if args.out:
         from robot.motion.workspace_plots import plot_workspace
 
-        report["plots"] = [str(p) for p in plot_workspace(Path(args.out), space, everywhere, rect,
-                                                           envelope, best_envelope, budget)]
+        plots = plot_workspace(Path(args.out), space, ranges.everywhere, ranges.block, envelope,
+                               best_envelope, budget)
+        report["plots"] = [str(p) for p in plots]
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -177,5 +171,6 @@ def register(sub) -> None:
                    help="q2/q3 around neutral over which a wrist range must be free (default 20)")
     p.add_argument("--out", metavar="DIR", help="write PNG plots into DIR")
     add_cell(p)
+    add_cueing(p)  # its workspace budget is the one scored against
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=_cmd_workspace)

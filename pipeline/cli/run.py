@@ -15,7 +15,9 @@ from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import (
     add_algorithm,
     add_cell,
+    add_cueing,
     add_link,
+    cueing_config,
     default_database,
     link_file,
     positive_seconds,
@@ -28,17 +30,16 @@ from robot.motion.neutral_check import load_checked_cell
 def _cmd_run(args: argparse.Namespace) -> int:
     from pipeline.chain.report import write_run_report
     from pipeline.chain.run import run
-    from pipeline.cueing.config import load_config
 
     filters = tuned_filters(args)
     link = link_file(args)
-    config = load_config(Path(args.config) if args.config else None)
+    config = cueing_config(args)
     cell = load_checked_cell(args.cell)
     scenario = load_scenario(args.scenario)
     out = Path(args.out) if args.out else default_database(args.scenario)
     report_path = Path(args.report) if args.report else out.with_suffix(".html")
     # Before the run, not after it: a report that cannot be written would lose the run's end.
-    check_outputs([args.scenario, args.config, args.filter, args.cell, args.link],
+    check_outputs([args.scenario, args.cueing, args.filter, args.cell, args.link],
                   files=[out, report_path])
     check_run_database(out)
     bar = ProgressBar(scenario.nominal_duration, "run")
@@ -81,7 +82,6 @@ def _cmd_live(args: argparse.Namespace) -> int:
     from aircraft.catalog import aircraft_profile
     from pipeline.chain.live import PygameControls, live
     from pipeline.chain.motion_chain import MotionChain
-    from pipeline.cueing.config import load_config
     from pipeline.cueing.washouts.registry import make_stage
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
@@ -90,7 +90,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
     link = link_file(args)
     cell = load_checked_cell(args.cell)
     profile = aircraft_profile(args.aircraft)
-    chain = MotionChain(make_stage(args.algo, load_config(args.cueing), filters=filters),
+    chain = MotionChain(make_stage(args.algo, cueing_config(args), filters=filters),
                         RobotMotionStage(RobotModel(cell)))
     source = None
     if args.controls != "zenoh":
@@ -118,9 +118,9 @@ def register(sub) -> None:
     p.add_argument("--realtime", action="store_true", help="60 Hz and the controller's 4 ms clock")
     p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
     p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
-    p.add_argument("--config", metavar="FILE", help="cueing configuration")
+    add_cueing(p, former="--config")
     add_cell(p)
-    add_link(p)
+    add_link(p, loopback=True)
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("live", help="fly live, pilot in the loop, through the whole chain",
                        description="Fly in real time at 60 Hz with the pilot's controls from "
@@ -132,7 +132,7 @@ def register(sub) -> None:
     p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
     add_algorithm(p)
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
-    p.add_argument("--cueing", metavar="FILE", help="cueing configuration")
+    add_cueing(p)
     add_cell(p)
-    add_link(p)
+    add_link(p, loopback=True)
     p.set_defaults(func=_cmd_live)

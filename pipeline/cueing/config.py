@@ -1,19 +1,18 @@
 """The cueing configuration: one TOML file, loaded into typed parameters and validated.
 
-The defaults ship as ``pipeline/data/cueing.toml``. A user file passed with ``--config``
+The defaults ship as ``pipeline/data/cueing.toml``. A user file passed with ``--cueing``
 overrides any subset of its keys; the merged result is validated, with errors naming the file,
 the key and the line.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from aircraft.toml_table import Table, read_toml
+from aircraft.toml_table import Table, load_layered
 from pipeline.cueing.metrics import WorkspaceBudget
 from pipeline.cueing.scaling import AxisScaling, PolynomialScaling
 from pipeline.cueing.vestibular import CanalParams, OtolithParams, VestibularParams
@@ -39,37 +38,6 @@ class CueingConfig:
     classical: ClassicalParams
     optimal: OptimalParams
     budget: WorkspaceBudget
-
-
-def _read(path: Path) -> tuple[dict, list[str]]:
-    data, text = read_toml(path, CueingConfigError)
-    return data, text.splitlines()
-
-
-def _merge(base: dict, override: dict, where: str, file: str) -> dict:
-    merged = copy.deepcopy(base)
-    for key, value in override.items():
-        if key not in merged:
-            raise CueingConfigError(f"{file}: {where}{key}: unknown key")
-        if isinstance(merged[key], dict):
-            if not isinstance(value, dict):
-                raise CueingConfigError(f"{file}: {where}{key}: expected a table")
-            merged[key] = _merge(merged[key], value, f"{where}{key}.", file)
-        else:
-            merged[key] = value
-    return merged
-
-
-def merge_user_file(default: Path, path: Path | None) -> tuple[dict, list[str], str]:
-    """A shipped TOML file overridden by the user's (any subset of its keys): the merged
-    data, the lines and the name of the file errors should point to."""
-    data, lines = _read(default)
-    file = str(default)
-    if path is not None:
-        user, lines = _read(Path(path))
-        file = str(path)
-        data = _merge(data, user, "", file)
-    return data, lines, file
 
 
 def _scaling(t: Table) -> AxisScaling:
@@ -143,8 +111,7 @@ def _optimal(t: Table, vestibular: VestibularParams) -> OptimalParams:
 
 def load_config(path: Path | None = None) -> CueingConfig:
     """The defaults, overridden by the file at ``path`` when given."""
-    data, lines, file = merge_user_file(DEFAULT_FILE, path)
-    root = Table(data, file, "", lines, error=CueingConfigError)
+    root = load_layered(DEFAULT_FILE, path, CueingConfigError)
     scaling = _scaling(root.table("scaling"))
     cond = root.table("conditioning")
     hold_s = cond.number("hold_s", 0, 60)

@@ -19,25 +19,14 @@ Frames and conventions:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from aircraft.attitude import dcm
+
 CUEING_TO_CELL = np.diag([1.0, -1.0, -1.0])
 """Maps a vector from the cueing frame (x fwd, y right, z down) to the cell frame."""
-
-
-def dcm(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Direction cosine matrix body ← reference for Euler angles ZYX [rad] (thesis eq. 3.2)."""
-    sf, cf = math.sin(phi), math.cos(phi)
-    st, ct = math.sin(theta), math.cos(theta)
-    sp, cp = math.sin(psi), math.cos(psi)
-    return np.array([
-        [ct * cp, ct * sp, -st],
-        [sf * st * cp - cf * sp, sf * st * sp + cf * cp, sf * ct],
-        [cf * st * cp + sf * sp, cf * st * sp - sf * cp, cf * ct],
-    ])
 
 
 @dataclass(frozen=True, slots=True)

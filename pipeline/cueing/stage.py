@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aircraft.flight_model import FRAME_DT
 from aircraft.sample import AircraftSample
 from aircraft.units import G0
 from pipeline.cueing.conditioning import CueEvent, InputConditioner
@@ -87,7 +88,7 @@ class CueingStage:
     dt: frame period [s]; tilt_rate_limit [rad/s]; hold_s [s]; spike_threshold [m/s²] or None.
     """
 
-    def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = 1 / 60, *,
+    def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = FRAME_DT, *,
                  tilt_rate_limit: float = math.radians(3.0),
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
                  hold_s: float = 0.5, recover_frames: int = 30,

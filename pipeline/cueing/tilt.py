@@ -12,11 +12,13 @@ import math
 
 import numpy as np
 
+from aircraft.flight_model import FRAME_DT
+
 
 class TiltCoordinator:
     """Rate-limited tracking of the tilt targets. dt: frame period [s]."""
 
-    def __init__(self, rate_limit: float = math.radians(3.0), dt: float = 1 / 60):
+    def __init__(self, rate_limit: float = math.radians(3.0), dt: float = FRAME_DT):
         self.rate_limit = rate_limit
         self.dt = dt
         self._step = rate_limit * dt

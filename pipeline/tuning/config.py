@@ -8,8 +8,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from aircraft.toml_table import Table
-from pipeline.cueing.config import merge_user_file
+from aircraft.toml_table import load_layered
 from pipeline.errors import CueingConfigError
 from pipeline.tuning.genetic import GAParams
 from pipeline.tuning.objective import ObjectiveWeights
@@ -24,8 +23,7 @@ class TuningConfig:
 
 
 def load_tuning(path: Path | None = None) -> TuningConfig:
-    data, lines, file = merge_user_file(DEFAULT_TUNING, path)
-    root = Table(data, file, "", lines, error=CueingConfigError)
+    root = load_layered(DEFAULT_TUNING, path, CueingConfigError)
     g = root.table("ga")
     ga = GAParams(population=g.integer("population", 4, 10000),
                   crossover=g.number("crossover", 0, 1), mutation=g.number("mutation", 0, 1),

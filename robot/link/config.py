@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from aircraft.toml_table import Table, load_toml
+from aircraft.toml_table import Table, load_layered
 from robot.errors import LinkConfigError
 
 DEFAULT_LINK = Path(__file__).resolve().parents[1] / "data" / "link.toml"
@@ -110,9 +110,10 @@ def _endpoints(table: Table, key: str) -> tuple[str, ...]:
 
 
 def load_link(path: Path | None = None) -> LinkConfig:
-    """The link configuration at ``path`` (the shipped defaults when None)."""
+    """The link file at ``path`` over the shipped ``link.toml`` (any subset of its keys; the
+    shipped file alone when None)."""
+    root = load_layered(DEFAULT_LINK, path, LinkConfigError)
     path = Path(path) if path is not None else DEFAULT_LINK
-    root = load_toml(path, error=LinkConfigError)
 
     link = root.table("link")
     prefix, cell = link.string("prefix"), link.string("cell")
@@ -135,8 +136,7 @@ def load_link(path: Path | None = None) -> LinkConfig:
     egm = EgmSettings(_address(e, "bridge_address"), e.integer("bridge_port", 1, 65535),
                       _address(e, "controller_address"), e.string("track", ("same", "own")),
                       e.integer("track_port", 1, 65535), e.number("cycle_s", 0.001, 0.1),
-                      e.boolean("lockstep", default=False),
-                      e.integer("controller_port", 0, 65535, default=0))
+                      e.boolean("lockstep"), e.integer("controller_port", 0, 65535))
     if egm.track == "own" and egm.track_port == egm.bridge_port:
         raise e.error("track_port", "must differ from bridge_port when the track has its own channel")
     e.finish()
@@ -145,7 +145,7 @@ def load_link(path: Path | None = None) -> LinkConfig:
     bridge = BridgeSettings(b.number("watchdog_s", 0.01, 10.0), b.number("lead_s", 0.0, 1.0),
                             b.number("max_lead_s", 0.02, 10.0), b.number("status_hz", 0.1, 100.0),
                             b.number("speed_tolerance", 1.0, 1.5),
-                            b.integer("realtime_priority", 0, 99, default=0))
+                            b.integer("realtime_priority", 0, 99))
     if bridge.max_lead <= bridge.lead:
         raise b.error("max_lead_s", "must be larger than lead_s")
     b.finish()
@@ -155,7 +155,7 @@ def load_link(path: Path | None = None) -> LinkConfig:
                         m.number("filter_hz", 0.5, 1000.0), m.integer("delay_cycles", 0, 50),
                         m.number("comm_timeout_s", 0.01, 60.0), m.number("speed_tolerance", 1.0, 2.0),
                         m.number("max_step_cycles", 1.0, 100.0), m.number("status_hz", 0.1, 100.0),
-                        m.integer("realtime_priority", 0, 99, default=0))
+                        m.integer("realtime_priority", 0, 99))
     m.finish()
     root.finish()
     return LinkConfig(prefix, cell, zenoh, egm, bridge, mock, str(path))

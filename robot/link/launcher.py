@@ -23,7 +23,7 @@ from pathlib import Path
 
 import zenoh
 
-from aircraft.toml_table import read_toml, toml_text
+from aircraft.toml_table import read_layered, toml_text
 from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, MessageError
 from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
@@ -60,14 +60,13 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
               track: str | None = None, mock_cycle: float | None = None,
               watchdog: float | None = None, priority: int | None = None,
               lockstep: bool | None = None, base: Path | None = None) -> str:
-    """A link file for the processes on loopback: ``base`` (the shipped ``link.toml`` by
-    default) with the cell named ``cell``, the Zenoh and EGM ports given, every address on
-    127.0.0.1, EGM accepted from any port of it, no Zenoh file (one written for several
-    hosts, routers or access control has no place on loopback), and each of the other
-    arguments that is not None in place of the file's value. Everything else is the
-    file's."""
-    base = DEFAULT_LINK if base is None else Path(base)
-    data, _ = read_toml(base, LinkConfigError)
+    """A link file for the processes on loopback: the link file ``base`` over the shipped
+    ``link.toml``, as :func:`robot.link.config.load_link` reads it (None: the shipped one),
+    with the cell named ``cell``, the Zenoh and EGM ports given, every address on 127.0.0.1,
+    EGM accepted from any port of it, no Zenoh file (one written for several hosts, routers
+    or access control has no place on loopback), and each of the other arguments that is
+    not None in place of the file's value. Everything else is the file's."""
+    data, _, _ = read_layered(DEFAULT_LINK, base, LinkConfigError)
     data["link"]["cell"] = cell
     data["zenoh"]["config"] = ""
     data["zenoh"]["listen"] = data["zenoh"]["connect"] = [f"tcp/127.0.0.1:{zenoh_port}"]
@@ -171,7 +170,7 @@ class LinkProcesses:
 
     def start(self) -> "LinkProcesses":
         try:
-            self.bridge = _Process("bridge", ["bridge", "--config", str(self.bridge_config)],
+            self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config)],
                                    self._lifeline)
             self.bridge.wait_ready()
             for proxy in self._proxies:
@@ -189,7 +188,7 @@ class LinkProcesses:
         return self
 
     def start_controller(self) -> None:
-        self.controller = _Process("mock-robot", ["mock-robot", "--config",
+        self.controller = _Process("mock-robot", ["mock-robot", "--link",
                                                   str(self.controller_config)], self._lifeline)
         self.controller.wait_ready()
 
@@ -200,7 +199,7 @@ class LinkProcesses:
         self.start_controller()
 
     def start_publisher(self, seconds: float | None = None, amplitude: float = 1.0) -> None:
-        args = ["publish-joints", "--config", str(self.bridge_config), "--amplitude", str(amplitude)]
+        args = ["publish-joints", "--link", str(self.bridge_config), "--amplitude", str(amplitude)]
         if seconds is not None:
             args += ["--seconds", str(seconds)]
         self.publisher = _Process("publish-joints", args, self._lifeline)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aircraft.flight_model import FRAME_DT
 from robot.joint_command import JointCommand
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.model.collision import CollisionFilter
@@ -48,7 +49,7 @@ class RobotMotionStage:
     """Extra clearance [m] the predicted end of a frame and its braking point must keep, for
     the path between the checked points."""
 
-    def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = 1 / 60):
+    def __init__(self, model: RobotModel, cycle: float | None = None, frame: float = FRAME_DT):
         self.model = model
         self.ik = HeadIK(model)
         self.collision = CollisionFilter(model, clearances=(self.PREDICTION_CLEARANCE,))

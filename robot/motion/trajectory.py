@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from aircraft.flight_model import FRAME_DT
 from robot.cell import Cell
 from robot.errors import RobotError
 from robot.joint_command import CONTROLLER_CYCLE, JointCommand
@@ -24,7 +25,7 @@ from robot.speed_window import velocity_window
 class TrajectoryLimiter:
     """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
 
-    def __init__(self, cell: Cell, cycle: float = CONTROLLER_CYCLE, frame: float = 1 / 60,
+    def __init__(self, cell: Cell, cycle: float = CONTROLLER_CYCLE, frame: float = FRAME_DT,
                  margin: float = 0.98, position_margin: float = 1e-4):
         """margin: fraction of each velocity, acceleration and jerk limit the limiter uses,
         so that rounding never puts a setpoint over a limit. position_margin [m or rad]: the

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.cell import rpy_matrix
+from aircraft.attitude import rotation as zyx_rotation
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from robot.motion.ik import HeadIK
@@ -55,6 +55,32 @@ def wrist_space(model: RobotModel, collision: CollisionFilter, step_deg: float =
         q[2], q[3], q[4], q[5] = a, b, c, d
         free[i, j, k, m] = collision.safe(q)
     return WristSpace(q2, q3, q4, q5, free)
+
+
+@dataclass(frozen=True, slots=True)
+class WristRanges:
+    """The q4/q5 cells free of collision for every q2/q3 within ``window`` [rad] of the
+    neutral pose (``everywhere``, a q4 × q5 mask) and the largest block of them as q4 and q5
+    ranges [rad] (None if no cell is free)."""
+
+    everywhere: np.ndarray
+    q4: tuple[float, float] | None
+    q5: tuple[float, float] | None
+    block: tuple[slice, slice] | None
+
+
+def free_wrist_ranges(space: WristSpace, neutral: np.ndarray, window: float) -> WristRanges:
+    """The wrist ranges of ``space`` that stay free for every q2/q3 within ``window`` [rad]
+    of ``neutral`` (7 axes [m, rad])."""
+    near2 = np.abs(space.q2 - neutral[2]) <= window + 1e-9
+    near3 = np.abs(space.q3 - neutral[3]) <= window + 1e-9
+    everywhere = space.free[np.ix_(near2, near3)].all(axis=(0, 1))
+    block = largest_rectangle(everywhere)
+    if block is None:
+        return WristRanges(everywhere, None, None, None)
+    q4, q5 = space.q4[block[0]], space.q5[block[1]]
+    return WristRanges(everywhere, (float(q4[0]), float(q4[-1])), (float(q5[0]), float(q5[-1])),
+                       block)
 
 
 def largest_rectangle(mask: np.ndarray) -> tuple[slice, slice] | None:
@@ -97,7 +123,7 @@ def _reach(model, ik, collision, neutral, axis, sign, limit, steps) -> float:
         else:
             angles = [0.0, 0.0, 0.0]
             angles[axis - 3] = sign * amount
-            target[:3, :3] = rpy_matrix(*angles) @ base[:3, :3]
+            target[:3, :3] = zyx_rotation(*angles) @ base[:3, :3]
         result = ik.solve(target, neutral)
         return result.reached and collision.safe(result.q)
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aircraft.toml_table import Table, read_toml
+from aircraft.toml_table import Table, load_toml
 from pipeline.cueing.washouts.base import CHANNELS
 from pipeline.errors import CueingConfigError, FilterDesignError
 
@@ -167,8 +167,7 @@ def load_filter_set(path: Path) -> FilterSet:
     """A filter file written by ``robocue tune``; a malformed, duplicated or unstable one
     raises :class:`CueingConfigError` naming the file and the entry (whether the set can run
     as a washout: :func:`pipeline.cueing.washouts.ga.load_tuned_filters`)."""
-    data, text = read_toml(path, CueingConfigError)
-    root = Table(data, str(path), "", text.splitlines(), error=CueingConfigError)
+    root = load_toml(path, CueingConfigError)
     root.integer("format", FORMAT, FORMAT)
     found: dict[tuple[str, str, str], TransferFunction] = {}
     for entry in root.tables("filter"):

@@ -8,6 +8,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from aircraft.flight_model import FRAME_DT
+
 if TYPE_CHECKING:  # the algorithms are imported when built: the names are light to read
     from pipeline.cueing.config import CueingConfig
     from pipeline.cueing.stage import CueingStage
@@ -70,7 +72,7 @@ def make_washout(algo: str, config: CueingConfig, filters: FilterSet | None = No
     return REGISTRY[algo].build(config, filters)
 
 
-def make_stage(algo: str, config: CueingConfig, dt: float = 1 / 60,
+def make_stage(algo: str, config: CueingConfig, dt: float = FRAME_DT,
                filters: FilterSet | None = None) -> CueingStage:
     """A cueing stage for ``algo`` configured by ``config``; dt the frame period [s]."""
     from pipeline.cueing.stage import CueingStage

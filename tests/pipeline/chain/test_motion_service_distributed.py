@@ -45,7 +45,7 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
     received = []
     subscriber = listener.declare_subscriber(
         Keys.of(config).joint_command, lambda s: received.append(s.payload.to_bytes()))
-    motion = _robocue("motion", "--config", str(path))
+    motion = _robocue("motion", "--link", str(path))
     try:
         assert "motion:" in motion.stdout.readline()
         time.sleep(1.0)

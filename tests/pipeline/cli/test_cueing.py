@@ -62,7 +62,7 @@ def test_unknown_input_and_config_errors(tmp_path, flight_csv):
     assert_one_line_error(robocue("cue", str(tmp_path / "none.db")), 2, "no such run database")
     config = tmp_path / "c.toml"
     config.write_text("[tilt]\nrate = 1\n")
-    assert_one_line_error(robocue("cue", str(flight_csv), "--config", str(config)), 2,
+    assert_one_line_error(robocue("cue", str(flight_csv), "--cueing", str(config)), 2,
                           "tilt.rate: unknown key")
 
 

@@ -201,16 +201,16 @@ def test_run_refuses_an_unwritable_report_before_it_starts(tmp_path):
 
 @pytest.mark.parametrize("option, content", [
     ("scenario", SHORT.format(name="caf\u00e9", height=1000, speed=90, duration=5, extra="")),
-    ("--config", "[tilt]\n# r\u00e9glage\n"),
+    ("--cueing", "[tilt]\n# r\u00e9glage\n"),
     ("--cell", "# cellule \u00e0 Bucarest\n"),
 ])
 def test_toml_that_is_not_utf8_is_a_one_line_error(tmp_path, option, content):
     path = tmp_path / "latin1.toml"
     path.write_bytes(content.encode("latin-1"))
     argv = {"scenario": ["fly", str(path)],
-            "--config": ["cue", "x.csv", "--config", str(path)],
+            "--cueing": ["cue", "x.csv", "--cueing", str(path)],
             "--cell": ["robot", "fk", "0", "0", "0", "0", "0", "0", "--cell", str(path)]}[option]
-    if option == "--config":
+    if option == "--cueing":
         from aircraft.csv_layout import write_csv
 
         write_csv([], tmp_path / "x.csv")

@@ -57,3 +57,54 @@ def test_a_bad_link_file_is_one_line_before_anything_starts(command, capsys, tmp
     assert main([*command, "--link", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("robocue: error: ") and "link.toml" in err[0]
+
+
+def _subparsers() -> dict:
+    return build_parser()._subparsers._group_actions[0].choices
+
+
+def _flags(parser) -> dict[str, str]:
+    """Visible option flag -> its metavar, every nested subcommand's too."""
+    flags = {}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                flags.update(_flags(child))
+        elif action.help != argparse.SUPPRESS:
+            for flag in action.option_strings:
+                flags[flag] = action.metavar
+    return flags
+
+
+FILE_FLAGS = {"--cueing": "cueing", "--tuning": "tuning", "--link": "link", "--cell": "cell",
+              "--filter": "filter"}
+
+USES = {  # the files each command reads: it takes each under the one flag name
+    "cue": {"--cueing", "--filter"}, "run": {"--cueing", "--filter", "--cell", "--link"},
+    "live": {"--cueing", "--filter", "--cell", "--link"},
+    "motion": {"--cueing", "--filter", "--cell", "--link"},
+    "tune": {"--cueing", "--tuning", "--filter"}, "bridge": {"--cell", "--link"},
+    "mock-robot": {"--cell", "--link"}, "publish-joints": {"--cell", "--link"},
+    "fly": {"--link"}, "workspace": {"--cell", "--cueing"}, "robot": {"--cell"},
+}
+
+
+@pytest.mark.parametrize("command", sorted(USES))
+def test_each_kind_of_file_has_one_flag_name_in_every_command(command):
+    flags = _flags(_subparsers()[command])
+    assert "--config" not in flags
+    assert {f for f in flags if f in FILE_FLAGS} == USES[command]
+
+
+@pytest.mark.parametrize("argv, dest", [
+    (["cue", "x.csv", "--config", "c.toml"], "cueing"),
+    (["run", "cruise-1c", "--config", "c.toml"], "cueing"),
+    (["tune", "x.csv", "--out", "f.toml", "--config", "c.toml"], "tuning"),
+    (["bridge", "--config", "c.toml"], "link"),
+    (["motion", "--config", "c.toml"], "link"),
+])
+def test_the_former_config_flag_is_taken_under_its_new_name_with_a_warning(argv, dest, capsys):
+    args = build_parser().parse_args(argv)
+    assert getattr(args, dest) == "c.toml"
+    now = {"cueing": "--cueing", "tuning": "--tuning", "link": "--link"}[dest]
+    assert capsys.readouterr().err == f"robocue: warning: --config is now {now}\n"

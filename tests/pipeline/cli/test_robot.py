@@ -69,7 +69,7 @@ def test_publish_joints_refuses_a_non_finite_amplitude(tmp_path):
     path.write_text(link_toml(f"amp{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
                               free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
     for value in ("nan", "inf", "-inf"):
-        proc = robocue("publish-joints", "--config", str(path), "--seconds", "0.1",
+        proc = robocue("publish-joints", "--link", str(path), "--seconds", "0.1",
                        f"--amplitude={value}")
         assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1

@@ -274,10 +274,3 @@ def test_every_value_of_a_user_file_reaches_the_configuration(tmp_path):
         assert weights.rotation_q_scale == pytest.approx(1.01 if two else 1.0)
     assert mine.optimal.vestibular == mine.vestibular
     assert mine.scaling == default.scaling and mine.hold_s == default.hold_s
-
-
-def test_a_default_file_alone_is_what_errors_name():
-    from pipeline.cueing.config import DEFAULT_FILE, merge_user_file
-
-    data, lines, file = merge_user_file(DEFAULT_FILE, None)
-    assert file == str(DEFAULT_FILE) and "tilt" in data and lines[0].startswith("#")

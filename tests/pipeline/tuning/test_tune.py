@@ -145,7 +145,7 @@ def test_bad_inputs_give_one_line_and_exit_2(fly_jsbsim, tmp_path, capsys):
         (["tune", str(short), "--out", out], "settling time"),
         (["tune", str(nan), "--out", out], "nan"),
         (["tune", str(good), "--filter", str(unstable), "--out", out], "unstable"),
-        (["tune", str(good), "--config", str(bounds), "--out", out], "LQR solution"),
+        (["tune", str(good), "--tuning", str(bounds), "--out", out], "LQR solution"),
     ):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()

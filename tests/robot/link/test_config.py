@@ -32,6 +32,19 @@ def test_a_malformed_configuration_names_the_key(tmp_path, old, new, key):
     assert "\n" not in str(info.value)
 
 
+def test_a_link_file_sets_what_it_says_and_the_shipped_file_the_rest(tmp_path):
+    path = tmp_path / "site.toml"
+    path.write_text('[egm]\nlockstep = true\nbridge_port = 7000\n[link]\ncell = "cell_b"\n')
+    mine, shipped = load_link(path), load_link()
+    assert mine.egm.lockstep and mine.egm.bridge_port == 7000 and mine.cell == "cell_b"
+    assert not shipped.egm.lockstep
+    assert (mine.bridge, mine.mock, mine.zenoh, mine.prefix) == (
+        shipped.bridge, shipped.mock, shipped.zenoh, shipped.prefix)
+    path.write_text("[egm]\nlockstp = true\n")
+    with pytest.raises(LinkConfigError, match=r"site\.toml: egm\.lockstp: unknown key"):
+        load_link(path)
+
+
 def test_a_toml_syntax_error_is_one_line_naming_the_file_and_line(tmp_path):
     path = tmp_path / "link.toml"
     path.write_text(DEFAULT_LINK.read_text().replace('cell = "irb7600"', 'cell = "irb7600', 1))

@@ -108,7 +108,7 @@ def test_round_trip_over_the_cueing_region(setup):
     """1000 head poses drawn in the cueing region around neutral (70 % of the default budget
     on every axis at once: ±0.35/0.28/0.21 m, ±10.5/10.5/14°), each solved from neutral:
     reached within 0.01 mm and 0.001°, inside the working limits."""
-    from robot.cell import rpy_matrix
+    from aircraft.attitude import rotation as zyx_rotation
 
     cell, model, ik = setup
     base = model.pose(cell.neutral)
@@ -118,7 +118,7 @@ def test_round_trip_over_the_cueing_region(setup):
         d = rng.uniform(-1, 1, 6) * budget * 0.7
         target = base.copy()
         target[:3, 3] += d[:3]
-        target[:3, :3] = rpy_matrix(*d[3:]) @ base[:3, :3]
+        target[:3, :3] = zyx_rotation(*d[3:]) @ base[:3, :3]
         result = ik.solve(target)
         assert result.reached and _inside(cell, result.q)
         assert result.position_error_mm < 0.01 and result.rotation_error_deg < 0.001

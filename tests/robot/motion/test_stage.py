@@ -18,9 +18,9 @@ def model():
 
 
 def _rotation(roll, pitch, yaw):
-    from robot.cell import rpy_matrix
+    from aircraft.attitude import rotation as zyx_rotation
 
-    return rpy_matrix(roll, pitch, yaw)
+    return zyx_rotation(roll, pitch, yaw)
 
 
 def _check(stage, frames, sample_every=4):

@@ -8,7 +8,14 @@ import pytest
 
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
-from robot.motion.workspace import envelope_score, head_envelope, largest_rectangle, recommend_neutral
+from robot.motion.workspace import (
+    WristSpace,
+    envelope_score,
+    free_wrist_ranges,
+    head_envelope,
+    largest_rectangle,
+    recommend_neutral,
+)
 from tests.pipeline.cli.test_flight import robocue
 
 BUDGET = np.array([0.5, 0.4, 0.3, math.radians(15), math.radians(15), math.radians(20)])
@@ -27,6 +34,24 @@ def test_largest_rectangle():
     assert (rows.start, rows.stop, cols.start, cols.stop) == (1, 3, 1, 4)
     assert largest_rectangle(np.zeros((3, 3), dtype=bool)) is None
     assert largest_rectangle(np.ones((2, 5), dtype=bool)) == (slice(0, 2), slice(0, 5))
+
+
+def test_wrist_ranges_are_those_free_for_every_q2_q3_near_neutral():
+    """q2/q3 outside the window may collide anywhere; inside it one q2/q3 cell blocks q4
+    index 3: the ranges are q4 indices 0-2 across every q5, in radians."""
+    grid = np.radians(np.arange(0.0, 50.0, 10.0))  # 0..40 deg, 5 values
+    free = np.ones((5, 5, 5, 5), dtype=bool)
+    free[4, :, :, :] = False  # q2 = 40 deg: outside a 15 deg window around 10 deg
+    free[1, 2, 3:, :] = False  # q2 = 10, q3 = 20 deg: inside
+    neutral = np.array([0.0, 0.0, *np.radians((10.0, 10.0)), 0.0, 0.0, 0.0])
+    ranges = free_wrist_ranges(WristSpace(grid, grid, grid, grid, free), neutral,
+                               math.radians(15.0))
+    assert ranges.everywhere[:3].all() and not ranges.everywhere[3:].any()
+    assert ranges.q4 == (0.0, pytest.approx(math.radians(20.0)))
+    assert ranges.q5 == (0.0, pytest.approx(math.radians(40.0)))
+    free[1, 1, :, :] = False
+    assert free_wrist_ranges(WristSpace(grid, grid, grid, grid, free), neutral,
+                             math.radians(15.0)).block is None
 
 
 def test_head_envelope_covers_the_cueing_budget(model):
