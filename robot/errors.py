@@ -12,7 +12,18 @@ class CellConfigError(RobotError):
 
 
 class UnreachablePose(RobotError):
-    """No configuration inside the working limits reaches the requested pose."""
+    """No configuration inside the working limits reaches the requested pose.
+
+    Attributes:
+        position_error_mm: How far the closest configuration's frame is from the pose [mm].
+        rotation_error_deg: Its rotation from the pose's [deg].
+    """
+
+    def __init__(self, position_error_mm: float, rotation_error_deg: float):
+        self.position_error_mm = position_error_mm
+        self.rotation_error_deg = rotation_error_deg
+        super().__init__(f"pose not reachable: closest is {position_error_mm:.1f} mm and "
+                         f"{rotation_error_deg:.2f} deg away")
 
 
 class LinkConfigError(RobotError):

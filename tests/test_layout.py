@@ -134,3 +134,17 @@ def test_the_checks_see_the_imports(tmp_path):
     assert all(_within(t, "aircraft", "pipeline.cueing", "pipeline.errors")
                for t in GRAPH["pipeline.cueing.stage"])
     assert len(MODULES) > 100
+
+
+def test_the_tests_mirror_the_packages():
+    """Every folder of tests is the test folder of a package folder (or of tools/), and
+    every package folder with modules of its own has one: tests/robot/link/mock tests
+    robot/link/mock."""
+    tests = ROOT / "tests"
+    test_dirs = {p.parent.relative_to(tests) for p in tests.rglob("test_*.py")} - {Path(".")}
+    package_dirs = {p.parent.relative_to(ROOT) for package in PACKAGES
+                    for p in (ROOT / package).rglob("*.py")
+                    if p.name != "__init__.py" and not p.name.endswith("_pb2.py")
+                    and p.name != "__main__.py"} | {Path("tools")}
+    assert sorted(map(str, test_dirs - package_dirs)) == []
+    assert sorted(map(str, package_dirs - test_dirs)) == []

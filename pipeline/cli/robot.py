@@ -54,8 +54,7 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
     result = HeadIK(RobotModel(cell), args.frame).solve(
         target, track=None if args.track is None else args.track / 1000)
     if not result.reached:
-        raise UnreachablePose(f"pose not reachable: closest is {result.position_error_mm:.1f} mm "
-                              f"and {result.rotation_error_deg:.2f} deg away")
+        raise UnreachablePose(result.position_error_mm, result.rotation_error_deg)
     print(json.dumps({
         "frame": args.frame, "track_mm": result.q[0] * 1000,
         "joints_deg": [math.degrees(v) for v in result.q[1:]],

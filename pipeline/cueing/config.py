@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from aircraft.motion_axes import MOTION_AXES
 from aircraft.toml_table import Table, load_layered
 from pipeline.cueing.metrics import WorkspaceBudget
 from pipeline.cueing.scaling import AxisScaling, PolynomialScaling
@@ -21,7 +22,6 @@ from pipeline.cueing.washouts.classical import ClassicalParams
 from pipeline.cueing.washouts.optimal import ChannelWeights, OptimalParams
 from pipeline.errors import CueingConfigError
 
-AXIS_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
 DEFAULT_FILE = Path(str(resources.files("pipeline") / "data" / "cueing.toml"))
 
 
@@ -42,7 +42,7 @@ class CueingConfig:
 
 def _scaling(t: Table) -> AxisScaling:
     axes = []
-    for name in AXIS_NAMES:
+    for name in MOTION_AXES:
         a = t.table(name)
         numbers = (a.number("x_amax", 1e-6, 1e3), a.number("x_zmax", 1e-6, 1e3),
                    a.number("s0", 0, 100), a.number("s1", 0, 100))

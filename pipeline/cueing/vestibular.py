@@ -27,9 +27,11 @@ import numpy as np
 from scipy.linalg import block_diag
 from scipy.signal import tf2ss
 
+from aircraft.motion_axes import MOTION_AXES
 from pipeline.cueing.lti import DiscreteLTI
 
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+AXES = MOTION_AXES
+"""The vestibular channels: otoliths x, y, z, then canals roll, pitch, yaw."""
 """The six vestibular channels: otoliths x, y, z, then canals roll, pitch, yaw."""
 
 

@@ -40,7 +40,8 @@ from robot.link.latency import LatencyHistogram
 from robot.link.messages import BridgeStatus, JointState, Stamper, decode_joint_command
 from robot.link.realtime import request_realtime
 from robot.link.reference_player import ReferencePlayer
-from robot.link.zenoh_session import Keys, close_session, open_session
+from robot.link.service import LinkService
+from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
@@ -64,11 +65,14 @@ def _udp_server(address: str, port: int) -> socket.socket:
     return sock
 
 
-class EgmBridge:
+class EgmBridge(LinkService):
     """Serves one controller for ``cell`` as ``config`` says. :meth:`start` opens the sockets
     and the Zenoh session and starts serving on a thread of its own; :meth:`close` stops."""
 
+    thread_name = "egm-bridge"
+
     def __init__(self, config: LinkConfig, cell: Cell):
+        super().__init__()
         self.config = config
         self.keys = Keys.of(config)
         # One player per channel: each advances once per message of its own channel, so a
@@ -88,9 +92,6 @@ class EgmBridge:
                                             config.egm.controller_port)
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._sockets: dict[str, socket.socket] = {}
         self._seq = {ROBOT: 0, TRACK: 0}
         self._feedback = np.full(7, math.nan)
         self._references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -98,50 +99,26 @@ class EgmBridge:
         """Per channel, the next reply and the reference (positions, speeds) it carries."""
         self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         """Per channel, the reference of the last reply sent."""
-        self._session: zenoh.Session | None = None
         self._publishers: dict[str, object] = {}
-        self._subscriber = None
         self._stampers = {"state": Stamper(), "status": Stamper()}
         self._t0 = time.monotonic()
 
     # -- life cycle -----------------------------------------------------------------------
 
-    def start(self) -> None:
+    def _open(self) -> None:
         egm = self.config.egm
-        try:
-            self._sockets[ROBOT] = _udp_server(egm.bridge_address, egm.bridge_port)
-            if egm.track == "own":
-                self._sockets[TRACK] = _udp_server(egm.bridge_address, egm.track_port)
-            self._session = open_session(self.config, listen=True)
-        except Exception:
-            self.close()
-            raise
-        session = self._session
+        self._sockets[ROBOT] = _udp_server(egm.bridge_address, egm.bridge_port)
+        if egm.track == "own":
+            self._sockets[TRACK] = _udp_server(egm.bridge_address, egm.track_port)
+        self._session = session = open_session(self.config, listen=True)
         drop = zenoh.CongestionControl.DROP
         self._publishers = {
             "state": session.declare_publisher(self.keys.joint_state, congestion_control=drop,
                                                express=True),
             "status": session.declare_publisher(self.keys.bridge_status, congestion_control=drop),
         }
-        self._subscriber = session.declare_subscriber(self.keys.joint_command, self._on_command)
-        self._thread = threading.Thread(target=self._serve, name="egm-bridge", daemon=True)
-        self._thread.start()
-
-    @property
-    def serving(self) -> bool:
-        """Whether the EGM thread is running (started and not ended)."""
-        return self._thread is not None and self._thread.is_alive()
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        for sock in self._sockets.values():
-            sock.close()
-        self._sockets.clear()
-        if self._session is not None:
-            close_session(self._session, (self._subscriber, *self._publishers.values()))
-            self._session = None
+        self._entities = [*self._publishers.values(),
+                          session.declare_subscriber(self.keys.joint_command, self._on_command)]
 
     # -- Zenoh side -----------------------------------------------------------------------
 

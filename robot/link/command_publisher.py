@@ -8,6 +8,7 @@ numbers (the bridge refuses a number it has seen or passed) and a source name of
 
 from __future__ import annotations
 
+import itertools
 import os
 import socket
 import time
@@ -18,10 +19,14 @@ from robot.joint_command import JointCommand
 from robot.link.messages import Stamper, encode_joint_command
 from robot.link.zenoh_session import Keys
 
+_instances = itertools.count(1)
+
 
 def source_name(role: str) -> str:
-    """A publisher instance's name: role, host, process and start time [ms]."""
-    return f"{role}-{socket.gethostname()}-{os.getpid()}-{time.time_ns() // 1_000_000}"
+    """A publisher instance's name: role, host, process, start time [ms] and the instance's
+    number in its process (two publishers started within a millisecond differ)."""
+    return (f"{role}-{socket.gethostname()}-{os.getpid()}-{time.time_ns() // 1_000_000}"
+            f"-{next(_instances)}")
 
 
 class JointCommandPublisher:

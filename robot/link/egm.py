@@ -80,13 +80,19 @@ def _finite(values, what: str) -> np.ndarray:
 def decode_robot(data: bytes) -> egm_pb2.EgmRobot:
     """The protobuf ``EgmRobot`` of a datagram, checked only for what identifies one (it
     decodes, and its header says MSGTYPE_DATA): enough to answer it."""
-    message = egm_pb2.EgmRobot()
+    return _parsed(egm_pb2.EgmRobot, data, "MSGTYPE_DATA")
+
+
+def _parsed(kind, data: bytes, mtype: str):
+    """A message of protobuf class ``kind`` from ``data`` whose header has type ``mtype`` (a
+    name of ``EgmHeader.MessageType``); raises :class:`MessageError`."""
+    message = kind()
     try:
         message.ParseFromString(data)
     except (DecodeError, RuntimeError, ValueError) as exc:
-        raise MessageError(f"EgmRobot: cannot decode: {exc}") from None
-    if not message.HasField("header") or message.header.mtype != egm_pb2.EgmHeader.MSGTYPE_DATA:
-        raise MessageError("EgmRobot: no header of type MSGTYPE_DATA")
+        raise MessageError(f"{kind.__name__}: cannot decode: {exc}") from None
+    if not message.HasField("header") or message.header.mtype != egm_pb2.EgmHeader.MessageType.Value(mtype):
+        raise MessageError(f"{kind.__name__}: no header of type {mtype}")
     return message
 
 
@@ -145,13 +151,7 @@ def sensor_bytes(seq: int, tm_ms: int, positions: np.ndarray, velocities: np.nda
 
 def parse_sensor(data: bytes) -> SensorMessage:
     """An ``EgmSensor`` datagram (the mock controller's side); raises :class:`MessageError`."""
-    message = egm_pb2.EgmSensor()
-    try:
-        message.ParseFromString(data)
-    except (DecodeError, RuntimeError, ValueError) as exc:
-        raise MessageError(f"EgmSensor: cannot decode: {exc}") from None
-    if not message.HasField("header") or message.header.mtype != egm_pb2.EgmHeader.MSGTYPE_CORRECTION:
-        raise MessageError("EgmSensor: no header of type MSGTYPE_CORRECTION")
+    message = _parsed(egm_pb2.EgmSensor, data, "MSGTYPE_CORRECTION")
     joints = speeds = track = track_speed = None
     planned, speed = message.planned, message.speedRef
     if planned.joints.joints:

@@ -20,11 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.attitude import rotation as zyx_rotation
+from aircraft.motion_axes import MOTION_AXES
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from robot.motion.ik import HeadIK
 
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+AXES = MOTION_AXES  # of the head envelope
 
 
 @dataclass(frozen=True, slots=True)

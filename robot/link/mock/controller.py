@@ -29,15 +29,19 @@ from robot.link.egm import ROBOT, TRACK, parse_sensor, robot_bytes
 from robot.link.messages import ControllerStatus, MockControl, Stamper, decode
 from robot.link.mock.servo_model import ServoModel
 from robot.link.realtime import request_realtime
-from robot.link.zenoh_session import Keys, close_session, open_session
+from robot.link.service import LinkService
+from robot.link.zenoh_session import Keys, open_session
 
 ACTIONS = ("motors_on", "motors_off", "rapid_start", "rapid_stop", "restart")
 
 
-class MockController:
+class MockController(LinkService):
     """An IRC5 under EGM for ``cell``. :meth:`start` runs it on a thread of its own."""
 
+    thread_name = "mock-irc5"
+
     def __init__(self, config: LinkConfig, cell: Cell, with_zenoh: bool = True):
+        super().__init__()
         self.config = config
         self.cell = cell
         self.settings = config.mock
@@ -52,14 +56,9 @@ class MockController:
                       "overruns": 0}
         self.fault = ""
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._sockets: dict[str, socket.socket] = {}
         self._targets: dict[str, tuple[str, int]] = {}
         self._seq = {ROBOT: 0, TRACK: 0}
-        self._session: zenoh.Session | None = None
         self._publisher = None
-        self._subscriber = None
         self._stamper = Stamper()
         self._t0 = time.monotonic()
         self._last_reply = time.monotonic()
@@ -69,7 +68,7 @@ class MockController:
 
     # -- life cycle -----------------------------------------------------------------------
 
-    def start(self) -> None:
+    def _open(self) -> None:
         egm = self.config.egm
         channels = {ROBOT: egm.bridge_port}
         if egm.track == "own":
@@ -77,40 +76,18 @@ class MockController:
         try:
             for channel, port in channels.items():
                 sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                self._sockets[channel] = sock
                 sock.bind((egm.controller_address, 0))
                 sock.setblocking(False)
-                self._sockets[channel] = sock
                 self._targets[channel] = (egm.bridge_address, port)
-            if self.with_zenoh:
-                self._session = open_session(self.config)
-                self._publisher = self._session.declare_publisher(
-                    self.keys.controller_status, congestion_control=zenoh.CongestionControl.DROP)
-                self._subscriber = self._session.declare_subscriber(self.keys.mock_control,
-                                                                    self._on_control)
         except OSError as exc:
-            self.close()
             raise RobotError(f"mock controller: cannot open its UDP socket: {exc.strerror}") from None
-        except Exception:
-            self.close()
-            raise
-        self._thread = threading.Thread(target=self._run, name="mock-irc5", daemon=True)
-        self._thread.start()
-
-    @property
-    def serving(self) -> bool:
-        """Whether the controller's cycle thread is running (started and not ended)."""
-        return self._thread is not None and self._thread.is_alive()
-
-    def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
-        for sock in self._sockets.values():
-            sock.close()
-        self._sockets.clear()
-        if self._session is not None:
-            close_session(self._session, (self._subscriber, self._publisher))
-            self._session = None
+        if self.with_zenoh:
+            self._session = open_session(self.config)
+            self._publisher = self._session.declare_publisher(
+                self.keys.controller_status, congestion_control=zenoh.CongestionControl.DROP)
+            self._entities = [self._publisher, self._session.declare_subscriber(
+                self.keys.mock_control, self._on_control)]
 
     # -- teach pendant --------------------------------------------------------------------
 
@@ -149,7 +126,7 @@ class MockController:
 
     # -- the controller cycle -------------------------------------------------------------
 
-    def _run(self) -> None:
+    def _serve(self) -> None:
         if not self.config.egm.lockstep:  # simulated time needs no deadline
             request_realtime(self.settings.realtime_priority, "mock-robot")
         cycle = self.settings.cycle

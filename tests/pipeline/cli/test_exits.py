@@ -17,7 +17,6 @@ from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, Unreach
 
 @pytest.mark.parametrize("exc, status", [
     (RunError("x"), EXIT_RUN_FAILED),
-    (UnreachablePose("x"), EXIT_RUN_FAILED),
     (LinkProcessError("x"), EXIT_RUN_FAILED),
     (LinkTimeout("x"), EXIT_RUN_FAILED),
     (LinkConfigError("x"), EXIT_USAGE),
@@ -25,6 +24,13 @@ from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, Unreach
 ])
 def test_each_of_robocues_errors_has_its_status_and_one_line(exc, status):
     assert exit_status(exc) == (status, "robocue: error: x")
+
+
+def test_an_unreachable_pose_carries_its_residuals():
+    exc = UnreachablePose(12.25, 1.5)
+    assert (exc.position_error_mm, exc.rotation_error_deg) == (12.25, 1.5)
+    assert exit_status(exc) == (EXIT_RUN_FAILED, "robocue: error: pose not reachable: closest "
+                                                 "is 12.2 mm and 1.50 deg away")
 
 
 def test_a_flight_that_diverged_keeps_its_recording_and_stops_are_clean():
