@@ -7,7 +7,6 @@ nobody asked for, so a typo in a scenario is an error rather than a silent defau
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import tomllib
@@ -40,29 +39,6 @@ def read_toml(path: Path, error: type[Exception] = ConfigError) -> tuple[dict[st
 
 
 _POSITION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)  # a TOML basic string
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"no TOML form for {type(value).__name__}")
-
-
-def toml_text(data: dict[str, dict[str, Any]]) -> str:
-    """``data`` (tables of scalars and lists, as :func:`read_toml` reads a flat file) as TOML
-    text that reads back the same."""
-    lines = []
-    for name, table in data.items():
-        lines.append(f"[{name}]")
-        lines.extend(f"{key} = {_toml_value(value)}" for key, value in table.items())
-        lines.append("")
-    return "\n".join(lines)
 
 
 def _syntax_error(path: Path, exc: tomllib.TOMLDecodeError) -> str:

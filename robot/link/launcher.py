@@ -21,9 +21,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import tomli_w
 import zenoh
 
-from aircraft.toml_table import read_layered, toml_text
+from aircraft.toml_table import read_layered
 from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, MessageError
 from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
@@ -79,7 +80,7 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
                               ("mock", "realtime_priority", priority)):
         if value is not None:
             data[table][key] = value
-    return toml_text(data)
+    return tomli_w.dumps(data)
 
 
 class _Process:

@@ -139,10 +139,10 @@ def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
     data["egm"].update(controller_address="10.0.0.9", controller_port=6515, track="own")
     (tmp_path / "zenoh.json5").write_text("{}")
     data["zenoh"]["config"] = "zenoh.json5"
-    from aircraft.toml_table import toml_text
+    import tomli_w
 
     edited = tmp_path / "edited.toml"
-    edited.write_text(toml_text(data))
+    edited.write_text(tomli_w.dumps(data))
     (tmp_path / "b").mkdir()
     processes = LinkProcesses(tmp_path / "b", LaunchSettings(link=edited, watchdog=0.3))
     processes.close()
