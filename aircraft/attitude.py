@@ -30,3 +30,13 @@ def rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """Orientation reference ← body, Rz(yaw)·Ry(pitch)·Rx(roll) [rad]: :func:`dcm`
     transposed."""
     return dcm(roll, pitch, yaw).T
+
+
+def euler(rotation_matrix: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) [rad] of orientations reference ← body, (3, 3) or (N, 3, 3): the
+    inverse of :func:`rotation`, pitch in [−π/2, π/2]."""
+    r = np.asarray(rotation_matrix, dtype=float)
+    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
+    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    return np.stack([roll, pitch, yaw], axis=-1)

@@ -88,8 +88,7 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
     return RunSummary(
         scenario=flown.scenario, algorithm=flown.algorithm, run_id=flown.run_id,
         frames=len(frames), duration_s=frames[-1].sample.t, realtime=flown.realtime,
-        fidelity={axis: ChannelFidelity(c.perceived_correlation, c.perceived_rms_error)
-                  for axis, c in metrics.channels.items()},
+        fidelity={axis: ChannelFidelity.of(c) for axis, c in metrics.channels.items()},
         total_perceived_rms_error=metrics.total_perceived_rms_error,
         workspace=metrics.workspace,
         closest_to_a_limit=LimitApproach(int(np.argmin(margin.min(axis=0))),

@@ -13,10 +13,24 @@ from pipeline.cueing.metrics import WorkspaceUse
 
 @dataclass(frozen=True, slots=True)
 class ChannelFidelity:
-    """One channel's sensed correlation and sensed RMS error [the channel's unit]."""
+    """One channel's sensed correlation and sensed RMS error [the channel's unit], and its
+    perception counts at the vestibular threshold: false, missed and reversed cues as
+    episodes and seconds (:mod:`pipeline.cueing.metrics`)."""
 
     perceived_correlation: float
     perceived_rms_error: float
+    false_cues: int
+    false_cue_s: float
+    missing_cues: int
+    missing_cue_s: float
+    reversals: int
+    reversed_cue_s: float
+
+    @classmethod
+    def of(cls, c) -> ChannelFidelity:
+        """From a :class:`pipeline.cueing.metrics.ChannelMetrics`."""
+        return cls(c.perceived_correlation, c.perceived_rms_error, c.false_cues, c.false_cue_s,
+                   c.missing_cues, c.missing_cue_s, c.reversals, c.reversed_cue_s)
 
 
 @dataclass(frozen=True, slots=True)

@@ -24,6 +24,10 @@ from pipeline.cli.options import (
 from pipeline.cli.progress import ProgressBar
 
 
+def _count(episodes: int, seconds: float) -> str:
+    return f"{episodes} ({seconds:.1f})"
+
+
 def _cmd_cue(args: argparse.Namespace) -> int:
     from pipeline.cueing.cue_file import write_cues
     from pipeline.cueing.metrics import evaluate
@@ -59,11 +63,15 @@ def _cmd_cue(args: argparse.Namespace) -> int:
         return 0
     print(f"{label}: {args.algo} washout, {len(series)} frames -> {out} (metrics {metrics_path})")
     print(f"  {'channel':8} {'rho':>6} {'rho sensed':>10} {'err sensed':>10} {'delay s':>8} "
-          f"{'false s':>8} {'missing s':>9} {'reversed s':>10}")
+          f"{'false (s)':>12} {'missed (s)':>12} {'reversed (s)':>13}")
     for axis, c in metrics["channels"].items():
         print(f"  {axis:8} {c['correlation']:6.3f} {c['perceived_correlation']:10.3f} "
-              f"{c['perceived_rms_error']:10.3f} {c['delay_s']:8.2f} {c['false_cue_s']:8.1f} "
-              f"{c['missing_cue_s']:9.1f} {c['reversed_cue_s']:10.1f}")
+              f"{c['perceived_rms_error']:10.3f} {c['delay_s']:8.2f} "
+              f"{_count(c['false_cues'], c['false_cue_s']):>12} "
+              f"{_count(c['missing_cues'], c['missing_cue_s']):>12} "
+              f"{_count(c['reversals'], c['reversed_cue_s']):>13}")
+    print("  (false: sensed in the simulator only; missed: in the aircraft only; reversed: both,"
+          " opposite signs; episodes and their seconds, at the vestibular thresholds)")
     ws = metrics["workspace"]
     print(f"  total perceived error {metrics['total_perceived_rms_error']:.3f} (threshold units)")
     print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in ws["peak_displacement_m"])

@@ -55,6 +55,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print("  sensed correlation   " + ", ".join(f"{a} {c.perceived_correlation:.2f}"
                                                for a, c in s.fidelity.items()))
     print(f"  total sensed error   {s.total_perceived_rms_error:.3f} (threshold units)")
+    print("  false/missed/reversed " + ", ".join(
+        f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in s.fidelity.items())
+          + " episodes (" + ", ".join(f"{c.false_cue_s + c.missing_cue_s + c.reversed_cue_s:.1f}"
+                                      for c in s.fidelity.values()) + " s)")
     print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s.workspace.peak_displacement_m)
           + " m; inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
     print(f"  closest to a limit   axis {s.closest_to_a_limit.axis} at "

@@ -7,9 +7,10 @@ with the simulator pilot, raw and after the vestibular model:
 - Pearson correlation;
 - estimated delay: the lag of the simulator signal [s] that maximises the cross-correlation
   (searched within ±2 s; positive: the simulator lags);
-- false cues: time [s] the simulator's sensed signal is above threshold while the
-  aircraft's is below; missing cues: the reverse; reversals: both above threshold with
-  opposite signs.
+- perception counts, in the thresholds of the vestibular model: false cues (the simulator's
+  sensed signal above threshold while the aircraft's is below), missing cues (the reverse)
+  and reversals (both above threshold with opposite signs), each as a count of episodes (a
+  run of frames in a row is one) and as seconds.
 
 Workspace: peak and RMS head displacement per axis [m] and rotation per axis [rad] against
 the workspace budget, peak tilt rate [rad/s] and time above its limit [s].
@@ -63,8 +64,8 @@ def _delay(reference: np.ndarray, signal: np.ndarray, dt: float, max_lag_s: floa
 @dataclass(frozen=True, slots=True)
 class ChannelMetrics:
     """One channel: RMS errors raw and sensed [the channel's unit: m/s², rad/s] and normalised
-    by the aircraft's RMS, Pearson correlations raw and sensed, the delay [s], and the seconds
-    of false, missing and reversed cues."""
+    by the aircraft's RMS, Pearson correlations raw and sensed, the delay [s], and the false,
+    missing and reversed cues as episodes (counts) and seconds."""
 
     rms_error: float
     rms_error_normalised: float
@@ -76,6 +77,9 @@ class ChannelMetrics:
     false_cue_s: float
     missing_cue_s: float
     reversed_cue_s: float
+    false_cues: int
+    missing_cues: int
+    reversals: int
 
 
 def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np.ndarray,
@@ -88,6 +92,7 @@ def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np
     above_ref = np.abs(sensed_ref) > threshold
     above_sim = np.abs(sensed_sim) > threshold
     reversed_ = above_ref & above_sim & (np.sign(sensed_ref) != np.sign(sensed_sim))
+    false_, missing = above_sim & ~above_ref, above_ref & ~above_sim
     raw_rms = float(np.sqrt(np.mean(raw_err**2)))
     per_rms = float(np.sqrt(np.mean(per_err**2)))
     return ChannelMetrics(
@@ -98,10 +103,20 @@ def channel_metrics(reference: np.ndarray, simulator: np.ndarray, sensed_ref: np
         correlation=_pearson(reference, simulator),
         perceived_correlation=_pearson(sensed_ref, sensed_sim),
         delay_s=_delay(sensed_ref, sensed_sim, dt),
-        false_cue_s=float(np.sum(above_sim & ~above_ref) * dt),
-        missing_cue_s=float(np.sum(above_ref & ~above_sim) * dt),
+        false_cue_s=float(np.sum(false_) * dt),
+        missing_cue_s=float(np.sum(missing) * dt),
         reversed_cue_s=float(np.sum(reversed_) * dt),
+        false_cues=_episodes(false_),
+        missing_cues=_episodes(missing),
+        reversals=_episodes(reversed_),
     )
+
+
+def _episodes(mask: np.ndarray) -> int:
+    """Runs of True frames in ``mask`` (a run of frames in a row is one episode)."""
+    if not len(mask):
+        return 0
+    return int(mask[0]) + int(np.count_nonzero(mask[1:] & ~mask[:-1]))
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ def _choices(command: str) -> tuple:
     return next(a.choices for a in sub._actions if a.dest == "algo")
 
 
-@pytest.mark.parametrize("command", ["cue", "run", "live", "motion"])
+@pytest.mark.parametrize("command", ["cue", "run", "live", "motion", "omct"])
 def test_every_command_offers_the_registrys_algorithms(command, monkeypatch):
     assert tuple(_choices(command)) == tuple(registry.REGISTRY)
     extra = registry.Algorithm("test-only", "an algorithm added for this test", False,
@@ -33,6 +33,7 @@ def test_every_command_offers_the_registrys_algorithms(command, monkeypatch):
     ["run", "lrop-08r-circuit", "--algo", "ga"],
     ["motion", "--algo", "ga"],
     ["live", "--algo", "ga"],
+    ["omct", "--algo", "ga"],
 ])
 def test_an_algorithm_that_needs_a_filter_file_refuses_to_run_without_one(argv, capsys, tmp_path,
                                                                         monkeypatch):
@@ -86,6 +87,7 @@ USES = {  # the files each command reads: it takes each under the one flag name
     "tune": {"--cueing", "--tuning", "--filter"}, "bridge": {"--cell", "--link"},
     "mock-robot": {"--cell", "--link"}, "publish-joints": {"--cell", "--link"},
     "fly": {"--link"}, "workspace": {"--cell", "--cueing"}, "robot": {"--cell"},
+    "omct": {"--cueing", "--filter", "--cell"},
 }
 
 

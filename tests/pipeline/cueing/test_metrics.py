@@ -15,6 +15,7 @@ def test_identical_signals():
     assert m.rms_error == 0 and m.perceived_rms_error == 0
     assert m.correlation == pytest.approx(1.0) and m.delay_s == 0.0
     assert m.false_cue_s == m.missing_cue_s == m.reversed_cue_s == 0.0
+    assert m.false_cues == m.missing_cues == m.reversals == 0
 
 
 def test_delay_is_estimated():
@@ -30,9 +31,28 @@ def test_false_missing_and_reversed_cues():
     assert m.reversed_cue_s == pytest.approx(10.0, abs=DT)
     assert m.false_cue_s == pytest.approx(3.0, abs=DT)
     assert m.missing_cue_s == 0.0
+    assert (m.reversals, m.false_cues, m.missing_cues) == (1, 1, 0)
     m = channel_metrics(ref, np.zeros_like(ref), ref, np.zeros_like(ref), 0.5, DT)
-    assert m.missing_cue_s == pytest.approx(10.0, abs=DT)
+    assert m.missing_cue_s == pytest.approx(10.0, abs=DT) and m.missing_cues == 1
     assert m.rms_error_normalised == pytest.approx(1.0)
+
+
+def test_each_run_of_frames_is_one_episode_from_the_first_frame_to_the_last():
+    """Three false cues (one at the very start, one a single frame, one to the very end) and
+    two missed ones: counted as episodes, timed frame by frame."""
+    ref = np.zeros_like(T)
+    sim = np.zeros_like(T)
+    sim[:5] = 1.0
+    sim[100] = -1.0
+    sim[-7:] = 1.0
+    ref[200:260] = 1.0
+    ref[300:301] = -1.0
+    m = channel_metrics(ref, sim, ref, sim, 0.5, DT)
+    assert (m.false_cues, m.missing_cues, m.reversals) == (3, 2, 0)
+    assert m.false_cue_s == pytest.approx(13 * DT) and m.missing_cue_s == pytest.approx(61 * DT)
+    sim[200:260:2] = -1.0  # every other frame reversed: 30 episodes
+    m = channel_metrics(ref, sim, ref, sim, 0.5, DT)
+    assert m.reversals == 30 and m.missing_cues == 31
 
 
 def test_the_metrics_of_a_series_are_typed_and_their_json_is_plain():

@@ -1,0 +1,42 @@
+"""The OMCT on the cue and on what the robot delivers: for a motion well inside the robot's
+envelope the two agree; the JSON carries the class at 1 rad/s with its boundaries."""
+
+import json
+
+import pytest
+
+from pipeline.chain.omct_run import run_omct
+from pipeline.cli.main import main
+from pipeline.cueing import omct
+from pipeline.cueing.config import load_config
+from pipeline.cueing.washouts.registry import make_stage
+from robot.cell import load_cell
+from robot.model.kinematics import RobotModel
+
+
+def test_the_robot_delivers_the_surge_cue_it_is_given_at_1_rad_s():
+    config = load_config()
+    result = run_omct("optimal", lambda: make_stage("optimal", config),
+                      RobotModel(load_cell()), ("surge",), (1.0,))
+    point = result.at("surge")
+    assert point.delivered.gain == pytest.approx(point.cue.gain, rel=0.05)
+    assert point.delivered.phase_deg == pytest.approx(point.cue.phase_deg, abs=3.0)
+    plain = result.to_json()
+    assert plain["boundaries"] == omct.BOUNDARIES
+    assert plain["tests"]["surge"]["fidelity_at_1_rad_s"] == {
+        "cue": point.cue.fidelity, "delivered": point.delivered.fidelity}
+
+
+def test_the_command_prints_json_and_refuses_an_unknown_test_on_one_line(capsys):
+    assert main(["omct", "--tests", "yaw,sway-roll", "--frequencies", "1,2.512",
+                 "--no-delivered", "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert list(plain["tests"]) == ["yaw", "sway-roll"]
+    assert [p["omega"] for p in plain["tests"]["yaw"]["points"]] == [1.0, 2.512]
+    assert plain["tests"]["yaw"]["points"][0]["delivered"] is None
+    assert "fidelity_at_1_rad_s" not in plain["tests"]["sway-roll"]  # a cross-coupling
+    with pytest.raises(SystemExit) as info:
+        main(["omct", "--tests", "rol"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown test 'rol'" in err[0]
