@@ -52,7 +52,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{table}: {len(a)} rows, identical")
             continue
         same = False
-        first = next((k for k, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+        pairs = zip(a, b, strict=False)  # the shorter one's rows, then the lengths differ
+        first = next((k for k, (x, y) in enumerate(pairs) if x != y), min(len(a), len(b)))
         print(f"{table}: {len(a)} and {len(b)} rows, different from row {first}")
     return 0 if same else 1
 
