@@ -109,6 +109,10 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
         ("scenario", summary.scenario), ("washout", summary.algorithm),
         ("duration", f"{summary.duration_s:.1f} s, {summary.frames} frames"),
         ("total sensed error", f"{summary.total_perceived_rms_error:.3f} (threshold units)"),
+        ("delivered vs cue", "sensed correlation " + ", ".join(
+            f"{k} {c.correlation_with_cue:.2f}" for k, c in summary.delivered.channels.items())
+         + f"; specific force {summary.delivered.specific_force_difference_rms_m_s2:.3f} m/s² "
+         "RMS apart"),
         ("peak head displacement", ", ".join(f"{v:.3f}" for v in
                                              summary.workspace.peak_displacement_m) + " m"),
         ("closest approach to a limit",

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.flight_model import FRAME_DT
+from pipeline.chain.delivered import commanded_motion, delivered_motion
 from pipeline.chain.motion_chain import STAGES, ChainFrame
 from pipeline.chain.run_summary import (
     BridgeSummary,
@@ -72,9 +73,10 @@ def near_obstacles(collision: CollisionFilter, levers: np.ndarray,
 
 
 def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotModel) -> RunSummary:
-    """The summary of ``flown``: sensed fidelity from its cues, workspace use, the delivered
-    setpoints' approach to the limits of ``cell`` and to the obstacles of ``model``, what the
-    controller and the bridge counted, and the costs per stage."""
+    """The summary of ``flown``: sensed fidelity from its cues and of the motion its setpoints
+    deliver, workspace use, the delivered setpoints' approach to the limits of ``cell`` and to
+    the obstacles of ``model``, what the controller and the bridge counted, and the costs per
+    stage."""
     frames = flown.frames
     metrics = evaluate(flown.series, config.vestibular.thresholds, config.budget,
                        config.tilt_rate_limit, FRAME_DT)
@@ -90,6 +92,8 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
         frames=len(frames), duration_s=frames[-1].sample.t, realtime=flown.realtime,
         fidelity={axis: ChannelFidelity.of(c) for axis, c in metrics.channels.items()},
         total_perceived_rms_error=metrics.total_perceived_rms_error,
+        delivered=delivered_motion(commanded_motion(model, [f.motion.command for f in frames]),
+                                   flown.series, config),
         workspace=metrics.workspace,
         closest_to_a_limit=LimitApproach(int(np.argmin(margin.min(axis=0))),
                                          float(margin.min())),

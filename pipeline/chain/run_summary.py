@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from pipeline.chain.delivered import DeliveredMotion
 from pipeline.cueing.metrics import WorkspaceUse
 
 
@@ -86,9 +87,10 @@ class Cost:
 
 @dataclass(frozen=True, slots=True)
 class RunSummary:
-    """A run through the whole chain: what was flown, what the pilot would sense, how the
-    cell was used, and what the controller and the bridge saw; costs per stage and of the
-    whole frame."""
+    """A run through the whole chain: what was flown, what the pilot would sense of the cue
+    and of the motion the robot delivers (the commanded setpoints' forward kinematics), how
+    the cell was used, and what the controller and the bridge saw; costs per stage and of
+    the whole frame."""
 
     scenario: str
     algorithm: str
@@ -98,6 +100,7 @@ class RunSummary:
     realtime: bool
     fidelity: dict[str, ChannelFidelity]
     total_perceived_rms_error: float
+    delivered: DeliveredMotion
     workspace: WorkspaceUse
     closest_to_a_limit: LimitApproach
     closest_to_an_obstacle_m: float

@@ -59,6 +59,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in s.fidelity.items())
           + " episodes (" + ", ".join(f"{c.false_cue_s + c.missing_cue_s + c.reversed_cue_s:.1f}"
                                       for c in s.fidelity.values()) + " s)")
+    d = s.delivered
+    print("  delivered vs cue     sensed correlation " + ", ".join(
+        f"{a} {c.correlation_with_cue:.2f}" for a, c in d.channels.items())
+          + f"; specific force differs by {d.specific_force_difference_rms_m_s2:.3f} m/s² RMS, "
+          f"head by {d.largest_position_deviation_m * 1000:.1f} mm at most")
+    print("  delivered vs aircraft false/missed/reversed " + ", ".join(
+        f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in d.channels.items()))
     print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s.workspace.peak_displacement_m)
           + " m; inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
     print(f"  closest to a limit   axis {s.closest_to_a_limit.axis} at "

@@ -27,13 +27,15 @@ DEFAULT_FILE = Path(str(resources.files("pipeline") / "data" / "cueing.toml"))
 
 @dataclass(frozen=True)
 class CueingConfig:
-    """Everything the cueing stage and its metrics need. tilt_rate_limit in [rad/s]."""
+    """Everything the cueing stage and its metrics need. tilt_rate_limit in [rad/s],
+    tilt_acceleration_limit in [rad/s²]."""
 
     scaling: AxisScaling
     hold_s: float
     recover_frames: int
     spike_threshold: float | None
     tilt_rate_limit: float
+    tilt_acceleration_limit: float
     vestibular: VestibularParams
     classical: ClassicalParams
     optimal: OptimalParams
@@ -121,6 +123,7 @@ def load_config(path: Path | None = None) -> CueingConfig:
     cond.finish()
     tilt = root.table("tilt")
     rate = math.radians(tilt.number("rate_limit_dps", 0.01, 90))
+    tilt_acceleration = math.radians(tilt.number("acceleration_limit_dps2", 0.01, 1000))
     tilt.finish()
     vestibular = _vestibular(root.table("vestibular"))
     classical = _classical(root.table("classical"))
@@ -130,4 +133,5 @@ def load_config(path: Path | None = None) -> CueingConfig:
                              tuple(math.radians(v) for v in b.numbers("rotation_deg", 3, 0.1, 180)))
     b.finish()
     root.finish()
-    return CueingConfig(scaling, hold_s, recover, spike, rate, vestibular, classical, optimal, budget)
+    return CueingConfig(scaling, hold_s, recover, spike, rate, tilt_acceleration, vestibular,
+                        classical, optimal, budget)

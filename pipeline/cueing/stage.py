@@ -85,11 +85,13 @@ class CueSeries:
 class CueingStage:
     """One washout with its conditioning, tilt coordination and vestibular models.
 
-    dt: frame period [s]; tilt_rate_limit [rad/s]; hold_s [s]; spike_threshold [m/s²] or None.
+    dt: frame period [s]; tilt_rate_limit [rad/s]; tilt_acceleration_limit [rad/s²]; hold_s
+    [s]; spike_threshold [m/s²] or None.
     """
 
     def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = FRAME_DT, *,
                  tilt_rate_limit: float = math.radians(3.0),
+                 tilt_acceleration_limit: float = math.radians(6.0),
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
                  hold_s: float = 0.5, recover_frames: int = 30,
                  spike_threshold: float | None = None):
@@ -98,7 +100,7 @@ class CueingStage:
         self.scaling = scaling
         self.conditioner = InputConditioner(dt, hold_s, recover_frames, spike_threshold)
         self.system = washout.system(dt)
-        self.tilt = TiltCoordinator(tilt_rate_limit, dt)
+        self.tilt = TiltCoordinator(tilt_rate_limit, dt, tilt_acceleration_limit)
         self.vestibular = VestibularModel(vestibular, dt, pilots=2)
         self._rates = (0.0, 0.0, 0.0)
 
@@ -107,14 +109,16 @@ class CueingStage:
         return self.conditioner.events
 
     def reset(self, first: AircraftSample) -> None:
-        """Starts every filter in the steady state of ``first`` (a run that starts in cruise
-        does not jump)."""
+        """Starts the filters in the steady state of ``first`` (a run that starts in cruise
+        does not jump) and the cabin level: the head starts at neutral, where the robot is,
+        and the tilt the steady state asks for (11° for the take-off power of a ground start)
+        comes in at the tilt coordinator's rate and acceleration limits, not as a lurch."""
         start = self.conditioner.reset(first)
         u0 = self.scaling.apply(start.cue_input)
         self.system.reset(u0)
         w = (self.system.dc_gain() @ u0).tolist()
-        self.tilt.reset(w[ROLL_TILT], w[PITCH_TILT])
-        attitude, rates, f_sim, omega_sim = _pose(w, (w[ROLL_TILT], w[PITCH_TILT], 0.0, 0.0))
+        self.tilt.reset(0.0, 0.0)
+        attitude, rates, f_sim, omega_sim = _pose(w, (0.0, 0.0, 0.0, 0.0))
         self._rates = rates
         self.vestibular.reset(np.array((*start.reference.tolist(), f_sim[0], f_sim[1],
                                         f_sim[2] + G0, *omega_sim)))

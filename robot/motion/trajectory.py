@@ -1,13 +1,25 @@
-"""Trajectory limits: Ruckig over the seven axes at the controller cycle.
+"""Trajectory limits: smooth setpoints for the seven axes at the controller cycle, Ruckig
+where the limits bind.
 
 Each 60 Hz frame brings a target configuration (from the IK and the collision filter); the
 limiter produces the setpoints of the controller cycles that cover the frame (4 ms, or
 4.032 ms on a real IRC5), jerk-limited and within the velocity and acceleration limits of the
-cell. Ruckig's community version ignores position limits, so the limiter enforces them
-itself: targets are clamped to the working limits, and on every cycle each axis's allowed
-velocity toward a limit is lowered to what it can still brake from, with the cell's
-acceleration and jerk, before reaching it. An axis therefore never passes a limit and is
-always able to come to rest before one.
+cell.
+
+The setpoints follow a uniform cubic B-spline whose control points are the frames' targets:
+C2 across frames (no acceleration steps at the 60 Hz boundaries), its jerk on each frame the
+targets' own third difference, and inside the hull of the targets (so inside the working
+limits); it runs two frames (33 ms) behind the targets. A frame whose spline setpoints would
+leave the velocity window below, or exceed an acceleration or jerk limit, is planned by
+Ruckig instead (time-optimal toward the target, as the limits allow), and later frames
+rejoin the spline through Ruckig with the spline's state as their target, in a frame's time
+when that is feasible.
+
+Ruckig's community version ignores position limits, so the limiter enforces them itself:
+targets are clamped to the working limits, and on every cycle each axis's allowed velocity
+toward a limit is lowered to what it can still brake from, with the cell's acceleration and
+jerk, before reaching it. An axis therefore never passes a limit and is always able to come
+to rest before one.
 """
 
 from __future__ import annotations
@@ -20,6 +32,16 @@ from robot.cell import Cell
 from robot.errors import RobotError
 from robot.joint_command import CONTROLLER_CYCLE, JointCommand
 from robot.speed_window import velocity_window
+
+TRACKING_POLE = 25.0
+"""Where the setpoints' error from the spline decays [rad/s] (a triple pole: back on the
+spline within about a quarter of a second after a frame Ruckig planned)."""
+
+TRACKING_REACH = (5e-3, 5e-2)
+"""The largest error from the spline [m or rad, m/s or rad/s per axis] the setpoints follow
+it from, their jerk clipped to the limits where the spline's own passes them; a larger one
+(a step, a braking frame) is Ruckig's to close: a linear law saturating far from its
+reference overshoots."""
 
 
 class TrajectoryLimiter:
@@ -56,6 +78,8 @@ class TrajectoryLimiter:
         self._origin = 0.0  # of the reset [s]
         self._frames = 0  # frames planned since the reset
         self._previous_target: np.ndarray | None = None
+        self._history: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        """The spline's last three control points (targets), the newest first."""
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,6 +100,7 @@ class TrajectoryLimiter:
         self._time = self._origin = t
         self._frames = 0
         self._previous_target = q
+        self._history = (q, q, q)
 
     def _velocity_window(self, position: list[float], velocity: list[float],
                          acceleration: list[float],
@@ -88,12 +113,12 @@ class TrajectoryLimiter:
         inp = self._inp
         return (list(inp.current_position), list(inp.current_velocity),
                 list(inp.current_acceleration), self._time, self._frames,
-                self._previous_target.copy())
+                self._previous_target.copy(), self._history)
 
     def restore(self, snapshot: tuple) -> None:
         inp = self._inp
         (inp.current_position, inp.current_velocity, inp.current_acceleration, self._time,
-         self._frames, self._previous_target) = snapshot
+         self._frames, self._previous_target, self._history) = snapshot
 
     def stop_point(self) -> np.ndarray:
         """Where each axis comes to rest if it brakes now (per axis, from its speed and its
@@ -118,11 +143,12 @@ class TrajectoryLimiter:
         most to :meth:`stop_point`) and come back to it."""
         position = np.array(self._inp.current_position)
         self._previous_target = position
-        return self.step(position)
+        return self.step(position, smooth=False)
 
-    def step(self, target: np.ndarray) -> JointCommand:
+    def step(self, target: np.ndarray, smooth: bool = True) -> JointCommand:
         """Setpoints for the next frame toward ``target`` (seven axis positions). A non-finite
-        target holds the previous one."""
+        target holds the previous one. ``smooth`` False: Ruckig, time-optimal, this frame
+        (the spline is started again from the target)."""
         target = np.asarray(target, dtype=float)
         if not np.isfinite(target).all():
             target = self._previous_target
@@ -133,7 +159,6 @@ class TrajectoryLimiter:
         velocity[at_limit] = 0.0
         self._previous_target = target
         inp = self._inp
-        inp.target_position = target.tolist()
         # One velocity window for the whole frame, computed as if each axis were already as
         # far toward its limits as it can get within the frame (conservative).
         frame = self.frame
@@ -142,17 +167,85 @@ class TrajectoryLimiter:
         up, down = self._velocity_window(inp.current_position, inp.current_velocity,
                                          inp.current_acceleration, travel)
         inp.max_velocity, inp.min_velocity = up, down
-        inp.target_velocity = [min(max(v, lo * 0.9), hi * 0.9)
-                               for v, lo, hi in zip(velocity.tolist(), down, up, strict=True)]
         start = self._time
         # The setpoints due by the end of this frame: 4 or 5 a 60 Hz frame on a 4 ms grid, so
         # that the grid keeps pace with the frames (250 setpoints a second, not 240).
         self._frames += 1
         frame_end = self._origin + self._frames * self.frame
         cycles = max(1, int((frame_end - self._time) / self.cycle + 1e-9))
-        positions = np.empty((cycles, 7))
-        velocities = np.empty((cycles, 7))
-        accelerations = np.empty((cycles, 7))
+        times = start + np.arange(1, cycles + 1) * self.cycle
+        points = (*self._history[::-1], target)  # the oldest first
+        self._history = (target, *self._history[:2]) if smooth else (target, target, target)
+        planned = None
+        if smooth:
+            tracked = self._track(_spline(points, (times - (frame_end - frame)) / frame, frame))
+            if tracked is not None and self._keeps_limits(tracked, up, down):
+                planned = tracked
+        if planned is None:
+            # Ruckig, time-optimal toward the target itself (a step, an obstacle, a limit);
+            # the setpoints rejoin the spline once they are near enough to follow it.
+            inp.target_position = target.tolist()
+            limited = [min(max(v, lo * 0.9), hi * 0.9)
+                       for v, lo, hi in zip(velocity.tolist(), down, up, strict=True)]
+            planned = self._plan(cycles, target.tolist(), limited, [0.0] * 7)
+        positions, velocities, accelerations = planned
+        inp.current_position = positions[-1].tolist()
+        inp.current_velocity = velocities[-1].tolist()
+        inp.current_acceleration = accelerations[-1].tolist()
+        self._time = start + cycles * self.cycle
+        return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)
+
+    def _keeps_limits(self, planned, up: list[float], down: list[float]) -> bool:
+        """Whether setpoints (positions, velocities, accelerations) keep the velocity window,
+        the acceleration limits and, from the current acceleration on, the jerk limits."""
+        positions, velocities, accelerations = planned
+        jerks = np.diff(np.vstack([self._inp.current_acceleration, accelerations]),
+                        axis=0) / self.cycle
+        return not ((positions < self.lower).any() or (positions > self.upper).any()
+                    or (velocities > np.array(up)).any() or (velocities < np.array(down)).any()
+                    or (np.abs(accelerations) > self.a_max).any()
+                    or (np.abs(jerks) > self.j_max * (1 + 1e-9)).any())
+
+    def _track(self, spline):
+        """The setpoints that follow ``spline`` (positions, velocities, accelerations and the
+        segment's jerk) from the current state: each cycle's jerk is the spline's plus a
+        correction of the state's error (a triple pole at :data:`TRACKING_POLE`), clipped to
+        the jerk and acceleration limits. On the spline the correction is zero and the
+        setpoints are the spline's own; just off it (after a frame Ruckig planned, or where
+        the spline's jerk passes a limit) they rejoin it smoothly. None when the error is
+        beyond :data:`TRACKING_REACH`."""
+        ref_p, ref_v, ref_a, jerk = spline
+        lam = TRACKING_POLE
+        k0, k1, k2 = lam**3, 3 * lam**2, 3 * lam
+        dt = self.cycle
+        p = np.array(self._inp.current_position)
+        v = np.array(self._inp.current_velocity)
+        a = np.array(self._inp.current_acceleration)
+        out = np.empty((3, len(ref_p), 7))
+        for k in range(len(ref_p)):
+            # The error at the end of this cycle if the jerk were the spline's: the correction
+            # acts on what the cycle would leave, so that on the spline it is exactly zero.
+            pe = p + v * dt + a * dt * dt / 2 + jerk * dt**3 / 6
+            ve = v + a * dt + jerk * dt * dt / 2
+            ae = a + jerk * dt
+            error_p, error_v = ref_p[k] - pe, ref_v[k] - ve
+            if (np.abs(error_p) > TRACKING_REACH[0]).any() or (
+                    np.abs(error_v) > TRACKING_REACH[1]).any():
+                return None  # too far from the spline to follow it linearly: Ruckig's frame
+            j = jerk + k0 * error_p + k1 * error_v + k2 * (ref_a[k] - ae)
+            j = np.clip(j, -self.j_max, self.j_max)
+            j = np.clip(j, (-self.a_max - a) / dt, (self.a_max - a) / dt)
+            p = p + v * dt + a * dt * dt / 2 + j * dt**3 / 6
+            v = v + a * dt + j * dt * dt / 2
+            a = a + j * dt
+            out[0, k], out[1, k], out[2, k] = p, v, a
+        return out[0], out[1], out[2]
+
+    def _plan(self, cycles: int, position, velocity, acceleration):
+        """Ruckig, time-optimal toward the target state, sampled on this frame's cycles."""
+        inp = self._inp
+        inp.target_position, inp.target_velocity = position, velocity
+        inp.target_acceleration = acceleration
         # One profile a frame, sampled on the controller grid: the same setpoints as updating
         # Ruckig every cycle toward an unchanged target, for a quarter of the work.
         try:
@@ -161,10 +254,29 @@ class TrajectoryLimiter:
             raise RobotError(f"Ruckig failed at t={self._time:.3f} s: {exc}") from None
         if result not in (Result.Working, Result.Finished):
             raise RobotError(f"Ruckig failed ({result}) at t={self._time:.3f} s")
+        return self._sample(cycles)
+
+    def _sample(self, cycles: int):
+        positions = np.empty((cycles, 7))
+        velocities = np.empty((cycles, 7))
+        accelerations = np.empty((cycles, 7))
         at_time = self._trajectory.at_time
         for k in range(cycles):
-            p, v, a = at_time((k + 1) * self.cycle)
-            positions[k], velocities[k], accelerations[k] = p, v, a
-        inp.current_position, inp.current_velocity, inp.current_acceleration = p, v, a
-        self._time = start + cycles * self.cycle
-        return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)
+            positions[k], velocities[k], accelerations[k] = at_time((k + 1) * self.cycle)
+        return positions, velocities, accelerations
+
+
+def _spline(points: tuple[np.ndarray, ...], u: np.ndarray, frame: float):
+    """(positions, velocities, accelerations, jerk) of the uniform cubic B-spline segment of
+    the four control points ``points`` (the oldest first) at parameters ``u`` in (0, 1], one
+    segment a frame [s] (the jerk is the segment's, constant)."""
+    p0, p1, p2, p3 = points
+    u = u[:, None]
+    w = 1.0 - u
+    positions = (w**3 * p0 + (3 * u**3 - 6 * u**2 + 4) * p1
+                 + (-3 * u**3 + 3 * u**2 + 3 * u + 1) * p2 + u**3 * p3) / 6
+    velocities = (-(w**2) * p0 + (3 * u**2 - 4 * u) * p1 + (-3 * u**2 + 2 * u + 1) * p2
+                  + u**2 * p3) / (2 * frame)
+    accelerations = (w * p0 + (3 * u - 2) * p1 + (1 - 3 * u) * p2 + u * p3) / frame**2
+    jerk = (-p0 + 3 * p1 - 3 * p2 + p3) / frame**3
+    return positions, velocities, accelerations, jerk

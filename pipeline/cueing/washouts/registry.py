@@ -78,6 +78,8 @@ def make_stage(algo: str, config: CueingConfig, dt: float = FRAME_DT,
     from pipeline.cueing.stage import CueingStage
 
     return CueingStage(make_washout(algo, config, filters), config.scaling, dt,
-                       tilt_rate_limit=config.tilt_rate_limit, vestibular=config.vestibular,
+                       tilt_rate_limit=config.tilt_rate_limit,
+                       tilt_acceleration_limit=config.tilt_acceleration_limit,
+                       vestibular=config.vestibular,
                        hold_s=config.hold_s, recover_frames=config.recover_frames,
                        spike_threshold=config.spike_threshold)

@@ -118,43 +118,46 @@ def test_cueing_stage_tilt_moves_no_faster_than_the_limit(axis, sign, form):
     assert np.abs(angles[:, axis]).max() > math.radians(2.0)
 
 
-def _held_target_reference(start: float, target: float, frames: int, per_frame: float):
-    """The angle over ``frames`` frames of a held target, in closed form: it closes the gap
-    by ``per_frame`` a frame until it is there (written apart from the coordinator)."""
-    gap = start - target
-    k = np.arange(1, frames + 1)
-    return target + math.copysign(1.0, gap) * np.maximum(0.0, abs(gap) - k * per_frame)
-
-
 @given(start=st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)),
        segments=st.lists(st.tuples(st.floats(-0.6, 0.6), st.floats(-0.6, 0.6),
-                                   st.integers(1, 240)), min_size=1, max_size=8),
-       rate_deg=st.floats(0.5, 10.0), streaming=st.booleans())
+                                   st.integers(1, 900)), min_size=1, max_size=6),
+       rate_deg=st.floats(0.5, 10.0), accel_deg=st.floats(1.0, 30.0), streaming=st.booleans())
 @settings(max_examples=150, deadline=None)
-def test_any_held_targets_match_the_closed_form_streaming_or_batch(start, segments, rate_deg,
-                                                                    streaming):
-    """Targets held for a while each, from any tilted start, at any rate limit: streaming
-    and batch both give the closed-form angle of each axis (an independent reference)."""
+def test_held_targets_are_reached_within_the_rate_and_acceleration_limits(
+        start, segments, rate_deg, accel_deg, streaming):
+    """Targets held for a while each, from any tilted start, at any limits: the angle's own
+    rate stays within the rate limit, changes by no more than the acceleration limit allows
+    in a frame, and a target held long enough is reached, from rest without overshooting."""
     dt = 1 / 60
-    per_frame = math.radians(rate_deg) * dt
-    tilt = TiltCoordinator(math.radians(rate_deg), dt)
+    rate, accel = math.radians(rate_deg), math.radians(accel_deg)
+    tilt = TiltCoordinator(rate, dt, accel)
     tilt.reset(*start)
     targets = np.vstack([np.tile([roll, pitch], (n, 1)) for roll, pitch, n in segments])
     out = np.array([tilt.step(*t) for t in targets]) if streaming else tilt.run(targets)
-    expected, at = [], list(start)
+    angles = np.vstack([start, out[:, :2]])
+    rates = np.vstack([[0.0, 0.0], np.diff(angles, axis=0) / dt])
+    assert np.abs(rates).max() <= rate * (1 + 1e-9) + 1e-12
+    assert np.abs(np.diff(rates, axis=0)).max() <= accel * dt * (1 + 1e-9) + 1e-12
+    first, at, moving = 0, np.array(start), np.zeros(2)
     for roll, pitch, n in segments:
-        piece = np.column_stack([_held_target_reference(at[0], roll, n, per_frame),
-                                 _held_target_reference(at[1], pitch, n, per_frame)])
-        expected.append(piece)
-        at = piece[-1].tolist()
-    assert np.abs(out[:, :2] - np.vstack(expected)).max() <= 1e-9
+        target = np.array((roll, pitch))
+        piece = out[first:first + n, :2]
+        needed = (np.abs(moving).max() / accel + np.abs(target - at).max() / rate
+                  + 2 * rate / accel + 0.2)
+        if n * dt >= needed:
+            assert np.abs(piece[-1] - target).max() < 1e-9
+            if not moving.any():  # from rest: no overshoot (moving, it may have to pass)
+                beyond = (piece - target) * np.sign(target - at)
+                assert beyond.max() <= 1e-12
+        at, moving = piece[-1], out[first + n - 1, 2:]
+        first += n
 
 
 @pytest.mark.parametrize("form", ["step", "run"])
 def test_the_reported_rates_are_the_angles_own_derivative(form):
     """What the coordinator reports as its rates is what its angles do, frame by frame."""
     dt = 1 / 60
-    tilt = TiltCoordinator(math.radians(4.0), dt)
+    tilt = TiltCoordinator(math.radians(4.0), dt, acceleration_limit=math.radians(400.0))
     assert tilt.rate_limit == math.radians(4.0)
     tilt.reset(0.02, -0.03)
     targets = np.random.default_rng(8).normal(0, 0.05, size=(300, 2))

@@ -108,7 +108,8 @@ def _rest_path_stays_inside(cell, position, velocity, acceleration):
 
 
 _FRAME_TARGETS = st.lists(
-    st.tuples(st.sampled_from(["random", "beyond", "hold", "nan", "jump"]),
+    st.tuples(st.sampled_from(["random", "beyond", "hold", "nan", "jump", "sweep", "sweep",
+                               "sweep"]),
               st.integers(min_value=0, max_value=2**31 - 1)),
     min_size=1, max_size=40)
 
@@ -117,9 +118,10 @@ _FRAME_TARGETS = st.lists(
 @settings(max_examples=60, deadline=None)
 def test_from_any_reachable_state_no_limit_is_passed_and_rest_stays_inside(start, frames):
     """From any start inside the working limits and any stream of targets (anywhere in or
-    far beyond the range, held, NaN, or jumping), every setpoint keeps every position,
-    velocity and acceleration limit, and from every frame's end the axes can still brake to
-    rest (as Ruckig brakes them) without passing a position limit, in either direction."""
+    far beyond the range, held, NaN, jumping, or sweeping steadily toward and past the
+    limits at up to 90 % of the axes' speed), every setpoint keeps every position, velocity
+    and acceleration limit, and from every frame's end the axes can still brake to rest (as
+    Ruckig brakes them) without passing a position limit, in either direction."""
     cell = load_cell()
     v_max, a_max, _ = _limits(cell)
     span = cell.upper - cell.lower
@@ -127,9 +129,12 @@ def test_from_any_reachable_state_no_limit_is_passed_and_rest_stays_inside(start
     limiter = TrajectoryLimiter(cell)
     limiter.reset(cell.lower + span * rng.uniform(0.0, 1.0, 7))
     target = limiter.state[0]
+    sweep = rng.uniform(-0.9, 0.9, 7) * v_max / 60  # a frame's travel of a steady sweep
     for kind, seed in frames:
         pick = np.random.default_rng(seed)
-        if kind == "random":
+        if kind == "sweep":
+            target = np.where(np.isfinite(target), target, limiter.state[0]) + sweep
+        elif kind == "random":
             target = cell.lower + span * pick.uniform(0.0, 1.0, 7)
         elif kind == "beyond":
             target = cell.lower + span * pick.choice([-3.0, -0.2, 1.2, 4.0], 7)
@@ -230,3 +235,24 @@ def test_hold_brings_every_axis_to_rest_no_further_than_its_stop_point(cell):
     v_max, a_max, _ = _limits(cell)
     assert np.all(np.abs(np.vstack([c.velocities for c in commands])) <= v_max)
     assert np.all(np.abs(np.vstack([c.accelerations for c in commands])) <= a_max)
+
+
+@pytest.mark.parametrize("axis, sign", [(0, 1.0), (0, -1.0), (2, 1.0), (5, -1.0)])
+def test_a_smooth_sweep_into_a_limit_brakes_in_time(cell, axis, sign):
+    """A target sweeping into an axis's limit, its speed brought up smoothly to 90 % of the
+    axis's (so that the setpoints follow it on the spline, not by Ruckig), and held at the
+    limit: the smooth setpoints give way to braking early enough that no setpoint passes
+    the limit and from every frame's end the axis can still come to rest inside."""
+    v_max, a_max, _ = _limits(cell)
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.neutral)
+    target = cell.neutral.copy()
+    for k in range(900):
+        speed = 0.9 * v_max[axis] * 0.5 * (1 - math.cos(math.pi * min(k / 180, 1.0)))
+        target[axis] += sign * speed / 60
+        command = limiter.step(target)
+        assert np.all(command.positions >= cell.lower) and np.all(command.positions <= cell.upper)
+        assert np.all(np.abs(command.velocities) <= v_max)
+        assert _rest_path_stays_inside(cell, *limiter.state)
+    limit = cell.upper[axis] if sign > 0 else cell.lower[axis]
+    assert abs(limiter.state[0][axis] - limit) < 1e-3  # it got there
