@@ -20,6 +20,7 @@ from aircraft import guidance
 from aircraft.catalog import aircraft_profile
 from aircraft.errors import AircraftError, ConfigError, UnknownScenario
 from aircraft.flight_model import InitialCondition
+from aircraft.motion_axes import MOTION_AXES
 from aircraft.runway import Runway, runway
 from aircraft.toml_table import Table, load_toml
 from aircraft.units import FT, KT
@@ -84,6 +85,9 @@ class Scenario:
     nominal_duration: float
     max_duration: float
     source: str
+    judged_on: tuple[str, ...] = ()
+    """The motion channels a manoeuvre is judged on (of x, y, z, roll, pitch, yaw; empty
+    for a whole flight)."""
 
     def build_phases(self) -> list[guidance.Phase]:
         return [spec.build() for spec in self.phases]
@@ -202,9 +206,21 @@ def parse_scenario(path: Path, name: str | None = None) -> Scenario:
         nominal_duration=root.number("nominal_duration_s", 1, 7200),
         max_duration=root.number("max_duration_s", 1, 7200, default=1200.0),
         source=str(path),
+        judged_on=_judged_on(root),
     )
     root.finish()
     return scenario
+
+
+def _judged_on(root: Table) -> tuple[str, ...]:
+    if "judged_on" not in root.keys():
+        return ()
+    value = root.raw("judged_on")
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(v, str) and v in MOTION_AXES for v in value)
+            or len(set(value)) != len(value)):
+        raise root.error("judged_on", "expected distinct channels among " + ", ".join(MOTION_AXES))
+    return tuple(value)
 
 
 def _shipped_dir() -> Path:

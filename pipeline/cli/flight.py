@@ -26,14 +26,16 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
         scenario = load_scenario(name)
         rows.append({"name": name, "aircraft": scenario.aircraft,
                      "nominal_duration_s": scenario.nominal_duration,
-                     "description": scenario.description})
+                     "description": scenario.description,
+                     "judged_on": list(scenario.judged_on)})
     if args.json:
         print(json.dumps(rows, indent=2))
     else:
         width = max(len(r["name"]) for r in rows)
         for r in rows:
+            judged = f" (judged on {', '.join(r['judged_on'])})" if r["judged_on"] else ""
             print(f"{r['name']:<{width}}  {r['aircraft']:<6} {r['nominal_duration_s']:5.0f} s  "
-                  f"{r['description']}")
+                  f"{r['description']}{judged}")
     return 0
 
 

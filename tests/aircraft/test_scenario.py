@@ -6,7 +6,7 @@ import pytest
 
 from aircraft.errors import ConfigError, UnknownAircraft, UnknownScenario
 from aircraft.guidance import LegsPhase
-from aircraft.scenario import load_scenario, shipped_scenarios
+from aircraft.scenario import load_scenario, parse_scenario, shipped_scenarios
 
 REQUIRED = {"lrop-08r-circuit", "cruise-1c", "landing-2a", "takeoff-rotation",
             "engine-failure-v1-vr", "go-around", "configuration-change"}
@@ -48,6 +48,31 @@ def test_shipped_scenario_loads(name):
     assert scenario.phases
     first, second = scenario.build_phases(), scenario.build_phases()
     assert first[0] is not second[0]
+
+
+MANOEUVRES = {"manoeuvre-turn-30": ("roll", "y", "yaw"), "manoeuvre-pull-up": ("pitch", "z", "x"),
+              "manoeuvre-power-step": ("x", "pitch"), "manoeuvre-heave-step": ("z", "pitch"),
+              "manoeuvre-rudder-doublet": ("yaw", "y", "roll")}
+
+
+def test_the_manoeuvre_library_names_the_channels_each_is_judged_on():
+    for name, channels in MANOEUVRES.items():
+        assert load_scenario(name).judged_on == channels
+    assert load_scenario("lrop-08r-circuit").judged_on == ()
+
+
+@pytest.mark.parametrize("value", ['["rol"]', '[]', '["x", "x"]', '"x"', '[1]'])
+def test_judged_on_names_distinct_channels(tmp_path, value):
+    text = (_shipped_text("manoeuvre-turn-30")
+            .replace('judged_on = ["roll", "y", "yaw"]', f"judged_on = {value}"))
+    with pytest.raises(ConfigError, match="judged_on"):
+        parse_scenario(_write(tmp_path, text))
+
+
+def _shipped_text(name):
+    from aircraft.scenario import _shipped_dir
+
+    return (_shipped_dir() / f"{name}.toml").read_text()
 
 
 def test_circuit_is_flown_on_the_south_side():
