@@ -26,10 +26,11 @@ class DiscreteLTI:
         self._ny = self.c.shape[0]
 
     @classmethod
-    def from_continuous(cls, a, b, c, d, dt: float) -> "DiscreteLTI":
-        """Zero-order-hold discretisation of the continuous system (a, b, c, d)."""
+    def from_continuous(cls, a, b, c, d, dt: float, method: str = "zoh") -> "DiscreteLTI":
+        """The continuous system (a, b, c, d) discretised at ``dt`` [s]: "zoh" (the input
+        held over each step) or "foh" (the input linear between samples)."""
         ad, bd, cd, dd, _ = cont2discrete((np.atleast_2d(a), np.atleast_2d(b), np.atleast_2d(c),
-                                           np.atleast_2d(d)), dt, method="zoh")
+                                           np.atleast_2d(d)), dt, method=method)
         return cls(ad, bd, cd, dd, dt)
 
     @property

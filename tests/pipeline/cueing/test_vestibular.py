@@ -81,3 +81,30 @@ def test_pilots_side_by_side_each_sense_as_one_alone(pilots):
     steady.reset(u0)
     held = steady.run(np.tile(u0, (50, 1)))
     assert np.abs(held - held[0]).max() < 1e-9 and np.abs(held[0]).max() > 0
+
+
+def test_the_sensed_signals_do_not_depend_on_the_frame_rate():
+    """A sharp roll input (a 0.3 s rate pulse, the kind a tilt corner or a gust makes),
+    linear between 60 Hz frames: the model at 60 Hz senses what it senses at 960 Hz on the
+    same input interpolated, to within 1e-6 of its peak; held over each frame instead (a
+    zero-order hold), the 200 rad/s canal pole would turn each step into a spike."""
+    frame = 1 / 60
+    t = np.arange(0, 6, frame)
+    p = np.where((t > 1.0) & (t < 1.3), 0.3, 0.0) + 0.05 * np.sin(2.0 * t)
+    u = np.zeros((len(t), 6))
+    u[:, 2] = 9.80665
+    u[:, 3] = p
+
+    def sensed(dt, inputs):
+        model = VestibularModel(DEFAULT_VESTIBULAR, dt)
+        model.reset(inputs[0])
+        return model.run(inputs)
+
+    coarse = sensed(frame, u)
+    fine_t = np.arange(0, t[-1] + 1e-9, frame / 16)
+    fine_u = np.column_stack([np.interp(fine_t, t, u[:, k]) for k in range(6)])
+    fine = sensed(frame / 16, fine_u)[::16]
+    assert np.abs(coarse[:, 3] - fine[:, 3]).max() < 1e-6 * np.abs(fine[:, 3]).max()
+    held = np.repeat(u, 16, axis=0)[: len(fine_u)]
+    staircase = sensed(frame / 16, held)[::16]
+    assert np.abs(staircase[:, 3]).max() > 1.5 * np.abs(fine[:, 3]).max()
