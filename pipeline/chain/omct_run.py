@@ -21,11 +21,14 @@ from robot.motion.stage import RobotMotionStage
 @dataclass(frozen=True, slots=True)
 class OmctPoint:
     """One frequency [rad/s] of one test: the cue's response and the delivered one (None when
-    the robot was left out)."""
+    the robot was left out); ``tilt_limited``: the tilt coordinator's rate or acceleration
+    limit bound during the fitted periods, so the point measures the limiter's non-linear
+    response as much as the washout's."""
 
     omega: float
     cue: omct.Response
     delivered: omct.Response | None
+    tilt_limited: bool
 
 
 @dataclass(frozen=True)
@@ -56,6 +59,16 @@ class OmctResult:
                                       "boundaries": omct.BOUNDARIES, "tests": tests}))
 
 
+def _tilt_limited(series: CueSeries, stage: CueingStage, start: float) -> bool:
+    """Whether the tilt ran at its rate or acceleration limit after ``start`` [s]."""
+    keep = series.t >= start - 1e-9
+    rates = series.tilt_rate[keep]
+    tilt = stage.tilt
+    accelerations = np.diff(rates, axis=0) / stage.dt
+    return bool(np.abs(rates).max(initial=0.0) >= tilt.rate_limit * (1 - 1e-9)
+                or np.abs(accelerations).max(initial=0.0) >= tilt.acceleration_limit * (1 - 1e-6))
+
+
 def delivered_response(test: omct.OmctTest, omega: float, series: CueSeries,
                        model: RobotModel) -> omct.Response:
     """The response of the head motion the robot delivers for ``series``."""
@@ -83,11 +96,13 @@ def run_omct(algorithm: str, make_stage: Callable[[], CueingStage], model: Robot
         test = omct.omct_test(name)
         points = []
         for omega in frequencies:
-            series = make_stage().run(omct.samples(test, omega))
+            stage = make_stage()
+            series = stage.run(omct.samples(test, omega))
             cue = omct.respond(test, omega, series.t, series.f_simulator,
                                series.omega_simulator, series.attitude)
             delivered = None if model is None else delivered_response(test, omega, series, model)
-            points.append(OmctPoint(omega, cue, delivered))
+            points.append(OmctPoint(omega, cue, delivered,
+                                    _tilt_limited(series, stage, omct.measured_from(omega))))
             if progress is not None:
                 progress(name, omega)
         results[name] = points

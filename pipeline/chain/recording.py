@@ -80,10 +80,11 @@ class MotionRecorder:
     def flush(self) -> None:
         if self.run_id is None:
             return  # no run begun: nothing to attach the controller's messages to
-        with self._feedback_lock:
-            feedback, self._feedback = self._feedback, []
         db = self._db
+        feedback: list[tuple] = []
         try:
+            with self._feedback_lock:
+                feedback, self._feedback = self._feedback, []
             # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back
             # and leaves the batch to be written whole by the flush of the clean stop.
             with db:

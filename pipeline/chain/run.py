@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.errors import AircraftError
 from aircraft.flight import fly
 from aircraft.flight_model import FRAME_DT
 from aircraft.frame_clock import FrameClock
@@ -160,21 +161,34 @@ def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: Ru
     try:
         try:
             fly(scenario, loop.model, recorder=recorder, realtime=realtime,
-                         on_frame=loop, clock=loop.pacing)
+                on_frame=loop, clock=loop.pacing)
         except RunError as exc:
             recorder.event(loop.t, "run", str(exc))
             recorder.finish("failed", str(exc))
             raise RunError(f"{exc} at t={loop.t:.1f} s; the run stopped there (the recording "
                            "up to that point is kept)") from None
+        except AircraftError:
+            raise  # fly() has recorded how the flight ended
+        except Exception as exc:  # a fault of the chain itself: recorded, then raised as it is
+            why = f"{type(exc).__name__}: {exc}"
+            recorder.event(loop.t, "run", why)
+            recorder.finish("failed", why)
+            raise
         # The controller plays the last commands, then the bridge brings it to rest.
         try:
-            link.wait_for(lambda c: c.bridge_status.state == "holding"
+            link.wait_for(lambda c: c.check_alive() is None
+                          and c.bridge_status.state == "holding"
                           and c.bridge_status.commands >= len(loop.frames), DRAIN_TIMEOUT,
                           "the controller to play the last commands")
         except LinkTimeout:
             recorder.finish("failed", "the controller did not play the last commands")
             raise RunError("the controller did not play the last commands within "
                            f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
+        except LinkProcessError as exc:
+            recorder.event(loop.t, "run", str(exc))
+            recorder.finish("failed", str(exc))
+            raise RunError(f"{exc} while the controller played the last commands (the "
+                           "recording is kept)") from None
         time.sleep(0.3)  # the last statuses and feedback
     except KeyboardInterrupt as exc:
         # Also while the controller plays the last commands, after the flight recorded
@@ -207,7 +221,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         publisher = JointCommandPublisher(link.session, link.keys, "run", lossless=not realtime)
         motion = MotionRecorder(recorder)
         feedback = ControllerFeedback(motion)
-        link.watch(link.keys.joint_state, feedback.on_sample)
+        listening = link.watch(link.keys.joint_state, feedback.on_sample)
         if on_started is not None:
             on_started(link)
         chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model),
@@ -216,11 +230,15 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         try:
             _fly(scenario, loop, link, recorder, realtime)
         finally:
-            publisher.undeclare()
-            motion.close()
-            _record_unreadable(recorder, feedback, loop.t)
-        for event in chain.robot.events:
-            recorder.event(event.t, f"robot-{event.layer}", event.message)
+            # However the run ended: no more feedback, then everything taken is written.
+            try:
+                link.unwatch(listening)
+                publisher.undeclare()
+            finally:
+                motion.close()
+                _record_unreadable(recorder, feedback, loop.t)
+                for event in chain.robot.events:
+                    recorder.event(event.t, f"robot-{event.layer}", event.message)
         flown = FlownRun(scenario_name, algo, recorder.run_id, realtime, loop.frames,
                          CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
                          np.array(loop.frame_costs), link.bridge_status, link.controller_status,

@@ -85,7 +85,10 @@ def _cmd_omct(args: argparse.Namespace) -> int:
             line = f"    {p.omega:7.3f} {p.cue.gain:9.3f} {p.cue.phase_deg:7.1f}"
             if p.delivered is not None:
                 line += f" {p.delivered.gain:10.3f} {p.delivered.phase_deg:7.1f}"
-            print(line)
+            print(line + ("  *" if p.tilt_limited else ""))
+    if any(p.tilt_limited for points in result.tests.values() for p in points):
+        print("  * the tilt coordinator's rate or acceleration limit bound during the fit: the "
+              "point measures the limiter as much as the washout")
     at_one = [n for n in result.tests if n in DIRECT and 1.0 in args.frequencies]
     if at_one:
         print(f"fidelity at 1 rad/s ({BOUNDARIES})")

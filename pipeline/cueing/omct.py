@@ -15,9 +15,11 @@ response with what a rotation or a tilt would give:
   give the same sustained specific force. Gain 1: full tilt coordination.
 
 Phases are of the output relative to the reference [deg], in (−180, 180]. Amplitudes are
-small enough to stay on the linear part of the scaling and under the tilt-rate limit
-(:data:`AMPLITUDES`); the response is fitted (sine, cosine, offset, least squares) over the
-last whole periods of a run long enough for the washout's slowest mode to settle.
+small enough to stay on the linear part of the scaling and, up to 2.5 rad/s, under the tilt
+coordinator's limits (:data:`AMPLITUDES`; above, the tilt of the coordination tests reaches
+its acceleration limit, and those points are flagged); the response is fitted (sine,
+cosine, offset, least squares) over the last whole periods of a run long enough for the
+washout's slowest mode to settle.
 """
 
 from __future__ import annotations

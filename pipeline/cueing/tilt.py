@@ -4,10 +4,12 @@ The washout proposes a tilt (roll, pitch) [rad]; the coordinator follows it with
 most ``rate_limit`` [rad/s] (3°/s by default, below the canal threshold) and a rate that
 changes by at most ``acceleration_limit`` [rad/s²] a second, so the rotation itself is not
 perceived and the tilt has no corners: a rate that jumps from one frame to the next is a
-spike of angular acceleration, which the canals sense and the robot turns into jerk. Toward a
-held target the rate is also no more than the one from which the tilt can stop there at that
-acceleration, so it arrives without overshooting; a target it can reach within a frame
-under both limits it meets exactly (no lag where the limits do not bind). What the limited
+spike of angular acceleration, which the canals sense and the robot turns into jerk. Toward
+the target the rate is also no more than the one from which the tilt can stop on it at that
+acceleration (relative to the target's own rate, from its last two frames), so a target held
+from rest is reached without overshooting; one that moves and then stops can be passed by up
+to rate²/(2·acceleration). A target it can reach within a frame under both limits it meets
+exactly (no lag where the limits do not bind). What the limited
 tilt cannot render in time is dropped, not pushed into the translational channel: the
 workspace stays as the washout planned it.
 """

@@ -244,9 +244,18 @@ class LinkProcesses:
         """The harness's own Zenoh session (connected to the bridge)."""
         return self._session
 
-    def watch(self, key: str, callback) -> None:
-        """Subscribes ``callback(sample)`` to ``key`` for the life of the harness."""
-        self._watchers.append(self._session.declare_subscriber(key, callback))
+    def watch(self, key: str, callback):
+        """Subscribes ``callback(sample)`` to ``key`` for the life of the harness (or until
+        :meth:`unwatch`); returns the subscription."""
+        subscriber = self._session.declare_subscriber(key, callback)
+        self._watchers.append(subscriber)
+        return subscriber
+
+    def unwatch(self, subscriber) -> None:
+        """Ends a subscription of :meth:`watch` (no more callbacks once it returns)."""
+        if subscriber in self._watchers:
+            self._watchers.remove(subscriber)
+            subscriber.undeclare()
 
     def wait_for(self, predicate, timeout: float, what: str) -> None:
         end = time.monotonic() + timeout

@@ -9,11 +9,14 @@ cell.
 The setpoints follow a uniform cubic B-spline whose control points are the frames' targets:
 C2 across frames (no acceleration steps at the 60 Hz boundaries), its jerk on each frame the
 targets' own third difference, and inside the hull of the targets (so inside the working
-limits); it runs two frames (33 ms) behind the targets. A frame whose spline setpoints would
-leave the velocity window below, or exceed an acceleration or jerk limit, is planned by
-Ruckig instead (time-optimal toward the target, as the limits allow), and later frames
-rejoin the spline through Ruckig with the spline's state as their target, in a frame's time
-when that is feasible.
+limits); it runs two frames (33 ms) behind the targets. The setpoints track it with a small
+correction (clipped to the jerk and acceleration limits) from within :data:`TRACKING_REACH`
+of it. A frame whose setpoints would leave the velocity window, or exceed an acceleration
+or jerk limit, or that starts farther from the spline than that (a step, an
+obstacle, a limit), is planned by Ruckig instead, time-optimal toward the target; the
+setpoints take to the spline again once they are within reach of it (while the target moves
+fast, Ruckig's frames lead the spline by more than the reach, and Ruckig keeps the frames
+until the target slows).
 
 Ruckig's community version ignores position limits, so the limiter enforces them itself:
 targets are clamped to the working limits, and on every cycle each axis's allowed velocity
@@ -34,8 +37,8 @@ from robot.joint_command import CONTROLLER_CYCLE, JointCommand
 from robot.speed_window import velocity_window
 
 TRACKING_POLE = 25.0
-"""Where the setpoints' error from the spline decays [rad/s] (a triple pole: back on the
-spline within about a quarter of a second after a frame Ruckig planned)."""
+"""Where the setpoints' error from the spline decays [rad/s] (a triple pole: an error within
+reach is gone within about a quarter of a second)."""
 
 TRACKING_REACH = (5e-3, 5e-2)
 """The largest error from the spline [m or rad, m/s or rad/s per axis] the setpoints follow

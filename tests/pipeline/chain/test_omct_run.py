@@ -35,6 +35,11 @@ def test_the_command_prints_json_and_refuses_an_unknown_test_on_one_line(capsys)
     assert [p["omega"] for p in plain["tests"]["yaw"]["points"]] == [1.0, 2.512]
     assert plain["tests"]["yaw"]["points"][0]["delivered"] is None
     assert "fidelity_at_1_rad_s" not in plain["tests"]["sway-roll"]  # a cross-coupling
+    assert main(["omct", "--tests", "surge-pitch", "--frequencies", "1,6.31", "--no-delivered",
+                 "--json"]) == 0
+    points = json.loads(capsys.readouterr().out)["tests"]["surge-pitch"]["points"]
+    # At 6.31 rad/s the coordination's tilt runs at its acceleration limit: flagged.
+    assert [p["tilt_limited"] for p in points] == [False, True]
     with pytest.raises(SystemExit) as info:
         main(["omct", "--tests", "rol"])
     assert info.value.code == 2

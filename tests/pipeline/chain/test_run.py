@@ -224,3 +224,33 @@ def test_sigkill_of_a_run_ends_its_children_and_the_run_reads_vanished(tmp_path)
         assert info.status == "vanished" and str(proc.popen.pid) in info.message
     finally:
         proc.close()
+
+
+def test_a_fault_of_the_chain_itself_is_recorded_as_the_runs_end(tmp_path, monkeypatch):
+    """An error that is not the run's own (here the robot stage's, raised at frame 30): the
+    run is recorded as failed with the error as its event, the motion recorded so far is
+    kept, and the error itself reaches the caller."""
+    from robot.errors import RobotError
+    from robot.motion.stage import RobotMotionStage
+
+    real, calls = RobotMotionStage.step, []
+
+    def failing(self, *args):
+        calls.append(1)
+        if len(calls) == 30:
+            raise RobotError("Ruckig failed at t=0.483 s: deliberately")
+        return real(self, *args)
+
+    monkeypatch.setattr(RobotMotionStage, "step", failing)
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    out = tmp_path / "fault.db"
+    with pytest.raises(RobotError, match="deliberately"):
+        run(str(scenario), load_config(), load_cell(), out)
+    counts, status = _tables(out)
+    assert status == [("failed",)]
+    assert counts["cues"] == 29 and counts["samples"] >= 29
+    db = sqlite3.connect(out)
+    events = db.execute("SELECT kind, message FROM events").fetchall()
+    db.close()
+    assert ("run", "RobotError: Ruckig failed at t=0.483 s: deliberately") in events

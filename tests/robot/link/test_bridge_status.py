@@ -82,6 +82,9 @@ def test_the_reply_latency_starts_at_the_kernels_receipt(bridge):
     with controller() as sock:
         for n in range(1, 6):
             assert exchange(sock, bridge, robot_message(n, feedback)) is not None
+            # Let the EGM thread leave the read loop of this datagram first: a datagram
+            # already queued when it reads again is read without the hold-up.
+            time.sleep(0.02)
     time.sleep(0.05)
     p50, p99, worst = bridge.latency.summary()
     assert bridge.latency.total == 5

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from robot.cell import load_cell
@@ -83,13 +83,23 @@ def test_braking_speed():
 
 def _rest_path_stays_inside(cell, position, velocity, acceleration):
     """Brakes every axis from the given state to rest with Ruckig at the cell's acceleration
-    and jerk (an independent stop, not the limiter's own estimate): True when no axis passes
-    a position limit on the way."""
-    from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
+    and jerk, each axis on its own as the bridge's stops brake them (an independent stop,
+    not the limiter's own estimate; synchronised, a fast axis would be slowed to the
+    slowest's time and brake over a longer way than any stop of the cell does): True when
+    no axis passes a position limit on the way."""
+    from ruckig import (
+        ControlInterface,
+        InputParameter,
+        OutputParameter,
+        Result,
+        Ruckig,
+        Synchronization,
+    )
 
     _, a_max, j_max = _limits(cell)
     otg, inp, out = Ruckig(7, 0.001), InputParameter(7), OutputParameter(7)
     inp.control_interface = ControlInterface.Velocity
+    inp.synchronization = Synchronization.No
     inp.current_position = list(position)
     inp.current_velocity = list(velocity)
     inp.current_acceleration = list(acceleration)
@@ -115,6 +125,9 @@ _FRAME_TARGETS = st.lists(
 
 
 @given(start=st.integers(min_value=0, max_value=2**31 - 1), frames=_FRAME_TARGETS)
+@example(start=239, frames=[("random", 1), ("jump", 0), ("random", 1), ("beyond", 1),
+                            ("random", 0), ("random", 0), ("random", 0), ("random", 0),
+                            ("random", 5694000), ("random", 1)])
 @settings(max_examples=60, deadline=None)
 def test_from_any_reachable_state_no_limit_is_passed_and_rest_stays_inside(start, frames):
     """From any start inside the working limits and any stream of targets (anywhere in or
