@@ -281,7 +281,9 @@ class PopulationObjective:
                                          budget)
 
     def _tilt(self, target: np.ndarray) -> np.ndarray:
-        """The tilt coordinator on a batch of tilt targets (P, N): rate limited, from zero."""
+        """The tilt coordinator on a batch of tilt targets (P, N), from zero: its rate limit
+        only (the stage's coordinator also limits the tilt's acceleration; the candidates
+        the GA keeps are checked in the stage itself before they are accepted)."""
         return rate_limit_batch(np.ascontiguousarray(target), self.tilt_rate_limit * self.dt)
 
     def score(self, outputs: dict[tuple[str, int, int], np.ndarray], feasible: np.ndarray,
@@ -296,7 +298,7 @@ class PopulationObjective:
         for channel in CHANNELS:
             if channel in ("surge-pitch", "sway-roll"):
                 # The rotational column's rate is the attitude's; the specific-force
-                # column's, integrated, is the tilt target, rate limited as in the stage.
+                # column's, integrated, is the tilt target, under the stage's rate limit.
                 attitude_rate = outputs[(channel, 0, 0)]
                 tilt = self._tilt(_integral(outputs[(channel, 0, 1)], self.dt))
                 tilt_rate = np.diff(tilt, axis=-1, prepend=0.0) / self.dt
