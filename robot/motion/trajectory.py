@@ -34,6 +34,7 @@ from aircraft.flight_model import FRAME_DT
 from robot.cell import Cell
 from robot.errors import RobotError
 from robot.joint_command import CONTROLLER_CYCLE, JointCommand
+from robot.motion.spline_tracking import FOLLOWED, follow_spline
 from robot.speed_window import velocity_window
 
 TRACKING_POLE = 25.0
@@ -77,6 +78,7 @@ class TrajectoryLimiter:
         # Each axis follows its own target as fast as it can: tracking needs no common
         # arrival time, and per-axis profiles always exist.
         self._inp.synchronization = Synchronization.No
+        _warm_up()
         self._time = 0.0  # of the last setpoint [s]
         self._origin = 0.0  # of the reset [s]
         self._frames = 0  # frames planned since the reset
@@ -181,9 +183,14 @@ class TrajectoryLimiter:
         self._history = (target, *self._history[:2]) if smooth else (target, target, target)
         planned = None
         if smooth:
-            tracked = self._track(_spline(points, (times - (frame_end - frame)) / frame, frame))
-            if tracked is not None and self._keeps_limits(tracked, up, down):
-                planned = tracked
+            out = np.empty((3, cycles, 7))
+            if follow_spline(np.array(points), (times - (frame_end - frame)) / frame, frame,
+                             self.cycle, np.array(inp.current_position),
+                             np.array(inp.current_velocity), np.array(inp.current_acceleration),
+                             TRACKING_REACH[0], TRACKING_REACH[1], TRACKING_POLE, self.j_max,
+                             self.a_max, self.lower, self.upper, np.array(up),
+                             np.array(down), out) == FOLLOWED:
+                planned = out[0], out[1], out[2]
         if planned is None:
             # Ruckig, time-optimal toward the target itself (a step, an obstacle, a limit);
             # the setpoints rejoin the spline once they are near enough to follow it.
@@ -197,52 +204,6 @@ class TrajectoryLimiter:
         inp.current_acceleration = accelerations[-1].tolist()
         self._time = start + cycles * self.cycle
         return JointCommand(start + self.cycle, self.cycle, positions, velocities, accelerations)
-
-    def _keeps_limits(self, planned, up: list[float], down: list[float]) -> bool:
-        """Whether setpoints (positions, velocities, accelerations) keep the velocity window,
-        the acceleration limits and, from the current acceleration on, the jerk limits."""
-        positions, velocities, accelerations = planned
-        jerks = np.diff(np.vstack([self._inp.current_acceleration, accelerations]),
-                        axis=0) / self.cycle
-        return not ((positions < self.lower).any() or (positions > self.upper).any()
-                    or (velocities > np.array(up)).any() or (velocities < np.array(down)).any()
-                    or (np.abs(accelerations) > self.a_max).any()
-                    or (np.abs(jerks) > self.j_max * (1 + 1e-9)).any())
-
-    def _track(self, spline):
-        """The setpoints that follow ``spline`` (positions, velocities, accelerations and the
-        segment's jerk) from the current state: each cycle's jerk is the spline's plus a
-        correction of the state's error (a triple pole at :data:`TRACKING_POLE`), clipped to
-        the jerk and acceleration limits. On the spline the correction is zero and the
-        setpoints are the spline's own; just off it (after a frame Ruckig planned, or where
-        the spline's jerk passes a limit) they rejoin it smoothly. None when the error is
-        beyond :data:`TRACKING_REACH`."""
-        ref_p, ref_v, ref_a, jerk = spline
-        lam = TRACKING_POLE
-        k0, k1, k2 = lam**3, 3 * lam**2, 3 * lam
-        dt = self.cycle
-        p = np.array(self._inp.current_position)
-        v = np.array(self._inp.current_velocity)
-        a = np.array(self._inp.current_acceleration)
-        out = np.empty((3, len(ref_p), 7))
-        for k in range(len(ref_p)):
-            # The error at the end of this cycle if the jerk were the spline's: the correction
-            # acts on what the cycle would leave, so that on the spline it is exactly zero.
-            pe = p + v * dt + a * dt * dt / 2 + jerk * dt**3 / 6
-            ve = v + a * dt + jerk * dt * dt / 2
-            ae = a + jerk * dt
-            error_p, error_v = ref_p[k] - pe, ref_v[k] - ve
-            if (np.abs(error_p) > TRACKING_REACH[0]).any() or (
-                    np.abs(error_v) > TRACKING_REACH[1]).any():
-                return None  # too far from the spline to follow it linearly: Ruckig's frame
-            j = jerk + k0 * error_p + k1 * error_v + k2 * (ref_a[k] - ae)
-            j = np.clip(j, -self.j_max, self.j_max)
-            j = np.clip(j, (-self.a_max - a) / dt, (self.a_max - a) / dt)
-            p = p + v * dt + a * dt * dt / 2 + j * dt**3 / 6
-            v = v + a * dt + j * dt * dt / 2
-            a = a + j * dt
-            out[0, k], out[1, k], out[2, k] = p, v, a
-        return out[0], out[1], out[2]
 
     def _plan(self, cycles: int, position, velocity, acceleration):
         """Ruckig, time-optimal toward the target state, sampled on this frame's cycles."""
@@ -269,17 +230,9 @@ class TrajectoryLimiter:
         return positions, velocities, accelerations
 
 
-def _spline(points: tuple[np.ndarray, ...], u: np.ndarray, frame: float):
-    """(positions, velocities, accelerations, jerk) of the uniform cubic B-spline segment of
-    the four control points ``points`` (the oldest first) at parameters ``u`` in (0, 1], one
-    segment a frame [s] (the jerk is the segment's, constant)."""
-    p0, p1, p2, p3 = points
-    u = u[:, None]
-    w = 1.0 - u
-    positions = (w**3 * p0 + (3 * u**3 - 6 * u**2 + 4) * p1
-                 + (-3 * u**3 + 3 * u**2 + 3 * u + 1) * p2 + u**3 * p3) / 6
-    velocities = (-(w**2) * p0 + (3 * u**2 - 4 * u) * p1 + (-3 * u**2 + 2 * u + 1) * p2
-                  + u**2 * p3) / (2 * frame)
-    accelerations = (w * p0 + (3 * u - 2) * p1 + (1 - 3 * u) * p2 + u * p3) / frame**2
-    jerk = (-p0 + 3 * p1 - 3 * p2 + p3) / frame**3
-    return positions, velocities, accelerations, jerk
+def _warm_up() -> None:
+    """Compiles (or loads from the cache) the smooth setpoints' kernel before the first frame
+    needs it, so that no frame of a real-time loop pays for it."""
+    z, one = np.zeros(7), np.ones(7)
+    follow_spline(np.zeros((4, 7)), np.ones(1), FRAME_DT, CONTROLLER_CYCLE, z, z, z, 1.0, 1.0,
+                  TRACKING_POLE, one, one, -one, one, one, -one, np.empty((3, 1, 7)))
