@@ -8,6 +8,7 @@ from pathlib import Path
 
 from pipeline.chain.omct_run import OmctResult
 from pipeline.cueing import omct
+from pipeline.cueing.figure_file import save_figure
 
 
 def plot_bode(result: OmctResult, out_dir: Path) -> list[Path]:
@@ -42,10 +43,6 @@ def plot_bode(result: OmctResult, out_dir: Path) -> list[Path]:
         for ax in (gain_ax, phase_ax):
             ax.grid(True, which="both", alpha=0.3)
         gain_ax.legend(loc="lower left", fontsize=8)
-        fig.suptitle(f"OMCT {name}: {result.algorithm}")
-        fig.tight_layout()
-        path = out_dir / f"omct-{result.algorithm}-{name}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, f"OMCT {name}: {result.algorithm}",
+                                 out_dir / f"omct-{result.algorithm}-{name}.png"))
     return paths

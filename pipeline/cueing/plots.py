@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.cueing.figure_file import save_figure
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.vestibular import AXES
 
@@ -65,10 +66,6 @@ def plot_channels(series: CueSeries, out_dir: Path, title: str, tilt_rate_limit:
         for ax in axes:
             ax.grid(True, alpha=0.3)
             ax.legend(loc="upper right", fontsize=8)
-        fig.suptitle(f"{title}: {_LABELS[axis]} channel")
-        fig.tight_layout()
-        path = out_dir / f"{axis}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, f"{title}: {_LABELS[axis]} channel",
+                                 out_dir / f"{axis}.png"))
     return paths

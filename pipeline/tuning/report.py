@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 
 from pipeline.cueing.config import CueingConfig
+from pipeline.cueing.figure_file import save_figure
 from pipeline.cueing.metrics import evaluate
 from pipeline.cueing.washouts.filter_set import FilterSet
 from pipeline.cueing.washouts.registry import make_stage
@@ -57,12 +58,8 @@ def write_report(directory: Path, inputs: list[TuningInput], holdout: TuningInpu
             ax.grid(alpha=0.3)
         axes[0].legend(loc="upper right", fontsize=8)
         axes[-1].set_xlabel("time [s]")
-        figure.suptitle(f"{item.name} ({role})")
-        figure.tight_layout()
-        path = directory / f"{_slug(item.name)}.png"
-        figure.savefig(path, dpi=110)
-        plt.close(figure)
-        written.append(path)
+        written.append(save_figure(figure, f"{item.name} ({role})",
+                                   directory / f"{_slug(item.name)}.png", dpi=110))
     (directory / "metrics.json").write_text(json.dumps(table, indent=2))
     written.append(directory / "metrics.json")
     lines = ["# GA-tuned against LQR optimal washout", "",

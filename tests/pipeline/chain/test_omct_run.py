@@ -27,6 +27,18 @@ def test_the_robot_delivers_the_surge_cue_it_is_given_at_1_rad_s():
         "cue": point.cue.fidelity, "delivered": point.delivered.fidelity}
 
 
+def test_the_command_writes_its_json_and_one_bode_figure_per_test(tmp_path, capsys):
+    out = tmp_path / "omct"
+    assert main(["omct", "--tests", "roll,surge", "--frequencies", "1", "--no-delivered",
+                 "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "omct-optimal-roll.png", "omct-optimal-surge.png", "omct-optimal.json"]
+    written = json.loads((out / "omct-optimal.json").read_text())
+    assert written["figures"] == [str(out / "omct-optimal-roll.png"),
+                                  str(out / "omct-optimal-surge.png")]
+    assert "fidelity at 1 rad/s" in capsys.readouterr().out
+
+
 def test_the_command_prints_json_and_refuses_an_unknown_test_on_one_line(capsys):
     assert main(["omct", "--tests", "yaw,sway-roll", "--frequencies", "1,2.512",
                  "--no-delivered", "--json"]) == 0
