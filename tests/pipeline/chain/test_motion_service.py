@@ -1,8 +1,6 @@
 """robocue motion: a bounded queue that drops the oldest, and only states later than the
 last one taken reach the chain."""
 
-import os
-import socket
 import threading
 import time
 from types import SimpleNamespace
@@ -13,9 +11,9 @@ from aircraft.sample import AircraftSample, FlightPhase
 from pipeline.chain.motion_service import FrameQueue, StateClock, serve_motion
 from robot.joint_command import JointCommand
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
 from robot.link.messages import Stamper, encode_aircraft_state
 from robot.link.zenoh_session import Keys, close_session, open_session
+from tests.robot.link.bridge_support import loopback_link
 
 
 def test_a_full_queue_drops_its_oldest_and_counts_them():
@@ -47,9 +45,7 @@ class _Recorder:
 
 
 def test_states_not_later_than_the_last_taken_and_a_non_finite_t_are_skipped(tmp_path):
-    path = tmp_path / "link.toml"
-    path.write_text(link_toml(f"ms{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
-                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
+    path = loopback_link(tmp_path, "ms")
     config = load_link(path)
     keys = Keys.of(config)
     commands = []

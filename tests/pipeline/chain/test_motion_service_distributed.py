@@ -4,9 +4,7 @@ keeps about a second of frames and drops the oldest beyond), the joint commands 
 the single-process chain makes."""
 
 import json
-import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -21,11 +19,11 @@ from pipeline.cueing.config import load_config
 from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
 from robot.link.messages import decode_joint_command
 from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
+from tests.robot.link.bridge_support import loopback_link
 
 ROOT = Path(__file__).resolve().parents[3]
 pytestmark = [pytest.mark.jsbsim, pytest.mark.hil]
@@ -37,9 +35,7 @@ def _robocue(*args):
 
 
 def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
-    path = tmp_path / "link.toml"
-    path.write_text(link_toml(f"d{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
-                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
+    path = loopback_link(tmp_path, "d")
     config = load_link(path)
     listener = open_session(config, listen=True)  # where the bridge would be
     received = []

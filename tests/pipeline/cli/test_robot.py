@@ -60,14 +60,9 @@ def test_a_target_out_of_any_reach_is_unreachable_not_a_crash():
 
 
 def test_publish_joints_refuses_a_non_finite_amplitude(tmp_path):
-    import os
-    import socket
+    from tests.robot.link.bridge_support import loopback_link
 
-    from robot.link.launcher import free_port, link_toml
-
-    path = tmp_path / "link.toml"
-    path.write_text(link_toml(f"amp{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
-                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
+    path = loopback_link(tmp_path, "amp")
     for value in ("nan", "inf", "-inf"):
         proc = robocue("publish-joints", "--link", str(path), "--seconds", "0.1",
                        f"--amplitude={value}")

@@ -20,15 +20,24 @@ from robot.link.messages import Stamper, encode_joint_command
 from robot.link.zenoh_session import open_session
 
 
-def make_bridge(tmp_path, track: str = "same", lockstep: bool = False,
-                controller_port: int = 0) -> EgmBridge:
-    """A bridge (not started) for the shipped cell on loopback ports nobody else holds."""
+def loopback_link(tmp_path, name: str, track: str = "same", lockstep: bool = False,
+                  controller_port: int = 0):
+    """``tmp_path``/link.toml: the shipped link on loopback, on ports nobody else holds, the
+    cell named ``name`` and this process (so that key spaces of tests do not meet), a 4 ms
+    cycle and a 0.1 s watchdog; returns its path."""
     path = tmp_path / "link.toml"
-    text = link_toml(f"t{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
+    text = link_toml(f"{name}{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
                      free_port(socket.SOCK_DGRAM), track, 0.004, 0.1, lockstep=lockstep)
     if controller_port:
         text = text.replace("controller_port = 0", f"controller_port = {controller_port}")
     path.write_text(text)
+    return path
+
+
+def make_bridge(tmp_path, track: str = "same", lockstep: bool = False,
+                controller_port: int = 0) -> EgmBridge:
+    """A bridge (not started) for the shipped cell on loopback ports nobody else holds."""
+    path = loopback_link(tmp_path, "t", track, lockstep, controller_port)
     return EgmBridge(load_link(path), load_cell())
 
 

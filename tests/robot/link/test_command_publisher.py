@@ -2,7 +2,6 @@
 the publisher's own source name, decodable as the bridge decodes it."""
 
 import os
-import socket
 import time
 
 import numpy as np
@@ -10,15 +9,13 @@ import numpy as np
 from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
 from robot.link.messages import decode_joint_command
 from robot.link.zenoh_session import Keys, close_session, open_session
+from tests.robot.link.bridge_support import loopback_link
 
 
 def test_commands_arrive_in_order_numbered_under_one_source(tmp_path):
-    path = tmp_path / "link.toml"
-    path.write_text(link_toml(f"cp{os.getpid()}", free_port(), free_port(socket.SOCK_DGRAM),
-                              free_port(socket.SOCK_DGRAM), "same", 0.004, 0.1))
+    path = loopback_link(tmp_path, "cp")
     config = load_link(path)
     keys = Keys.of(config)
     received = []
