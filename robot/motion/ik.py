@@ -4,7 +4,10 @@ Damped least squares on Pinocchio's frame Jacobian, warm-started from the previo
 
 - the error is the SE(3) logarithm of (current⁻¹ · target) in the frame's own axes;
 - the step is weighted so that the track, cheap to move, takes the surge travel;
-- a posture term toward the neutral pose acts in the null space of the task;
+- a posture term toward the neutral pose acts in the null space of the task: one step a
+  solve, at the start, for a start near the target (tracking, frame to frame), so that the
+  share of the motion the track takes is a smooth function of the motion (no switch that
+  kinks the axes' velocities); on every iteration for a start far from it (a jump);
 - the damping grows near the q5 = 0 wrist singularity;
 - every iterate is projected onto the working limits, so no result is ever outside them.
 
@@ -62,6 +65,9 @@ class IKSettings:
     track_weight: float = 0.2
     posture_gain: float = 0.05
     max_step: float = 0.3
+    far_start: float = 0.05
+    """Start error [m, or rad] above which the posture pull acts on every iteration (a jump,
+    not frame-to-frame tracking)."""
 
 
 class HeadIK:
@@ -119,6 +125,12 @@ class HeadIK:
             safe = q if np.isfinite(q).all() else np.clip(self._neutral, lower, upper)
             return IKResult(safe, False, math.inf, math.inf, 0)
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
+        far = self._far(q, target_se3)
+        if not far:
+            # Tracking: one null-space posture step, the same law every frame (also when the
+            # start already meets the target).
+            q = np.minimum(np.maximum(q + self._null_space_pull(q, target_se3, w_inv), lower),
+                           upper)
         # A target whose error is not finite never improves on the start.
         best_q, best_cost, best = q.copy(), math.inf, (math.inf, math.inf)
         # Each pass measures the iterate; all but the last then step from it (so the last
@@ -136,16 +148,13 @@ class HeadIK:
             if iteration > s.max_iterations:
                 break
             jac = self._jacobian(q, relative)
-            wrist = abs(q[5])
-            damping = s.damping
-            if wrist < s.wrist_zone:
-                damping += s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
             jw = jac * w_inv
-            gram = jw @ jac.T + damping * self._eye6
-            # The posture pull only while far from the target: near it, with an axis pressed
-            # against a limit, it would fight the last millimetre of the task.
-            if pos > 1e-3 or rot > 1e-3:
-                # One factorisation for the task step and the null-space projector.
+            gram = jw @ jac.T + self._damping(q) * self._eye6
+            if far and (pos > 1e-3 or rot > 1e-3):
+                # A jump: the posture pull on every iteration while far from the target (near
+                # it, with an axis pressed against a limit, it would fight the last
+                # millimetre of the task). One factorisation for the task step and the
+                # null-space projector.
                 rhs = self._rhs
                 rhs[:, 0], rhs[:, 1:] = error, jac
                 solved = _solve_spd(gram, rhs)
@@ -161,3 +170,25 @@ class HeadIK:
         pos, rot = best
         return IKResult(best_q, pos <= s.position_tolerance and rot <= s.rotation_tolerance,
                         pos * 1000, math.degrees(rot), s.max_iterations)
+
+    def _damping(self, q: np.ndarray) -> float:
+        s = self.settings
+        wrist = abs(q[5])
+        if wrist < s.wrist_zone:
+            return s.damping + s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
+        return s.damping
+
+    def _far(self, q: np.ndarray, target: pin.SE3) -> bool:
+        """The start is a jump away from the target (see :attr:`IKSettings.far_start`)."""
+        error = self._error(q, target)[0]
+        limit = self.settings.far_start
+        return bool(np.linalg.norm(error[:3]) > limit or np.linalg.norm(error[3:]) > limit)
+
+    def _null_space_pull(self, q: np.ndarray, target: pin.SE3, w_inv: np.ndarray) -> np.ndarray:
+        """The posture step toward neutral projected into the null space of the task at q
+        (weighted, damped): it moves the axes without moving the frame, to first order."""
+        jac = self._jacobian(q, self._error(q, target)[1])
+        jw = jac * w_inv
+        pinv = jw.T @ _solve_spd(jw @ jac.T + self._damping(q) * self._eye6, jac)
+        pull = w_inv * (self.settings.posture_gain * (self._neutral - q))
+        return (self._eye_n - pinv) @ pull

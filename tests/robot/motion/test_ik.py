@@ -205,9 +205,14 @@ def test_the_reported_residual_is_the_forward_kinematics_own_in_mm_and_degrees(s
 
 def test_a_start_already_at_the_target_takes_no_iteration_and_a_failure_reports_all(setup):
     cell, model, ik = setup
+    result = ik.solve(model.pose(cell.neutral), cell.neutral)
+    assert result.reached and result.iterations == 0 and np.array_equal(result.q, cell.neutral)
+    # Away from neutral, the posture step moves the axes in the task's null space only: the
+    # frame stays at the target and the track comes closer to its neutral position.
     q = cell.neutral + 0.1
     result = ik.solve(model.pose(q), q)
-    assert result.reached and result.iterations == 0 and np.array_equal(result.q, q)
+    assert result.reached and result.iterations <= 2
+    assert abs(result.q[0] - cell.neutral[0]) < 0.1 - 1e-4
     target = model.pose(cell.neutral)
     target[0, 3] += 0.05
     near = ik.solve(target)
@@ -329,3 +334,25 @@ def test_near_the_wrist_singularity_frame_to_frame_motion_still_converges_quickl
         assert np.isfinite(result.q).all()
         q = result.q
     assert unreached <= 20 and np.median(iterations) <= 3
+
+
+def test_a_smooth_head_path_gives_smooth_axis_paths_at_every_speed(setup):
+    """The head accelerating steadily from rest (0.5 m/s² forward, a slow sway beside it),
+    solved frame by frame from the previous solution: every axis's third difference stays
+    small (below 10 µm or µrad a frame³) through every speed: the share of the motion the
+    track takes changes smoothly (a posture law that switched with the size of the frame's
+    step put a 50 µm kink into the track, the arm making up for it)."""
+    cell, model, ik = setup
+    base = model.pose(cell.neutral)
+    q, path = cell.neutral.copy(), []
+    for k in range(80):
+        t = k / 60
+        target = base.copy()
+        target[0, 3] -= 0.25 * t * t
+        target[1, 3] += 0.02 * math.sin(t)
+        result = ik.solve(target, q)
+        assert result.reached
+        q = result.q
+        path.append(q)
+    third = np.diff(np.array(path), 3, axis=0)
+    assert np.abs(third).max() < 10e-6
