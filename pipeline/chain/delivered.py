@@ -60,7 +60,8 @@ def commanded_motion(model: RobotModel, commands: list[JointCommand]) -> HeadMot
     return head_motion(model, times, np.vstack([c.positions for c in commands]))
 
 
-def _sensed(motion: HeadMotion, config: CueingConfig) -> np.ndarray:
+def sensed_motion(motion: HeadMotion, config: CueingConfig) -> np.ndarray:
+    """The vestibular outputs (N, 6) of the head motion, at its own rate."""
     dt = float(motion.t[1] - motion.t[0])
     vestibular = VestibularModel(config.vestibular, dt)
     u = np.hstack([motion.specific_force + _GRAVITY, motion.body_rates])
@@ -70,7 +71,7 @@ def _sensed(motion: HeadMotion, config: CueingConfig) -> np.ndarray:
 
 def delivered_motion(motion: HeadMotion, series: CueSeries, config: CueingConfig) -> DeliveredMotion:
     """``motion`` (what the robot delivered for ``series``) against ``series``."""
-    sensed = _sensed(motion, config)
+    sensed = sensed_motion(motion, config)
     # The delivered sample nearest each frame; frames before the first inner sample are left
     # out (the first setpoint comes a cycle after the first frame).
     keep = (series.t >= motion.t[0]) & (series.t <= motion.t[-1])

@@ -9,6 +9,14 @@
 3. Spike pre-filter (optional): a one-sample jump of the specific force by more than
    ``spike_threshold`` [m/s²] (touchdown produces 3 to 4.5 g for one frame) is replaced by
    the previous value unless the next sample confirms it.
+4. Band limit (optional): the cue input (not the reference) passes a critically damped
+   second-order low-pass at ``band_limit`` [rad/s] (two first-order stages with matched
+   poles), so that what the washout asks of the robot stays within the jerk the robot's axes
+   have: touchdown puts 0.06 rad/s of roll rate and 1.3 m/s² of heave into a frame or two,
+   which the axes' jerk limits cannot follow and the setpoints would deliver late. At
+   25 rad/s it costs 3.7° of phase at 1 rad/s (the discrete filter's). Every input the
+   washout gets passes it, the substitutes of a fault included; it starts settled on the
+   first sample.
 The stage then scales and limits the cue input per axis (:mod:`pipeline.cueing.scaling`).
 """
 
@@ -18,6 +26,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import lfilter
 
 from aircraft.sample import AircraftSample
 from aircraft.units import G0
@@ -76,8 +85,11 @@ class InputConditioner:
     """Streaming conditioner; dt is the frame period [s]."""
 
     def __init__(self, dt: float, hold_s: float = 0.5, recover_frames: int = 30,
-                 spike_threshold: float | None = None):
+                 spike_threshold: float | None = None, band_limit: float | None = None):
         self.dt = dt
+        self.band_limit = band_limit
+        self._alpha = 1.0 - math.exp(-band_limit * dt) if band_limit is not None else 1.0
+        self._band = (np.zeros(6), np.zeros(6))  # the two low-pass stages' outputs
         self.hold_frames = int(round(hold_s / dt))
         self.recover_frames = recover_frames
         self.spike_threshold = spike_threshold
@@ -100,9 +112,35 @@ class InputConditioner:
         a[2] += G0
         self._last_good = a
         self._previous = a
+        self._band = (a.copy(), a.copy())
         return Conditioned(a, a.copy(), False)
 
     def step(self, s: AircraftSample) -> Conditioned:
+        c = self._step(s)
+        if self.band_limit is None:
+            return c
+        return Conditioned(self._band_step(c.cue_input), c.reference, c.held)
+
+    def _band_step(self, x: np.ndarray) -> np.ndarray:
+        # y = α·x + (1 − α)·y⁻ per stage: the arithmetic of lfilter in run().
+        alpha, beta = self._alpha, 1.0 - self._alpha
+        first = alpha * x + beta * self._band[0]
+        second = alpha * first + beta * self._band[1]
+        self._band = (first, second)
+        return second.copy()
+
+    def _band_run(self, x: np.ndarray) -> np.ndarray:
+        """The band limit over a whole series (N, 6), continuing the streaming state."""
+        if self.band_limit is None or not len(x):
+            return x
+        alpha = self._alpha
+        b, a = [alpha], [1.0, -(1.0 - alpha)]
+        first = lfilter(b, a, x, axis=0, zi=((1.0 - alpha) * self._band[0])[None, :])[0]
+        second = lfilter(b, a, first, axis=0, zi=((1.0 - alpha) * self._band[1])[None, :])[0]
+        self._band = (first[-1].copy(), second[-1].copy())
+        return second
+
+    def _step(self, s: AircraftSample) -> Conditioned:
         v = raw_vector(s)
         why = _valid(v)
         if why is not None:
@@ -130,7 +168,7 @@ class InputConditioner:
     def run(self, samples: list[AircraftSample]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(cue inputs, references, held) of shapes (N, 6), (N, 6), (N,): N calls of
         :meth:`step`. A recording with only good samples and no spike filter takes a
-        vectorised path with the same arithmetic."""
+        vectorised path with the same arithmetic (the band limit by lfilter)."""
         raw = np.array([raw_vector(s) for s in samples], dtype=float)
         with np.errstate(invalid="ignore"):
             good = (np.isfinite(raw).all()
@@ -139,7 +177,7 @@ class InputConditioner:
         if good and self.spike_threshold is None and not self._faulted:
             raw[:, 2] += G0
             self._last_good = raw[-1].copy()
-            return raw, raw.copy(), np.zeros(len(raw), dtype=bool)
+            return self._band_run(raw), raw.copy(), np.zeros(len(raw), dtype=bool)
         steps = [self.step(s) for s in samples]
         return (np.array([c.cue_input for c in steps]), np.array([c.reference for c in steps]),
                 np.array([c.held for c in steps]))

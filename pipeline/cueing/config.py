@@ -28,12 +28,13 @@ DEFAULT_FILE = Path(str(resources.files("pipeline") / "data" / "cueing.toml"))
 @dataclass(frozen=True)
 class CueingConfig:
     """Everything the cueing stage and its metrics need. tilt_rate_limit in [rad/s],
-    tilt_acceleration_limit in [rad/s²]."""
+    tilt_acceleration_limit in [rad/s²], band_limit [rad/s] or None."""
 
     scaling: AxisScaling
     hold_s: float
     recover_frames: int
     spike_threshold: float | None
+    band_limit: float | None
     tilt_rate_limit: float
     tilt_acceleration_limit: float
     vestibular: VestibularParams
@@ -120,6 +121,8 @@ def load_config(path: Path | None = None) -> CueingConfig:
     recover = cond.integer("recover_frames", 1, 6000)
     spike = cond.number("spike_threshold", 0.1, 1000) if cond.boolean("spike_filter") else None
     cond.number("spike_threshold", 0.1, 1000)
+    band = cond.number("band_limit_rad_s", 1, 1000) if cond.boolean("band_limit") else None
+    cond.number("band_limit_rad_s", 1, 1000)
     cond.finish()
     tilt = root.table("tilt")
     rate = math.radians(tilt.number("rate_limit_dps", 0.01, 90))
@@ -133,5 +136,5 @@ def load_config(path: Path | None = None) -> CueingConfig:
                              tuple(math.radians(v) for v in b.numbers("rotation_deg", 3, 0.1, 180)))
     b.finish()
     root.finish()
-    return CueingConfig(scaling, hold_s, recover, spike, rate, tilt_acceleration, vestibular,
+    return CueingConfig(scaling, hold_s, recover, spike, band, rate, tilt_acceleration, vestibular,
                         classical, optimal, budget)

@@ -86,7 +86,8 @@ class CueingStage:
     """One washout with its conditioning, tilt coordination and vestibular models.
 
     dt: frame period [s]; tilt_rate_limit [rad/s]; tilt_acceleration_limit [rad/s²]; hold_s
-    [s]; spike_threshold [m/s²] or None.
+    [s]; spike_threshold [m/s²] or None; band_limit [rad/s] or None (see
+    :mod:`pipeline.cueing.conditioning`).
     """
 
     def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = FRAME_DT, *,
@@ -94,11 +95,12 @@ class CueingStage:
                  tilt_acceleration_limit: float = math.radians(6.0),
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
                  hold_s: float = 0.5, recover_frames: int = 30,
-                 spike_threshold: float | None = None):
+                 spike_threshold: float | None = None, band_limit: float | None = 25.0):
         self.washout = washout
         self.dt = dt
         self.scaling = scaling
-        self.conditioner = InputConditioner(dt, hold_s, recover_frames, spike_threshold)
+        self.conditioner = InputConditioner(dt, hold_s, recover_frames, spike_threshold,
+                                            band_limit)
         self.system = washout.system(dt)
         self.tilt = TiltCoordinator(tilt_rate_limit, dt, tilt_acceleration_limit)
         self.vestibular = VestibularModel(vestibular, dt, pilots=2)

@@ -6,17 +6,20 @@ limiter produces the setpoints of the controller cycles that cover the frame (4 
 4.032 ms on a real IRC5), jerk-limited and within the velocity and acceleration limits of the
 cell.
 
-The setpoints follow a uniform cubic B-spline whose control points are the frames' targets:
-C2 across frames (no acceleration steps at the 60 Hz boundaries), its jerk on each frame the
-targets' own third difference, and inside the hull of the targets (so inside the working
-limits); it runs two frames (33 ms) behind the targets. The setpoints track it with a small
-correction (clipped to the jerk and acceleration limits) from within :data:`TRACKING_REACH`
-of it. A frame whose setpoints would leave the velocity window, or exceed an acceleration
-or jerk limit, or that starts farther from the spline than that (a step, an
-obstacle, a limit), is planned by Ruckig instead, time-optimal toward the target; the
-setpoints take to the spline again once they are within reach of it (while the target moves
-fast, Ruckig's frames lead the spline by more than the reach, and Ruckig keeps the frames
-until the target slows).
+The setpoints follow a uniform cubic B-spline whose control points are the frames' targets,
+the newest of them the next target predicted (quadratic extrapolation of the last three,
+clamped to the working limits): so the spline runs one frame (17 ms) behind the targets, not
+two as a spline of the targets alone would, and stays inside the working limits. Each
+frame's segment is the quadratic the last three targets continue into (its jerk zero); the
+prediction's error, the targets' third difference, appears at the frame's start as a small
+step of the reference (a sixth of it in position, all of it in acceleration), which the
+tracking below smooths out. The setpoints track it with a small correction (clipped to the
+jerk and acceleration limits) from within :data:`TRACKING_REACH` of it. A frame whose
+setpoints would leave the velocity window, or exceed an acceleration or jerk limit, or that
+starts farther from the spline than that (a step, an obstacle, a limit), is planned by
+Ruckig instead, time-optimal toward the target; the setpoints take to the spline again once
+they are within reach of it (while the target moves fast, Ruckig's frames lead the spline by
+more than the reach, and Ruckig keeps the frames until the target slows).
 
 Ruckig's community version ignores position limits, so the limiter enforces them itself:
 targets are clamped to the working limits, and on every cycle each axis's allowed velocity
@@ -179,7 +182,10 @@ class TrajectoryLimiter:
         frame_end = self._origin + self._frames * self.frame
         cycles = max(1, int((frame_end - self._time) / self.cycle + 1e-9))
         times = start + np.arange(1, cycles + 1) * self.cycle
-        points = (*self._history[::-1], target)  # the oldest first
+        newest, previous, _ = self._history
+        predicted = np.minimum(np.maximum(3 * target - 3 * newest + previous, self.lower),
+                               self.upper)
+        points = (previous, newest, target, predicted)  # the oldest first
         self._history = (target, *self._history[:2]) if smooth else (target, target, target)
         planned = None
         if smooth:

@@ -82,4 +82,5 @@ def make_stage(algo: str, config: CueingConfig, dt: float = FRAME_DT,
                        tilt_acceleration_limit=config.tilt_acceleration_limit,
                        vestibular=config.vestibular,
                        hold_s=config.hold_s, recover_frames=config.recover_frames,
-                       spike_threshold=config.spike_threshold)
+                       spike_threshold=config.spike_threshold,
+                       band_limit=config.band_limit)

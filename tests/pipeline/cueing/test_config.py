@@ -151,6 +151,7 @@ def test_code_defaults_equal_the_shipped_file(shipped):
     assert (stage["hold_s"].default, stage["recover_frames"].default,
             stage["spike_threshold"].default) == (shipped.hold_s, shipped.recover_frames,
                                                   shipped.spike_threshold)
+    assert stage["band_limit"].default == shipped.band_limit == 25.0
 
 
 # Every numeric key of the cueing file with the range it must keep, as the error states it.
@@ -161,6 +162,7 @@ RANGES = [
     ("conditioning", "hold_s", None, "[0, 60]"),
     ("conditioning", "recover_frames", None, "[1, 6000]"),
     ("conditioning", "spike_threshold", None, "[0.1, 1000]"),
+    ("conditioning", "band_limit_rad_s", None, "[1, 1000]"),
     ("tilt", "rate_limit_dps", None, "[0.01, 90]"),
     ("vestibular.otolith", "gain", None, "[1e-06, 100]"),
     ("vestibular.otolith", "tau_1", None, "[0.0001, 1000]"),

@@ -1,6 +1,7 @@
 """The OMCT: the fit recovers known gains and phases, the classes follow their boundaries,
 and the shipped optimal washout measures as an independent model measured it."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -63,15 +64,21 @@ def test_the_inputs_start_level_and_settle_before_the_fit():
 
 
 def test_the_shipped_optimal_washout_at_1_rad_s():
-    """As the independent measurement of FIDELITY.md found it: roll 0.08 with 82 deg of lead,
-    surge 0.71 at -14 deg, yaw 0.53 at +28 deg, heave almost nothing."""
+    """Without the band limit, as the independent measurement of FIDELITY.md found it: roll
+    0.08 with 82 deg of lead, surge 0.71 at -14 deg, yaw 0.53 at +28 deg, heave almost
+    nothing; the shipped band limit (two first-order stages, poles matched at 25 rad/s)
+    adds its own gain and phase, those of its discrete transfer function at 1 rad/s
+    (-3.7 deg), and nothing else, where the response is linear (surge, yaw;
+    the roll response carries the tilt coordinator's, limited, share)."""
     config = load_config()
-    found = {}
+    found, limited = {}, {}
     for name in ("roll", "surge", "yaw", "heave"):
         test = omct.omct_test(name)
-        series = make_stage("optimal", config).run(omct.samples(test, 1.0))
-        found[name] = omct.respond(test, 1.0, series.t, series.f_simulator,
-                                   series.omega_simulator, series.attitude)
+        for into, used in ((found, dataclasses.replace(config, band_limit=None)),
+                           (limited, config)):
+            series = make_stage("optimal", used).run(omct.samples(test, 1.0))
+            into[name] = omct.respond(test, 1.0, series.t, series.f_simulator,
+                                      series.omega_simulator, series.attitude)
     assert found["roll"].gain == pytest.approx(0.08, abs=0.01)
     assert found["roll"].phase_deg == pytest.approx(82.0, abs=3.0)
     assert found["surge"].gain == pytest.approx(0.72, abs=0.02)
@@ -79,3 +86,10 @@ def test_the_shipped_optimal_washout_at_1_rad_s():
     assert found["yaw"].gain == pytest.approx(0.53, abs=0.02)
     assert found["yaw"].phase_deg == pytest.approx(28.0, abs=2.0)
     assert found["heave"].gain < 0.02
+    beta, step = math.exp(-25 / 60), 1 / 60
+    stage = (1 - beta) / (1 - beta * complex(math.cos(step), -math.sin(step)))
+    band = 2 * math.degrees(math.atan2(stage.imag, stage.real))
+    for name in ("surge", "yaw"):
+        assert limited[name].gain == pytest.approx(found[name].gain * abs(stage) ** 2, rel=0.01)
+        assert limited[name].phase_deg - found[name].phase_deg == pytest.approx(band, abs=0.5)
+    assert band - 0.5 <= limited["roll"].phase_deg - found["roll"].phase_deg < 0

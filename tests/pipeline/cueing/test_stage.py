@@ -140,6 +140,34 @@ def test_spike_filter_removes_a_one_sample_touchdown_spike(config):
     assert np.abs(with_filter.acceleration).max() < 1e-9 < np.abs(without.acceleration).max()
 
 
+def test_the_band_limit_spreads_a_touchdown_jolt_over_frames_the_robot_can_follow(config):
+    """A touchdown-like jolt (roll rate 0.06 rad/s and 1.3 m/s² of heave for two frames):
+    with the shipped band limit the cue's attitude and position change their second
+    third differences (measured on the cue's own attitude and position) by a fraction of
+    what they do without it, and the jolt is not lost: the heave excursion is as large, the
+    roll excursion (a two-frame pulse, spread over several) half as large."""
+    import dataclasses
+
+    def script(t):
+        jolt = 3.0 <= t < 3.0 + 2 / 60
+        return ((0.0, 0.0, -G0 - (1.3 if jolt else 0.0)), (0.06 if jolt else 0.0, 0.0, 0.0))
+
+    samples = _samples(MotionScript(script), 5)
+    limited = make_stage("optimal", config).run(samples)
+    raw = make_stage("optimal", dataclasses.replace(config, band_limit=None)).run(samples)
+
+    def jerk(x):
+        return np.abs(np.diff(x, 3, axis=0)).max() * 60**3
+
+    assert jerk(limited.attitude[:, 0]) < 0.3 * jerk(raw.attitude[:, 0])
+    assert jerk(limited.position[:, 2]) < 0.3 * jerk(raw.position[:, 2])
+    def peak(x):
+        return np.abs(x).max()
+
+    assert peak(limited.position[:, 2]) == pytest.approx(peak(raw.position[:, 2]), rel=0.15)
+    assert peak(limited.attitude[:, 0]) > 0.4 * peak(raw.attitude[:, 0])
+
+
 class _Overflowing(Washout):
     """A heave state that grows tenfold a frame: finite matrices, an output that overflows."""
 

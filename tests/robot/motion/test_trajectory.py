@@ -269,3 +269,30 @@ def test_a_smooth_sweep_into_a_limit_brakes_in_time(cell, axis, sign):
         assert _rest_path_stays_inside(cell, *limiter.state)
     limit = cell.upper[axis] if sign > 0 else cell.lower[axis]
     assert abs(limiter.state[0][axis] - limit) < 1e-3  # it got there
+
+
+def test_the_setpoints_reach_a_smooth_target_by_the_end_of_its_frame(cell):
+    """Targets sampled from a smooth motion (track and wrist, 2 rad/s sinusoids) at the end
+    of each frame: the setpoints follow the motion itself, not a copy of it a frame or more
+    late (the best-fitting delay is under a controller cycle; a spline of the targets alone
+    runs a frame behind), and within 0.1 mm or mrad of it."""
+    limiter = TrajectoryLimiter(cell)
+    limiter.reset(cell.neutral)
+    amplitude, omega = np.zeros(7), 2.0
+    amplitude[[0, 4]] = 0.05
+    times, positions = [], []
+    for k in range(1, 480):
+        command = limiter.step(cell.neutral + amplitude * math.sin(omega * k / 60))
+        times.append(command.t + np.arange(len(command)) * command.cycle)
+        positions.append(command.positions - cell.neutral)
+    t, p = np.concatenate(times), np.vstack(positions)
+    settled = t > 2.0
+
+    def error(delay):
+        motion = np.outer(np.sin(omega * (t[settled] - delay)), amplitude)
+        return np.abs(p[settled] - motion)[:, [0, 4]].max()
+
+    delays = np.arange(0.0, 0.04, 0.001)
+    best = delays[int(np.argmin([error(d) for d in delays]))]
+    assert best < CONTROLLER_CYCLE
+    assert error(0.0) < 1e-4
