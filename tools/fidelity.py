@@ -4,7 +4,9 @@ correlation of the cue with the aircraft, the perception counts of the cue and o
 delivered motion against the aircraft (false / missed / reversed episodes), the correlation
 of the delivered motion with the cue, and the peak sensed signals of both pilots against the
 threshold; per run, the specific-force difference delivered less requested (RMS) and the
-largest head deviation.
+largest head deviation; the setpoints outside a working limit and inside the collision
+margin (and the closest approach to an obstacle); the largest difference of the delivered
+specific force from the cue's over the first second, in otolith thresholds (a start lurch).
 
     .venv/bin/python tools/fidelity.py [--scenarios A,B] [--algos optimal,classical] [--json]
 
@@ -25,11 +27,14 @@ from aircraft.motion_axes import MOTION_AXES
 from aircraft.scenario import load_scenario, shipped_scenarios
 from pipeline.chain.delivered import commanded_motion, delivered_motion
 from pipeline.chain.motion_chain import MotionChain
+from pipeline.chain.run_analysis import near_obstacles
 from pipeline.cueing.config import load_config
 from pipeline.cueing.metrics import evaluate
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
+from robot.model.clearance_anchor import chain_levers
+from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
@@ -42,9 +47,16 @@ def measure(name: str, algo: str, config, model: RobotModel) -> dict:
     series = CueSeries.of([f.cue for f in frames], chain.cueing.events)
     metrics = evaluate(series, config.vestibular.thresholds, config.budget,
                        config.tilt_rate_limit, 1 / 60)
-    delivered = delivered_motion(commanded_motion(model, [f.motion.command for f in frames]),
-                                 series, config)
+    motion = commanded_motion(model, [f.motion.command for f in frames])
+    delivered = delivered_motion(motion, series, config)
     thresholds = config.vestibular.thresholds
+    # The start: the delivered specific force against the cue's over the first second, in
+    # otolith thresholds (a lurch shows as a difference above 1).
+    first = series.t <= series.t[0] + 1.0
+    cue_force = series.f_simulator[first]
+    delivered_force = np.column_stack([np.interp(series.t[first], motion.t,
+                                                 motion.specific_force[:, k]) for k in range(3)])
+    start = float((np.abs(delivered_force - cue_force) / thresholds[:3]).max())
     channels = {}
     for k, axis in enumerate(MOTION_AXES):
         if scenario.judged_on and axis not in scenario.judged_on:
@@ -59,7 +71,13 @@ def measure(name: str, algo: str, config, model: RobotModel) -> dict:
             "peak_sensed_simulator": float(np.abs(series.sensed_simulator[:, k]).max()),
             "threshold": float(thresholds[k]),
         }
+    positions = np.vstack([f.motion.command.positions for f in frames])
+    cell = model.cell
+    inside, closest = near_obstacles(CollisionFilter(model), chain_levers(model), frames)
     return {"scenario": name, "algorithm": algo, "channels": channels,
+            "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
+            "inside_collision_margin": inside, "closest_obstacle_m": closest,
+            "start_force_difference_thresholds": start,
             "specific_force_difference_rms_m_s2": delivered.specific_force_difference_rms_m_s2,
             "largest_position_deviation_m": delivered.largest_position_deviation_m,
             "robot_events": len(chain.robot.events)}
@@ -81,7 +99,10 @@ def main() -> int:
         print(f"{row['scenario']} / {row['algorithm']}: specific force delivered-cue "
               f"{row['specific_force_difference_rms_m_s2']:.3f} m/s² RMS, head deviation "
               f"{row['largest_position_deviation_m'] * 1000:.1f} mm at most, "
-              f"{row['robot_events']} robot events")
+              f"{row['robot_events']} robot events, {row['limit_violations']} limit violations, "
+              f"{row['inside_collision_margin']} setpoints inside the collision margin "
+              f"(closest {row['closest_obstacle_m']:.3f} m); start: delivered specific force "
+              f"within {row['start_force_difference_thresholds']:.2f} thresholds of the cue")
         print(f"  {'chan':5} {'rho cue':>7} {'cue F/M/R':>10} {'delivered F/M/R':>15} "
               f"{'rho deliv~cue':>13} {'peak ac':>8} {'peak sim':>8} {'thresh':>6}")
         for axis, c in row["channels"].items():

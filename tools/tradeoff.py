@@ -37,6 +37,7 @@ from pipeline.chain.omct_run import run_omct
 from pipeline.cueing.config import load_config
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.registry import make_stage
+from pipeline.errors import CueingConfigError
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -112,6 +113,11 @@ def measure(point: str, algo: str, flights: dict, model: RobotModel, folder: Pat
     return {"point": point or "shipped", "omct_1_rad_s": rows, "scenarios": scenarios}
 
 
+def _listed(channels: dict, kind: str) -> str:
+    return " ".join(f"{a}:{v[kind]} ({v[kind + '_s']:.2f} s)" for a, v in channels.items()
+                    if v[kind]) or "none"
+
+
 def _print(row: dict) -> None:
     print(f"== {row['point']}")
     print("  OMCT 1 rad/s delivered (cue):  " + "  ".join(
@@ -119,12 +125,10 @@ def _print(row: dict) -> None:
         f" ({r['cue'][0]:.2f}/{r['cue'][1]:+.0f}°)" for name, r in row["omct_1_rad_s"].items()))
     for name, s in row["scenarios"].items():
         c = s["channels"]
-        reversals = sum(v["reversed"] for v in c.values())
-        print(f"  {name}: reversals {reversals} ("
-              + " ".join(f"{a}:{v['reversed']}" for a, v in c.items() if v["reversed"])
-              + f"), false y {c['y']['false']} ({c['y']['false_s']:.2f} s), false roll "
-              f"{c['roll']['false']}, roll-in peak {s['roll_in_peak_over_threshold']:.2f}× "
-              f"threshold, robot events {s['robot_events']}")
+
+        print(f"  {name}: false cues {_listed(c, 'false')}; reversals {_listed(c, 'reversed')}; "
+              f"roll-in peak {s['roll_in_peak_over_threshold']:.2f}× threshold; "
+              f"robot events {s['robot_events']}")
 
 
 def main() -> int:
@@ -139,7 +143,11 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         for point in ["", *args.point]:
-            row = measure(point, args.algo, flights, model, Path(folder))
+            try:
+                row = measure(point, args.algo, flights, model, Path(folder))
+            except CueingConfigError as exc:
+                print(f"== {point}: not a cueing configuration: {exc}", file=sys.stderr)
+                continue
             rows.append(row)
             if not args.json:
                 _print(row)

@@ -35,8 +35,8 @@ class WorkspaceBudget:
     """Largest head displacement from neutral per axis (x, y, z) [m] and rotation per axis
     (roll, pitch, yaw) [rad] the cueing may ask for."""
 
-    displacement: tuple[float, float, float] = (0.5, 0.4, 0.3)
-    rotation: tuple[float, float, float] = (15 * _DEG, 15 * _DEG, 20 * _DEG)
+    displacement: tuple[float, float, float] = (0.5, 1.35, 0.5)
+    rotation: tuple[float, float, float] = (45 * _DEG, 18 * _DEG, 45 * _DEG)
 
 
 def _pearson(a: np.ndarray, b: np.ndarray) -> float:

@@ -59,6 +59,16 @@ class PolynomialScaling:
         interior = [s for x, s in zip(candidates, slopes, strict=True) if 0.0 < x < self.x_amax]
         return all(s > 0 for s in interior) and min(slopes) >= 0.0
 
+    @property
+    def largest_slope(self) -> float:
+        """The largest P' on [0, x_amax]: above s0, mid-range inputs come out amplified more
+        than small ones (P' is a quadratic: its maximum is at an end or at the vertex)."""
+        _, p1, p2, p3 = self.coefficients
+        candidates = [0.0, self.x_amax]
+        if p3 != 0.0 and 0.0 < -p2 / (3 * p3) < self.x_amax:
+            candidates.append(-p2 / (3 * p3))
+        return max(p1 + 2 * p2 * x + 3 * p3 * x * x for x in candidates)
+
     def apply(self, x: np.ndarray | float) -> np.ndarray:
         """Scaled and limited x (same shape as x)."""
         _, p1, p2, p3 = self.coefficients

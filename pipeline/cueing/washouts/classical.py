@@ -110,4 +110,4 @@ class ClassicalWashout(Washout):
         return a, b, c_all[order], d_all[order]
 
     def system(self, dt: float) -> DiscreteLTI:
-        return DiscreteLTI.from_continuous(*self.continuous(), dt)
+        return DiscreteLTI.from_continuous(*self.continuous(), dt, method="foh")

@@ -93,7 +93,7 @@ class TunedWashout(Washout):
         return a, b, c, d
 
     def system(self, dt: float) -> DiscreteLTI:
-        return DiscreteLTI.from_continuous(*self.continuous(), dt)
+        return DiscreteLTI.from_continuous(*self.continuous(), dt, method="foh")
 
 
 def load_tuned_filters(path: Path) -> FilterSet:

@@ -288,4 +288,4 @@ class OptimalWashout(Washout):
         return a, b, c, d
 
     def system(self, dt: float) -> DiscreteLTI:
-        return DiscreteLTI.from_continuous(*self.continuous(), dt)
+        return DiscreteLTI.from_continuous(*self.continuous(), dt, method="foh")

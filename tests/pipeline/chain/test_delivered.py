@@ -40,10 +40,14 @@ def test_a_robot_that_follows_the_cue_delivers_it(surge):
                          config.tilt_rate_limit, 1 / 60).channels["x"]
     assert x.correlation_with_cue > 0.99
     # Against the aircraft: the cue's own false cues and reversals (its phase at 1 rad/s),
-    # none added by the robot.
-    assert (x.false_cues, x.reversals) == (requested.false_cues, requested.reversals)
-    # What is left is the setpoints' delay of two frames (33 ms: 0.023 m/s² on a 0.7 m/s²
-    # sinusoid at 1 rad/s) and the first seconds from rest.
+    # none added by the robot beyond the setpoints' frame of delay: each false cue at most a
+    # frame longer, and one more where the cue grazes the threshold (0.170 against 0.175
+    # m/s², one frame).
+    assert x.reversals == requested.reversals
+    assert requested.false_cues <= x.false_cues <= requested.false_cues + 1
+    assert x.false_cue_s <= requested.false_cue_s + (requested.false_cues + 1) / 60 + 1e-9
+    # What is left is the setpoints' delay of a frame (17 ms) and the first seconds from
+    # rest.
     assert delivered.specific_force_difference_rms_m_s2 < 0.03
     assert delivered.largest_position_deviation_m < 0.008
 

@@ -20,7 +20,8 @@ from pipeline.tuning.objective import PopulationObjective
 def test_defaults():
     c = load_config()
     assert c.tilt_rate_limit == pytest.approx(math.radians(3.0))
-    assert c.scaling.axes[0].coefficients == pytest.approx((0.0, 1.0, 0.15, -0.025))
+    # x_amax 6, x_zmax 3, s0 0.74, s1 0.1: p2 = (3·3 − 2·0.74·6 − 0.6)/36, p3 = (0.74·6 − 6 + 0.6)/216
+    assert c.scaling.axes[0].coefficients == pytest.approx((0.0, 0.74, -0.48 / 36, -0.96 / 216))
     assert c.classical.translational_gain == (0.6, 0.6, 0.5)
     assert c.spike_threshold is None
 
@@ -31,13 +32,13 @@ def test_partial_override(tmp_path):
     c = load_config(path)
     assert c.tilt_rate_limit == pytest.approx(math.radians(2.0))
     assert c.spike_threshold == 15.0
-    assert c.budget.displacement == (0.5, 0.4, 0.3)
+    assert c.budget.displacement == (0.5, 1.35, 0.5)
 
 
 @pytest.mark.parametrize("text, message", [
     ("[tilt]\nrate_limt_dps = 2.0\n", "mine.toml: tilt.rate_limt_dps: unknown key"),
     ("[tilt]\nrate_limit_dps = 500\n", "mine.toml:2: tilt.rate_limit_dps: 500 is outside"),
-    ("[scaling.y]\ns0 = 1.0\n", "not increasing"),
+    ("[scaling.y]\ns0 = 3.0\n", "not increasing"),
     ("[classical]\nrotational_wn = [1.0, 2.0]\n", "expected an array of 3 numbers"),
     ("[tilt\n", "mine.toml:1: invalid TOML"),
 ])
@@ -88,17 +89,22 @@ def test_tilt_rate_limit_is_3_deg_per_s(shipped):
     assert shipped.tilt_rate_limit == pytest.approx(math.radians(3.0), rel=1e-15)
 
 
-def test_scaling_is_the_thesis_set(shipped):
-    """(x_amax, x_zmax, s0, s1) per axis (thesis §5.2; REFERENCE.md §2): X 6, 6, 1, 0.1;
-    Y, Z 6, 0.8, 0.2, 0.1; roll, pitch, yaw 3.14, 1.57, 0.785, 0.1; and the worked
-    coefficients p2 = 0.15, p3 = -0.025 (X), p2 = -0.016667, p3 = 0.000926 (Y, Z)."""
+def test_scaling_is_the_thesis_set_re_tuned_in_translation(shipped):
+    """The thesis's set (§5.2; REFERENCE.md §2), X 6, 6, 1, 0.1 and Y, Z 6, 0.8, 0.2, 0.1,
+    gives its worked coefficients p2 = 0.15, p3 = -0.025 (X), p2 = -0.016667, p3 = 0.000926
+    (Y, Z). The shipped rotational axes are the thesis's (3.14, 1.57, 0.785, 0.1); the
+    translational ones are re-tuned for this robot: X 6, 3, 0.74, 0.1 (no mid-range
+    amplification, no reversal at sustained accelerations), Y 6, 1.8, 0.55, 0.1 and Z 6, 2,
+    0.7, 0.1 (sway and heave kept)."""
+    from pipeline.cueing.scaling import PolynomialScaling
+
+    assert PolynomialScaling(6.0, 6.0, 1.0, 0.1).coefficients == pytest.approx(
+        (0.0, 1.0, 0.15, -0.025))
+    assert PolynomialScaling(6.0, 0.8, 0.2, 0.1).coefficients == pytest.approx(
+        (0.0, 0.2, -0.016667, 0.000926), abs=1e-6)
     axes = [(a.x_amax, a.x_zmax, a.s0, a.s1) for a in shipped.scaling.axes]
-    assert axes == [(6.0, 6.0, 1.0, 0.1), (6.0, 0.8, 0.2, 0.1), (6.0, 0.8, 0.2, 0.1),
+    assert axes == [(6.0, 3.0, 0.74, 0.1), (6.0, 1.8, 0.55, 0.1), (6.0, 2.0, 0.7, 0.1),
                     (3.14, 1.57, 0.785, 0.1), (3.14, 1.57, 0.785, 0.1), (3.14, 1.57, 0.785, 0.1)]
-    x, y, z = shipped.scaling.axes[:3]
-    assert x.coefficients == pytest.approx((0.0, 1.0, 0.15, -0.025))
-    for axis in (y, z):
-        assert axis.coefficients == pytest.approx((0.0, 0.2, -0.016667, 0.000926), abs=1e-6)
 
 
 def test_classical_is_the_simona_set(shipped):

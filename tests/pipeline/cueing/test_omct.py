@@ -10,6 +10,7 @@ import pytest
 from aircraft.units import G0
 from pipeline.cueing import omct
 from pipeline.cueing.config import load_config
+from pipeline.cueing.scaling import AxisScaling, PolynomialScaling
 from pipeline.cueing.washouts.registry import make_stage
 
 
@@ -64,18 +65,22 @@ def test_the_inputs_start_level_and_settle_before_the_fit():
 
 
 def test_the_shipped_optimal_washout_at_1_rad_s():
-    """Without the band limit, as the independent measurement of FIDELITY.md found it: roll
-    0.08 with 82 deg of lead, surge 0.71 at -14 deg, yaw 0.53 at +28 deg, heave almost
-    nothing; the shipped band limit (two first-order stages, poles matched at 25 rad/s)
-    adds its own gain and phase, those of its discrete transfer function at 1 rad/s
-    (-3.7 deg), and nothing else, where the response is linear (surge, yaw;
-    the roll response carries the tilt coordinator's, limited, share)."""
+    """With the thesis's scaling and no band limit, as the independent measurement of
+    FIDELITY.md found it: roll 0.08 with 82 deg of lead, surge 0.71 at -14 deg, yaw 0.53 at
+    +28 deg, heave almost nothing. The band limit (two first-order stages, poles matched at
+    25 rad/s) adds its own gain and phase, those of its discrete transfer function at 1 rad/s
+    (-3.7 deg), and nothing else, where the response is linear (surge, yaw; the roll
+    response carries the tilt coordinator's, limited, share). The shipped set (re-tuned
+    scaling, band limit) keeps surge and yaw medium."""
     config = load_config()
-    found, limited = {}, {}
+    thesis = dataclasses.replace(config, band_limit=None, scaling=AxisScaling((
+        *(PolynomialScaling(6.0, 6.0, 1.0, 0.1), PolynomialScaling(6.0, 0.8, 0.2, 0.1),
+          PolynomialScaling(6.0, 0.8, 0.2, 0.1)), *config.scaling.axes[3:])))
+    found, limited, shipped = {}, {}, {}
     for name in ("roll", "surge", "yaw", "heave"):
         test = omct.omct_test(name)
-        for into, used in ((found, dataclasses.replace(config, band_limit=None)),
-                           (limited, config)):
+        for into, used in ((found, thesis), (limited, dataclasses.replace(thesis, band_limit=25.0)),
+                           (shipped, config)):
             series = make_stage("optimal", used).run(omct.samples(test, 1.0))
             into[name] = omct.respond(test, 1.0, series.t, series.f_simulator,
                                       series.omega_simulator, series.attitude)
@@ -92,4 +97,5 @@ def test_the_shipped_optimal_washout_at_1_rad_s():
     for name in ("surge", "yaw"):
         assert limited[name].gain == pytest.approx(found[name].gain * abs(stage) ** 2, rel=0.01)
         assert limited[name].phase_deg - found[name].phase_deg == pytest.approx(band, abs=0.5)
+        assert shipped[name].fidelity == "medium"
     assert band - 0.5 <= limited["roll"].phase_deg - found["roll"].phase_deg < 0

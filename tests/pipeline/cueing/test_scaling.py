@@ -53,3 +53,14 @@ def test_axis_scaling_matches_each_axis():
     out = scaling.apply(u)
     for k, axis in enumerate((X, Y, Y, ROT, ROT, ROT)):
         assert out[:, k] == pytest.approx(axis.apply(u[:, k]), rel=1e-12, abs=1e-15)
+
+
+def test_no_shipped_axis_amplifies_mid_range_inputs():
+    """Every shipped axis scales small inputs the most: its slope never rises above s0 (the
+    thesis's surge axis, x_zmax = x_amax = 6 with s0 = 1, reached 1.3 at 2 m/s²), and the
+    measure itself sees such a rise."""
+    from pipeline.cueing.config import load_config
+
+    for axis in load_config().scaling.axes:
+        assert axis.largest_slope <= axis.s0 + 1e-12
+    assert PolynomialScaling(6.0, 6.0, 1.0, 0.1).largest_slope == pytest.approx(1.3)

@@ -42,8 +42,8 @@ def _check(stage, frames, sample_every=4):
 
 
 def test_head_pushed_past_the_workspace_edge_on_every_axis(model):
-    """Each of the six head axes in turn is driven to twice the default budget and back
-    (0.5/0.4/0.3 m, 15/15/20°, so 1.0 m, 30° ...), then a NaN cue: every setpoint inside every
+    """Each of the six head axes in turn is driven out and back (1.0, 0.8, 0.6 m; 30, 30,
+    40°: past the head envelope in x, z and pitch), then a NaN cue: every setpoint inside every
     limit, collision-free and outside the margin; unreachable poses are reported."""
     stage = RobotMotionStage(model)
     stage.reset()

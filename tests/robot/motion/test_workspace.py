@@ -55,10 +55,14 @@ def test_wrist_ranges_are_those_free_for_every_q2_q3_near_neutral():
 
 
 def test_head_envelope_covers_the_cueing_budget(model):
-    """From the shipped neutral pose the head reaches at least the default cueing budget in
+    """From the shipped neutral pose the head reaches at least the shipped cueing budget in
     every direction, and each reach is really reachable (IK inside limits, collision free)."""
+    from pipeline.cueing.config import load_config
+
+    budget = load_config().budget
+    shipped = np.array([*budget.displacement, *budget.rotation])
     envelope = head_envelope(model, model.cell.neutral, steps=8)
-    assert envelope_score(envelope, BUDGET) >= 1.0
+    assert envelope_score(envelope, shipped) >= 1.0
     assert np.all(envelope.minus > 0) and np.all(envelope.plus > 0)
 
 
