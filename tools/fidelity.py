@@ -6,7 +6,8 @@ of the delivered motion with the cue, and the peak sensed signals of both pilots
 threshold; per run, the specific-force difference delivered less requested (RMS) and the
 largest head deviation; the setpoints outside a working limit and inside the collision
 margin (and the closest approach to an obstacle); the largest difference of the delivered
-specific force from the cue's over the first second, in otolith thresholds (a start lurch).
+specific force from the cue's over the first second, raw, divided by the otolith thresholds
+(a start lurch; conservative: the thresholds are the sensed signal's).
 
     .venv/bin/python tools/fidelity.py [--scenarios A,B] [--algos optimal,classical] [--json]
 

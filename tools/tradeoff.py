@@ -5,7 +5,7 @@ points trade against: the coordinated turn's roll-in (the simulator pilot's peak
 against the threshold while the aircraft pilot's is above it) and its false lateral cues,
 and the reversals and false cues, delivered, on each scenario of ``--scenarios``.
 
-    .venv/bin/python tools/tradeoff.py [--algo optimal] \\
+    .venv/bin/python tools/tradeoff.py [--algo optimal|classical|ga [--filter F]] \\
         [--point "optimal.sway-roll.rotation_q_scale=30"] \\
         [--point "optimal.sway-roll.rotation_q_scale=30; scaling.y.s0=1.0"] \\
         [--scenarios manoeuvre-turn-30,lrop-08r-circuit] [--json]
@@ -36,6 +36,7 @@ from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.omct_run import run_omct
 from pipeline.cueing.config import load_config
 from pipeline.cueing.stage import CueSeries
+from pipeline.cueing.washouts.ga import load_tuned_filters
 from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import CueingConfigError
 from robot.cell import load_cell
@@ -76,8 +77,8 @@ def _turn_figures(series: CueSeries, delivered_sensed: np.ndarray, thresholds) -
     return {"roll_in_peak_over_threshold": peak}
 
 
-def _scenario_figures(samples, algo: str, config, model: RobotModel) -> dict:
-    chain = MotionChain(make_stage(algo, config), RobotMotionStage(model))
+def _scenario_figures(samples, algo: str, config, model: RobotModel, filters=None) -> dict:
+    chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model))
     frames = [chain.step(s) for s in samples]
     series = CueSeries.of([f.cue for f in frames], chain.cueing.events)
     motion = commanded_motion(model, [f.motion.command for f in frames])
@@ -99,16 +100,18 @@ def _flown(name: str) -> list:
     return samples
 
 
-def measure(point: str, algo: str, flights: dict, model: RobotModel, folder: Path) -> dict:
+def measure(point: str, algo: str, flights: dict, model: RobotModel, folder: Path,
+            filters=None) -> dict:
     config = _config(point, folder)
-    omct = run_omct(algo, lambda: make_stage(algo, config), model, OMCT_TESTS, (1.0,))
+    omct = run_omct(algo, lambda: make_stage(algo, config, filters=filters), model, OMCT_TESTS,
+                    (1.0,))
     rows = {}
     for name in OMCT_TESTS:
         p = omct.at(name)
         rows[name] = {"cue": [p.cue.gain, p.cue.phase_deg, p.cue.fidelity],
                       "delivered": [p.delivered.gain, p.delivered.phase_deg,
                                     p.delivered.fidelity]}
-    scenarios = {name: _scenario_figures(samples, algo, config, model)
+    scenarios = {name: _scenario_figures(samples, algo, config, model, filters)
                  for name, samples in flights.items()}
     return {"point": point or "shipped", "omct_1_rad_s": rows, "scenarios": scenarios}
 
@@ -134,17 +137,21 @@ def _print(row: dict) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algo", default="optimal")
+    parser.add_argument("--filter", type=Path, help="the filter file of --algo ga")
     parser.add_argument("--point", action="append", default=[])
     parser.add_argument("--scenarios", default=f"{TURN},lrop-08r-circuit")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    if args.algo == "ga" and args.filter is None:
+        parser.error("--algo ga needs --filter FILTER.toml")
+    filters = load_tuned_filters(args.filter) if args.filter is not None else None
     model = RobotModel(load_cell())
     flights = {name: _flown(name) for name in args.scenarios.split(",")}
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         for point in ["", *args.point]:
             try:
-                row = measure(point, args.algo, flights, model, Path(folder))
+                row = measure(point, args.algo, flights, model, Path(folder), filters)
             except CueingConfigError as exc:
                 print(f"== {point}: not a cueing configuration: {exc}", file=sys.stderr)
                 continue

@@ -3,7 +3,10 @@
 :meth:`DiscreteLTI.step` and :meth:`DiscreteLTI.run` perform the same arithmetic in the same
 order: one product of the stacked matrix [[C, D], [A, B]] with [x; u] gives y and the next x,
 so a streaming stage and a batch run give the same numbers. Continuous models are discretised
-with a zero-order hold: the input is constant over a frame, as it is for a 60 Hz sample.
+with a zero-order hold (the input constant over a frame) or a first-order hold (the input
+linear between samples): the washouts and the vestibular models use the first-order hold,
+whose outputs are the continuous system's at the sample times with no step at each new
+input (their fastest poles lie above the 60 Hz Nyquist frequency).
 """
 
 from __future__ import annotations

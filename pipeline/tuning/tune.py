@@ -76,6 +76,8 @@ def tuning_input(name: str, samples: list[AircraftSample], config: CueingConfig,
         raise CueInputError(f"{name}: {duration:.1f} s is shorter than the filters' settling time "
                             f"({minimum_s:.1f} s)")
     stage = make_stage("optimal", config, dt)
+    # Settled on the first sample, as the stage's own run starts (the band limit included).
+    stage.conditioner.reset(samples[0])
     cue_input, _, _ = stage.conditioner.run(samples)
     return TuningInput(name, samples, config.scaling.apply(cue_input), dt)
 

@@ -126,9 +126,12 @@ class HeadIK:
             return IKResult(safe, False, math.inf, math.inf, 0)
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
         far = self._far(q, target_se3)
+        start = q
         if not far:
             # Tracking: one null-space posture step, the same law every frame (also when the
-            # start already meets the target).
+            # start already meets the target), and at least one task step after it: accepting
+            # the pulled pose whenever it happened to be within tolerance would make the head
+            # jitter at tolerance level from frame to frame.
             q = np.minimum(np.maximum(q + self._null_space_pull(q, target_se3, w_inv), lower),
                            upper)
         # A target whose error is not finite never improves on the start.
@@ -143,7 +146,8 @@ class HeadIK:
             cost = pos + rot * 0.5
             if cost < best_cost:
                 best_q, best_cost, best = q.copy(), cost, (pos, rot)
-            if pos <= s.position_tolerance and rot <= s.rotation_tolerance:
+            if (pos <= s.position_tolerance and rot <= s.rotation_tolerance
+                    and (far or iteration > 1)):
                 return IKResult(q, True, pos * 1000, math.degrees(rot), iteration - 1)
             if iteration > s.max_iterations:
                 break
@@ -167,6 +171,14 @@ class HeadIK:
             if largest > s.max_step:
                 step *= s.max_step / largest
             q = np.minimum(np.maximum(q + step, lower), upper)
+        if not far:
+            # The start itself stays a candidate: a pull clamped at a limit must not leave a
+            # failed solve worse than where it began.
+            error = self._error(start, target_se3)[0].tolist()
+            pos = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
+            rot = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
+            if pos + rot * 0.5 < best_cost:
+                best_q, best = start.copy(), (pos, rot)
         pos, rot = best
         return IKResult(best_q, pos <= s.position_tolerance and rot <= s.rotation_tolerance,
                         pos * 1000, math.degrees(rot), s.max_iterations)

@@ -11,9 +11,9 @@ the newest of them the next target predicted (quadratic extrapolation of the las
 clamped to the working limits): so the spline runs one frame (17 ms) behind the targets, not
 two as a spline of the targets alone would, and stays inside the working limits. Each
 frame's segment is the quadratic the last three targets continue into (its jerk zero); the
-prediction's error, the targets' third difference, appears at the frame's start as a small
-step of the reference (a sixth of it in position, all of it in acceleration), which the
-tracking below smooths out. The setpoints track it with a small correction (clipped to the
+prediction's error e, the targets' third difference, appears at the frame's start as a small
+step of the reference (e/6 in position, e/(2·frame) in velocity, e/frame² in acceleration),
+which the tracking below smooths out. The setpoints track it with a small correction (clipped to the
 jerk and acceleration limits) from within :data:`TRACKING_REACH` of it. A frame whose
 setpoints would leave the velocity window, or exceed an acceleration or jerk limit, or that
 starts farther from the spline than that (a step, an obstacle, a limit), is planned by
@@ -87,7 +87,8 @@ class TrajectoryLimiter:
         self._frames = 0  # frames planned since the reset
         self._previous_target: np.ndarray | None = None
         self._history: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        """The spline's last three control points (targets), the newest first."""
+        """The last three targets, the newest first: the spline's control points before the
+        predicted one (the oldest of them no longer used since the prediction)."""
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

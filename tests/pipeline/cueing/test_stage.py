@@ -142,10 +142,10 @@ def test_spike_filter_removes_a_one_sample_touchdown_spike(config):
 
 def test_the_band_limit_spreads_a_touchdown_jolt_over_frames_the_robot_can_follow(config):
     """A touchdown-like jolt (roll rate 0.06 rad/s and 1.3 m/s² of heave for two frames):
-    with the shipped band limit the cue's attitude and position change their second
-    third differences (measured on the cue's own attitude and position) by a fraction of
-    what they do without it, and the jolt is not lost: the heave excursion is as large, the
-    roll excursion (a two-frame pulse, spread over several) half as large."""
+    with the shipped band limit the third differences of the cue's attitude and position
+    (its jerk) are a fraction of what they are without it, and the jolt is not lost: the
+    heave excursion is as large, the roll excursion (a two-frame pulse, spread over several)
+    about half as large (above 0.4 of it)."""
     import dataclasses
 
     def script(t):

@@ -203,10 +203,12 @@ def test_the_reported_residual_is_the_forward_kinematics_own_in_mm_and_degrees(s
         math.degrees(_residual(model, one.q, rotated)[1]), rel=1e-6)
 
 
-def test_a_start_already_at_the_target_takes_no_iteration_and_a_failure_reports_all(setup):
+def test_a_start_already_at_the_target_takes_one_step_and_a_failure_reports_all(setup):
     cell, model, ik = setup
     result = ik.solve(model.pose(cell.neutral), cell.neutral)
-    assert result.reached and result.iterations == 0 and np.array_equal(result.q, cell.neutral)
+    # Tracking takes one task step after its posture step, both nothing here.
+    assert result.reached and result.iterations == 1
+    assert np.allclose(result.q, cell.neutral, atol=1e-12, rtol=0)
     # Away from neutral, the posture step moves the axes in the task's null space only: the
     # frame stays at the target and the track comes closer to its neutral position.
     q = cell.neutral + 0.1
@@ -356,3 +358,23 @@ def test_a_smooth_head_path_gives_smooth_axis_paths_at_every_speed(setup):
         path.append(q)
     third = np.diff(np.array(path), 3, axis=0)
     assert np.abs(third).max() < 10e-6
+
+
+def test_a_still_head_stays_still_while_the_posture_settles(setup):
+    """A fixed head target, the axes started away from their posture (the track 0.45 m out,
+    the arm at neutral): frame after frame the posture step moves the axes in the task's null
+    space and the head stays where it is, to well under the tolerance (a solve that accepted
+    the pulled pose whenever it fell within tolerance moved the head by up to 10 µm from frame
+    to frame: 0.03 m/s² of specific force at 60 Hz)."""
+    cell, model, ik = setup
+    q = cell.neutral.copy()
+    q[0] += 0.45
+    target = model.pose(q)
+    heads = []
+    for _ in range(120):
+        result = ik.solve(target, q)
+        assert result.reached
+        q = result.q
+        heads.append(model.pose(q)[:3, 3])
+    assert np.ptp(np.array(heads), axis=0).max() < 1e-7
+    assert abs(q[0] - cell.neutral[0]) < 0.45 - 0.05  # the posture did settle

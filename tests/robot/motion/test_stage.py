@@ -43,7 +43,7 @@ def _check(stage, frames, sample_every=4):
 
 def test_head_pushed_past_the_workspace_edge_on_every_axis(model):
     """Each of the six head axes in turn is driven out and back (1.0, 0.8, 0.6 m; 30, 30,
-    40°: past the head envelope in x, z and pitch), then a NaN cue: every setpoint inside every
+    40°: past the head envelope in x and pitch), then a NaN cue: every setpoint inside every
     limit, collision-free and outside the margin; unreachable poses are reported."""
     stage = RobotMotionStage(model)
     stage.reset()
