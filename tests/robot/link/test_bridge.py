@@ -380,7 +380,7 @@ def test_the_joint_state_carries_the_controllers_time_feedback_and_plan(bridge):
             for n in range(1, 6):
                 assert exchange(sock, bridge, robot_bytes(n, n * 4, feedback, planned, True,
                                                           "running", "running", 12.5 + n)) is not None
-        states = listener.wait_for(5)
+        states = listener.wait_for(5, timeout=10.0)  # returns once all five are in
     state = decode(JointState, states[-1])
     assert state.controller_time == pytest.approx(12.5 + 5)
     assert list(state.positions) == pytest.approx(feedback.tolist(), abs=1e-9)
