@@ -83,10 +83,11 @@ class HeadSensingModel:
         gravity = rotation.T @ self._gravity
         jacobian_w = dv_dv[3:]
         # a_classical = a_spatial + ω × v; gravity in head axes turns by −δθ × g, δθ = J_ω δq.
-        df_dq = (da_dq[:3] + _skew(w) @ dv_dq[:3] - _skew(linear) @ dv_dq[3:]
+        skew_w, skew_v = _skew(w), _skew(linear)
+        df_dq = (da_dq[:3] + skew_w @ dv_dq[:3] - skew_v @ dv_dq[3:]
                  + _skew(gravity) @ jacobian_w)
-        df_dv = da_dv[:3] + _skew(w) @ dv_dv[:3] - _skew(linear) @ dv_dv[3:]
-        f = spatial.linear + np.cross(w, linear) + gravity
+        df_dv = da_dv[:3] + skew_w @ dv_dv[:3] - skew_v @ jacobian_w
+        f = spatial.linear + skew_w @ linear + gravity
         body = self._to_body
         return HeadSensing(body @ f, body @ w, body @ df_dq, body @ df_dv, body @ da_da[:3],
                            body @ dv_dq[3:], body @ jacobian_w)

@@ -1,0 +1,99 @@
+"""The QP solvers the joint-space MPC can use, one interface: minimise ½ zᵀHz + gᵀz subject
+to lower ≤ z ≤ upper (the simple bounds) and low ≤ A z ≤ high, from a warm start.
+
+OSQP (ADMM, sparse), DAQP (dual active set, dense), ProxQP (proximal augmented Lagrangian,
+dense, from proxsuite) and Clarabel (interior point, sparse); `tools/bench_mpc.py` measures
+them on the MPC's own problems.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, slots=True)
+class QuadraticProgram:
+    """H (n, n) symmetric positive definite, g (n,), simple bounds (n,), A (m, n), low and
+    high (m,); equality where low == high."""
+
+    hessian: np.ndarray
+    gradient: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    a: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+
+    def objective(self, z: np.ndarray) -> float:
+        return float(0.5 * z @ self.hessian @ z + self.gradient @ z)
+
+    def violation(self, z: np.ndarray) -> float:
+        """The largest constraint violation of z."""
+        rows = self.a @ z
+        return float(max(np.max(self.lower - z, initial=0.0), np.max(z - self.upper, initial=0.0),
+                         np.max(self.low - rows, initial=0.0), np.max(rows - self.high, initial=0.0)))
+
+
+def solve_osqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
+    import osqp
+    from scipy import sparse
+
+    n = len(qp.gradient)
+    solver = osqp.OSQP()
+    solver.setup(sparse.csc_matrix(np.triu(qp.hessian)), qp.gradient,
+                 sparse.csc_matrix(np.vstack((np.eye(n), qp.a))),
+                 np.concatenate((qp.lower, qp.low)), np.concatenate((qp.upper, qp.high)),
+                 verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=4000, polishing=True)
+    solver.warm_start(x=start)
+    result = solver.solve()
+    return result.x, result.info.status_val in (1, 2)
+
+
+def solve_daqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
+    import daqp
+
+    m = len(qp.low)
+    sense = np.zeros(len(qp.gradient) + m, dtype=np.int32)
+    sense[len(qp.gradient):][qp.low == qp.high] = 5  # equality (DAQP's flag)
+    x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(qp.hessian), qp.gradient,
+                                   np.ascontiguousarray(qp.a),
+                                   np.concatenate((qp.upper, qp.high)),
+                                   np.concatenate((qp.lower, qp.low)), sense)
+    return np.asarray(x), exitflag >= 1
+
+
+def solve_proxqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
+    from proxsuite import proxqp
+
+    n, m = len(qp.gradient), len(qp.low)
+    solver = proxqp.dense.QP(n, 0, m, True)  # with box constraints
+    solver.settings.eps_abs = 1e-7
+    solver.settings.initial_guess = proxqp.InitialGuess.WARM_START
+    solver.init(qp.hessian, qp.gradient, None, None, qp.a, qp.low, qp.high, qp.lower, qp.upper)
+    solver.solve(start, None, None)
+    return solver.results.x.copy(), solver.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+def solve_clarabel(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
+    import clarabel
+    from scipy import sparse
+
+    n = len(qp.gradient)
+    equal = qp.low == qp.high
+    rows = [qp.a[equal], np.eye(n), -np.eye(n), qp.a[~equal], -qp.a[~equal]]
+    bounds = [qp.high[equal], qp.upper, -qp.lower, qp.high[~equal], -qp.low[~equal]]
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(sparse.csc_matrix(np.triu(qp.hessian)), qp.gradient,
+                                    sparse.csc_matrix(np.vstack(rows)), np.concatenate(bounds),
+                                    [clarabel.ZeroConeT(int(equal.sum())),
+                                     clarabel.NonnegativeConeT(2 * n + 2 * int((~equal).sum()))],
+                                    settings)
+    result = solver.solve()
+    return np.array(result.x), str(result.status) == "Solved"
+
+
+SOLVERS = {"daqp": solve_daqp, "osqp": solve_osqp, "proxqp": solve_proxqp,
+           "clarabel": solve_clarabel}

@@ -1,0 +1,120 @@
+"""The joint-space MPC core: still when nothing happens, the onset of a surge felt at once,
+limits kept on hostile input, a failed solve braking, and the solvers agreeing."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aircraft.flight_model import FRAME_DT, InitialCondition
+from aircraft.mock_model import MockFlightModel, MotionScript
+from aircraft.units import G0
+from pipeline.chain.mpc import JointSpaceMpc
+from pipeline.chain.mpc_solvers import SOLVERS
+from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
+from robot.cell import load_cell
+from robot.model.head_motion import head_motion
+from robot.model.kinematics import RobotModel
+
+IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
+                      alt_agl=300.0, airspeed=50.0, ground=False)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel(load_cell())
+
+
+def _samples(motion, seconds):
+    flight = MockFlightModel(MotionScript(motion))
+    out = [flight.start(IC)]
+    out += [flight.step(flight.trim_controls()) for _ in range(int(seconds * 60))]
+    return out
+
+
+def _fly(model, samples, **kwargs):
+    mpc = JointSpaceMpc(model, **kwargs)
+    mpc.reset(model.cell.neutral, samples[0])
+    return mpc, [mpc.step(s) for s in samples[1:]]
+
+
+def _level(t):
+    return (0.0, 0.0, -G0), (0.0, 0.0, 0.0)
+
+
+def test_level_flight_keeps_the_robot_still(model):
+    mpc, frames = _fly(model, _samples(_level, 2))
+    q = np.array([f.q for f in frames])
+    assert np.abs(q - model.cell.neutral).max() < 1e-6 and mpc.failures == 0
+
+
+def test_a_surge_step_is_felt_at_once_and_in_its_direction(model):
+    """1.5 m/s² of surge from 1 s on: the head motion differenced from the targets, through
+    the otolith model, exceeds the surge threshold forward within 0.3 s of the step, and never
+    backward."""
+    samples = _samples(lambda t: ((1.5 if t >= 1.0 else 0.0, 0.0, -G0), (0.0, 0.0, 0.0)), 4)
+    mpc, frames = _fly(model, samples)
+    q = np.vstack([model.cell.neutral, model.cell.neutral, [f.q for f in frames]])
+    t = np.arange(len(q)) * FRAME_DT
+    motion = head_motion(model, t, q)
+    vestibular = VestibularModel(DEFAULT_VESTIBULAR, FRAME_DT)
+    u = np.hstack([motion.specific_force + np.array((0.0, 0.0, G0)), motion.body_rates])
+    vestibular.reset(u[0])
+    surge = vestibular.run(u)[:, 0]
+    threshold = DEFAULT_VESTIBULAR.thresholds[0]
+    felt = motion.t[surge > threshold]
+    assert len(felt) and 1.0 <= felt[0] <= 1.3
+    assert surge.min() > -threshold
+    assert mpc.failures == 0
+
+
+def test_hostile_input_keeps_every_axis_inside_its_limits(model):
+    """Ten seconds of 4 g in every direction and 3 rad/s rates switching each second, then
+    level flight: every target inside the working limits, the targets' own velocity and
+    acceleration inside the cell's, and the axes on their way back to neutral once the input
+    is level."""
+    def hostile(t):
+        s = 1.0 if int(t) % 2 == 0 else -1.0
+        return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
+
+    samples = _samples(hostile, 10) + _samples(_level, 4)[1:]
+    mpc, frames = _fly(model, samples)
+    cell = model.cell
+    q = np.vstack([cell.neutral, [f.q for f in frames]])
+    assert np.all(q >= cell.lower - 1e-9) and np.all(q <= cell.upper + 1e-9)
+    v_max = np.array([a.speed for a in cell.axes])
+    a_max = np.array([a.acceleration for a in cell.axes])
+    velocity = np.diff(q, axis=0) / FRAME_DT
+    assert np.all(np.abs(velocity) <= v_max * 1.001 + 1e-9)
+    assert np.all(np.abs(np.diff(velocity, axis=0)) / FRAME_DT <= 2 * a_max + 1e-6)
+    level = len(frames) - 4 * 60
+    away = np.abs(q[1:] - cell.neutral).max(axis=1)
+    assert away[-1] < away[level]  # slowly: washing out below the thresholds takes long
+
+
+def test_a_failed_solve_is_counted_and_brakes(model):
+    def failing(qp, start):
+        raise ValueError("no solution")
+
+    samples = _samples(lambda t: ((1.5, 0.0, -G0), (0.0, 0.0, 0.0)), 1)
+    mpc, frames = _fly(model, samples)
+    moving = np.abs(frames[-1].v).max()
+    assert moving > 0.01
+    mpc.solve = failing
+    braked = [mpc.step(s) for s in samples[1:16]]
+    assert mpc.failures == 15 and not any(f.solved for f in braked)
+    assert np.abs(braked[-1].v).max() < 1e-9
+
+
+def test_the_solvers_agree_on_the_mpc_problem(model):
+    samples = _samples(lambda t: ((1.0 * math.sin(2 * t), 0.5, -G0),
+                                  (0.1 * math.cos(t), 0.0, 0.05)), 1)
+    mpc, _ = _fly(model, samples)
+    qp = mpc.last_problem
+    start = mpc.plan.ravel()
+    found = {name: solve(qp, start) for name, solve in SOLVERS.items()}
+    best = qp.objective(found["daqp"][0])
+    for name, (z, solved) in found.items():
+        assert solved, name
+        assert qp.violation(z) < 1e-5, name
+        assert qp.objective(z) == pytest.approx(best, rel=1e-4, abs=1e-6), name

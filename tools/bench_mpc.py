@@ -1,0 +1,69 @@
+"""The joint-space MPC's cost, offline: the whole frame (linearisation, condensing, solve)
+per 60 Hz frame on a scenario flown by JSBSim, median and p99, and each QP solver of
+:data:`pipeline.chain.mpc_solvers.SOLVERS` on the same problems (recorded from the run),
+with their agreement: solved count, median and p99 solve time, largest constraint
+violation and objective difference from the default solver's.
+
+    .venv/bin/python tools/bench_mpc.py [SCENARIO] [--frames N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from aircraft.flight import fly
+from aircraft.jsbsim_model import JSBSimFlightModel
+from aircraft.scenario import load_scenario
+from pipeline.chain.mpc import JointSpaceMpc
+from pipeline.chain.mpc_solvers import SOLVERS
+from robot.cell import load_cell
+from robot.model.kinematics import RobotModel
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default="manoeuvre-power-step")
+    parser.add_argument("--frames", type=int, default=1200)
+    args = parser.parse_args()
+    samples = []
+    fly(load_scenario(args.scenario), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
+    samples = samples[:args.frames + 1]
+    model = RobotModel(load_cell())
+    mpc = JointSpaceMpc(model)
+    mpc.reset(model.cell.neutral, samples[0])
+    problems, frames = [], []
+    for s in samples[1:]:
+        start = mpc.plan.ravel().copy()
+        frames.append(mpc.step(s))
+        problems.append((mpc.last_problem, start))
+    cost = np.array([f.solve_s for f in frames]) * 1e3
+    print(f"{args.scenario}, {len(frames)} frames, {len(problems[0][0].gradient)} variables, "
+          f"{len(problems[0][0].low)} constraints besides the bounds")
+    print(f"whole MPC frame ({mpc.solve.__name__}): median {np.median(cost):.2f} ms, "
+          f"p99 {np.percentile(cost, 99):.2f} ms, failed solves {mpc.failures}")
+    reference = None
+    for name, solve in SOLVERS.items():
+        times, objectives, worst, solved = [], [], 0.0, 0
+        for qp, start in problems:
+            begun = time.perf_counter()
+            z, ok = solve(qp, start)
+            times.append(time.perf_counter() - begun)
+            solved += ok
+            objectives.append(qp.objective(z))
+            worst = max(worst, qp.violation(z))
+        objectives = np.array(objectives)
+        if reference is None:
+            reference = objectives
+        spread = np.max(np.abs(objectives - reference) / (np.abs(reference) + 1e-9))
+        ms = np.array(times) * 1e3
+        print(f"  {name:9} solved {solved}/{len(problems)}  median {np.median(ms):7.3f} ms  "
+              f"p99 {np.percentile(ms, 99):7.3f} ms  largest violation {worst:.1e}  "
+              f"objective vs {next(iter(SOLVERS))} {spread:.1e}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
