@@ -15,18 +15,21 @@ pilot's:
   the step's length; small terms pull the axes toward neutral and penalise velocity and
   acceleration (:class:`MpcWeights`); tilt coordination is not coded: gravity in the head's
   specific force is part of the model, so tilting is what the optimum does when it pays;
-- **constraints**: every axis's position at every step inside the working limits, its
-  velocity within the cell's, its acceleration within :data:`PLAN_ACCELERATION` of the
+- **constraints**: every axis's position at every step's end inside the working limits,
+  less what it can pass them by between step ends (a·h²/8 of the longer neighbouring step),
+  its velocity within the cell's, its acceleration within :data:`PLAN_ACCELERATION` of the
   cell's, and every axis at rest at the horizon's end: each plan brakes to rest inside the
   limits with acceleration to spare, so that the fallback, braking at the cell's full
-  acceleration, can always stop from where a plan left the axes (the horizon's steps do not
-  shift onto themselves from frame to frame, so a plan that used the full acceleration could
-  leave the next problem without a solution);
-- **solver**: one of :data:`pipeline.chain.mpc_solvers.SOLVERS`, warm-started from the last
-  plan (DAQP by default: the fastest on these problems, ``tools/bench_mpc.py``).
+  acceleration, can stop from where a plan left the axes. The horizon's steps do not shift
+  onto themselves from frame to frame, so a problem can still have no solution near a limit
+  (hostile input: 18 frames in 840); those frames brake;
+- **solver**: one of :data:`pipeline.chain.mpc_solvers.SOLVERS` (DAQP by default: the
+  fastest on these problems, ``tools/bench_mpc.py``), given the last plan shifted a frame as
+  a start (OSQP and ProxQP use it; DAQP and Clarabel start cold).
 
 The first step's end state is the frame's target configuration. A solve that fails is
-counted and the axes brake (the last plan's next step with the acceleration that stops them).
+counted and every axis brakes toward rest at the cell's full acceleration for the frame (the
+plan's 15 % reserve leaves the room); the next frame solves again from there.
 What this module does not yet do: the robot stage's collision filter and trajectory limiter
 after it, and the commands (`--algo mpc`).
 """
@@ -94,6 +97,8 @@ class JointSpaceMpc:
     def __init__(self, model: RobotModel, weights: MpcWeights = MpcWeights(),
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
                  steps: tuple[float, ...] = STEPS, solver: str = "daqp"):
+        if abs(steps[0] - FRAME_DT) > 1e-12:
+            raise ValueError("the horizon's first step must be the frame")
         self.model = model
         self.solve = SOLVERS[solver]
         self.last_problem: QuadraticProgram | None = None
@@ -105,6 +110,9 @@ class JointSpaceMpc:
         self.v_max = np.array([a.speed for a in cell.axes])
         self.a_max = np.array([a.acceleration for a in cell.axes])
         self.neutral = cell.neutral
+        a_plan = PLAN_ACCELERATION * self.a_max
+        longer = np.maximum(self.steps, np.append(self.steps[1:], 0.0))
+        self._overshoot = [a_plan * h * h / 8 for h in longer]
         a, b, c, d = vestibular.continuous()
         self._c, self._d = c, d
         self._discrete = {h: cont2discrete((a, b, c, d), h)[:2] for h in set(steps)}
@@ -188,8 +196,11 @@ class JointSpaceMpc:
                                  + w.velocity * v_lin.T @ v_off)
             hessian[cols, cols] += 2 * h * w.acceleration * _EYE7
             rows += [q_lin, v_lin]
-            lows += [self.lower - q_off, -self.v_max - v_off]
-            highs += [self.upper - q_off, self.v_max - v_off]
+            # Between step ends the position is quadratic and can pass a bound by up to
+            # a·h²/8: the bounds at a step's end are tightened by that of both its steps.
+            room = self._overshoot[i]
+            lows += [self.lower + room - q_off, -self.v_max - v_off]
+            highs += [self.upper - room - q_off, self.v_max - v_off]
         # At rest at the horizon's end.
         rows.append(v_lin)
         lows.append(-v_off)
@@ -200,9 +211,9 @@ class JointSpaceMpc:
                               np.vstack(rows), np.concatenate(lows), np.concatenate(highs))
         self.last_problem = qp
         try:
-            z, solved = self.solve(qp, self.plan.ravel())
+            z, solved = self.solve(qp, nominal_a.ravel())
             solved = solved and bool(np.isfinite(z).all())
-        except (ValueError, ArithmeticError):
+        except (ValueError, ArithmeticError, RuntimeError):
             solved = False
         if solved:
             self.plan = z.reshape(n_steps, 7)

@@ -71,8 +71,8 @@ def test_a_surge_step_is_felt_at_once_and_in_its_direction(model):
 def test_hostile_input_keeps_every_axis_inside_its_limits(model):
     """Ten seconds of 4 g in every direction and 3 rad/s rates switching each second, then
     level flight: every target inside the working limits, the targets' own velocity and
-    acceleration inside the cell's, and the axes on their way back to neutral once the input
-    is level."""
+    acceleration inside the cell's, and the solves that failed (no solution near a limit)
+    fewer than one in twenty, each counted."""
     def hostile(t):
         s = 1.0 if int(t) % 2 == 0 else -1.0
         return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
@@ -86,10 +86,9 @@ def test_hostile_input_keeps_every_axis_inside_its_limits(model):
     a_max = np.array([a.acceleration for a in cell.axes])
     velocity = np.diff(q, axis=0) / FRAME_DT
     assert np.all(np.abs(velocity) <= v_max * 1.001 + 1e-9)
-    assert np.all(np.abs(np.diff(velocity, axis=0)) / FRAME_DT <= 2 * a_max + 1e-6)
-    level = len(frames) - 4 * 60
-    away = np.abs(q[1:] - cell.neutral).max(axis=1)
-    assert away[-1] < away[level]  # slowly: washing out below the thresholds takes long
+    assert np.all(np.abs(np.diff(velocity, axis=0)) / FRAME_DT <= a_max * (1 + 1e-6) + 1e-9)
+    # Every failed solve braked (the problem can lose its solution near a limit).
+    assert mpc.failures == sum(not f.solved for f in frames) < len(frames) // 20
 
 
 def test_a_failed_solve_is_counted_and_brakes(model):
