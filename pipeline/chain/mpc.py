@@ -86,9 +86,13 @@ class MpcFrame:
     solved: bool
 
 
+_REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
+"""Added to (f, ω): a pilot's vestibular input is the specific force less the 1 g of rest."""
+
+
 def _vestibular_input(f: np.ndarray, omega: np.ndarray) -> np.ndarray:
     """The vestibular input of a pilot: specific force less the 1 g of rest, body rates."""
-    return np.concatenate((f + np.array((0.0, 0.0, G0)), omega))
+    return np.concatenate((f, omega)) + _REST
 
 
 class JointSpaceMpc:
@@ -116,7 +120,7 @@ class JointSpaceMpc:
         a, b, c, d = vestibular.continuous()
         self._c, self._d = c, d
         self._discrete = {h: cont2discrete((a, b, c, d), h)[:2] for h in set(steps)}
-        self._frame = cont2discrete((a, b, c, d), FRAME_DT)[:2]
+        self._frame = self._discrete[steps[0]]  # the first step is the frame
         self._scale = 1.0 / vestibular.thresholds
         self.failures = 0
         self.reset(cell.neutral)
@@ -173,7 +177,7 @@ class JointSpaceMpc:
                      - np.concatenate((lin.df_da @ nominal_a[i], np.zeros(3))))
             y_lin = jq @ q_lin + jv @ v_lin
             y_lin[:3, cols] += lin.df_da
-            u_off = y_off + np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
+            u_off = y_off + _REST
             a_d, b_d = self._discrete[h]
             x_off = a_d @ x_off + b_d @ u_off
             x_lin = a_d @ x_lin + b_d @ y_lin

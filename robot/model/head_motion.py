@@ -26,7 +26,8 @@ from aircraft.attitude import euler
 from aircraft.units import G0
 from robot.model.kinematics import RobotModel
 
-_CELL_TO_BODY = np.diag([1.0, -1.0, -1.0])  # (x fwd, y left, z up) -> (x fwd, y right, z down)
+CELL_TO_BODY = np.diag([1.0, -1.0, -1.0])
+"""(x fwd, y left, z up) of the cell to (x fwd, y right, z down) of the pilot's body axes."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,7 +57,7 @@ def head_motion(model: RobotModel, t: np.ndarray, q: np.ndarray) -> HeadMotion:
     f_pilot = np.einsum("nji,nj->ni", relative[1:-1], f_cell)  # R^T f in each sample
     steps = Rotation.from_matrix(np.swapaxes(relative[:-1], 1, 2) @ relative[1:]).as_rotvec() / dt
     omega = 0.5 * (steps[:-1] + steps[1:])  # body rates at the inner samples
-    to_aircraft = _CELL_TO_BODY @ relative[1:-1] @ _CELL_TO_BODY
+    to_aircraft = CELL_TO_BODY @ relative[1:-1] @ CELL_TO_BODY
     return HeadMotion(t=t[1:-1], displacement=position[1:-1] - neutral[:3, 3],
-                      attitude=euler(to_aircraft), specific_force=f_pilot @ _CELL_TO_BODY,
-                      body_rates=omega @ _CELL_TO_BODY)
+                      attitude=euler(to_aircraft), specific_force=f_pilot @ CELL_TO_BODY,
+                      body_rates=omega @ CELL_TO_BODY)

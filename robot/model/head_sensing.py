@@ -22,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 
 from aircraft.units import G0
+from robot.model.head_motion import CELL_TO_BODY
 from robot.model.kinematics import RobotModel
 
-_CELL_TO_BODY = np.diag([1.0, -1.0, -1.0])
 _LOCAL = pin.ReferenceFrame.LOCAL
 
 
@@ -55,7 +55,7 @@ class HeadSensingModel:
         neutral = model.pose(model.cell.neutral, "head")[:3, :3]
         # Head-frame coordinates to the pilot's body axes: the head's axes at neutral are the
         # cell's (x forward, y left, z up), then z down and y right.
-        self._to_body = _CELL_TO_BODY @ neutral
+        self._to_body = CELL_TO_BODY @ neutral
         self._gravity = np.array((0.0, 0.0, G0))  # f = a − g with g = (0, 0, −G0)
 
     def at(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

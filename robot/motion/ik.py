@@ -125,14 +125,19 @@ class HeadIK:
             safe = q if np.isfinite(q).all() else np.clip(self._neutral, lower, upper)
             return IKResult(safe, False, math.inf, math.inf, 0)
         target_se3 = pin.SE3(np.ascontiguousarray(target[:3, :3]), np.ascontiguousarray(target[:3, 3]))
-        far = self._far(q, target_se3)
+        # The start's error, measured once: whether it is a jump, the posture step's Jacobian
+        # (from the same kinematics), and the fallback below.
+        start_error, relative = self._error(q, target_se3)
+        start_pos = float(np.linalg.norm(start_error[:3]))
+        start_rot = float(np.linalg.norm(start_error[3:]))
+        far = start_pos > s.far_start or start_rot > s.far_start
         start = q
         if not far:
             # Tracking: one null-space posture step, the same law every frame (also when the
             # start already meets the target), and at least one task step after it: accepting
             # the pulled pose whenever it happened to be within tolerance would make the head
             # jitter at tolerance level from frame to frame.
-            q = np.minimum(np.maximum(q + self._null_space_pull(q, target_se3, w_inv), lower),
+            q = np.minimum(np.maximum(q + self._null_space_pull(q, relative, w_inv), lower),
                            upper)
         # A target whose error is not finite never improves on the start.
         best_q, best_cost, best = q.copy(), math.inf, (math.inf, math.inf)
@@ -174,11 +179,8 @@ class HeadIK:
         if not far:
             # The start itself stays a candidate: a pull clamped at a limit must not leave a
             # failed solve worse than where it began.
-            error = self._error(start, target_se3)[0].tolist()
-            pos = math.sqrt(error[0] ** 2 + error[1] ** 2 + error[2] ** 2)
-            rot = math.sqrt(error[3] ** 2 + error[4] ** 2 + error[5] ** 2)
-            if pos + rot * 0.5 < best_cost:
-                best_q, best = start.copy(), (pos, rot)
+            if start_pos + start_rot * 0.5 < best_cost:
+                best_q, best = start.copy(), (start_pos, start_rot)
         pos, rot = best
         return IKResult(best_q, pos <= s.position_tolerance and rot <= s.rotation_tolerance,
                         pos * 1000, math.degrees(rot), s.max_iterations)
@@ -190,16 +192,11 @@ class HeadIK:
             return s.damping + s.wrist_damping * (1.0 - wrist / s.wrist_zone) ** 2
         return s.damping
 
-    def _far(self, q: np.ndarray, target: pin.SE3) -> bool:
-        """The start is a jump away from the target (see :attr:`IKSettings.far_start`)."""
-        error = self._error(q, target)[0]
-        limit = self.settings.far_start
-        return bool(np.linalg.norm(error[:3]) > limit or np.linalg.norm(error[3:]) > limit)
-
-    def _null_space_pull(self, q: np.ndarray, target: pin.SE3, w_inv: np.ndarray) -> np.ndarray:
+    def _null_space_pull(self, q: np.ndarray, relative: pin.SE3, w_inv: np.ndarray) -> np.ndarray:
         """The posture step toward neutral projected into the null space of the task at q
-        (weighted, damped): it moves the axes without moving the frame, to first order."""
-        jac = self._jacobian(q, self._error(q, target)[1])
+        (weighted, damped): it moves the axes without moving the frame, to first order.
+        ``relative`` is the error transform of the last :meth:`_error` call, at this q."""
+        jac = self._jacobian(q, relative)
         jw = jac * w_inv
         pinv = jw.T @ _solve_spd(jw @ jac.T + self._damping(q) * self._eye6, jac)
         pull = w_inv * (self.settings.posture_gain * (self._neutral - q))

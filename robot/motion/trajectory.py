@@ -86,9 +86,9 @@ class TrajectoryLimiter:
         self._origin = 0.0  # of the reset [s]
         self._frames = 0  # frames planned since the reset
         self._previous_target: np.ndarray | None = None
-        self._history: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        """The last three targets, the newest first: the spline's control points before the
-        predicted one (the oldest of them no longer used since the prediction)."""
+        self._history: tuple[np.ndarray, np.ndarray] | None = None
+        """The last two targets, the newest first: with the frame's own, the spline's control
+        points before the predicted one."""
 
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -109,7 +109,7 @@ class TrajectoryLimiter:
         self._time = self._origin = t
         self._frames = 0
         self._previous_target = q
-        self._history = (q, q, q)
+        self._history = (q, q)
 
     def _velocity_window(self, position: list[float], velocity: list[float],
                          acceleration: list[float],
@@ -183,11 +183,11 @@ class TrajectoryLimiter:
         frame_end = self._origin + self._frames * self.frame
         cycles = max(1, int((frame_end - self._time) / self.cycle + 1e-9))
         times = start + np.arange(1, cycles + 1) * self.cycle
-        newest, previous, _ = self._history
+        newest, previous = self._history
         predicted = np.minimum(np.maximum(3 * target - 3 * newest + previous, self.lower),
                                self.upper)
         points = (previous, newest, target, predicted)  # the oldest first
-        self._history = (target, *self._history[:2]) if smooth else (target, target, target)
+        self._history = (target, newest) if smooth else (target, target)
         planned = None
         if smooth:
             out = np.empty((3, cycles, 7))
