@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.scenario import load_scenario
+from aircraft.units import G0
 from pipeline.chain.mpc import JointSpaceMpc
 from pipeline.chain.mpc_solvers import SOLVERS
+from pipeline.cueing.config import load_config
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
 
@@ -32,13 +35,13 @@ def main() -> int:
     fly(load_scenario(args.scenario), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
     samples = samples[:args.frames + 1]
     model = RobotModel(load_cell())
-    mpc = JointSpaceMpc(model)
-    mpc.reset(model.cell.neutral, samples[0])
+    mpc = JointSpaceMpc(model, replace(load_config().mpc, deadline_s=None))
+    inputs = [np.array((s.fx, s.fy, s.fz + G0, s.p, s.q, s.r)) for s in samples]
+    mpc.reset(model.cell.neutral, inputs[0])
     problems, frames = [], []
-    for s in samples[1:]:
-        start = mpc.plan.ravel().copy()
-        frames.append(mpc.step(s))
-        problems.append((mpc.last_problem, start))
+    for u in inputs[1:]:
+        frames.append(mpc.step(u))
+        problems.append((mpc.last_problem, mpc.last_start))
     cost = np.array([f.solve_s for f in frames]) * 1e3
     print(f"{args.scenario}, {len(frames)} frames, {len(problems[0][0].gradient)} variables, "
           f"{len(problems[0][0].low)} constraints besides the bounds")

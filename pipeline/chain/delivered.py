@@ -9,7 +9,9 @@ signals delivered less requested [m/s², rad/s], and the perception counts of th
 motion against the aircraft (:func:`pipeline.cueing.metrics.channel_metrics`): false cues,
 missed cues and reversals, of which those the requested cue did not have are the robot
 stage's own. Beside them: the RMS of the specific-force difference over the three axes
-[m/s²] and the largest deviation of the delivered head position from the requested one [m].
+[m/s²], the largest deviation of the delivered head position from the requested one [m] and
+the total sensed error against the aircraft (threshold units, as the cue's in
+:func:`pipeline.cueing.metrics.evaluate`).
 The delivered signals are compared at the frames' times (the setpoint nearest each frame).
 """
 
@@ -33,10 +35,12 @@ _GRAVITY = np.array((0.0, 0.0, G0))
 
 @dataclass(frozen=True, slots=True)
 class DeliveredChannel:
-    """One channel of the delivered motion (see the module docstring)."""
+    """One channel of the delivered motion (see the module docstring); perceived_rms_error
+    against the aircraft, in the channel's units."""
 
     correlation_with_cue: float
     correlation_with_aircraft: float
+    perceived_rms_error: float
     rms_difference_from_cue: float
     false_cues: int
     missing_cues: int
@@ -52,6 +56,7 @@ class DeliveredMotion:
     channels: dict[str, DeliveredChannel]
     specific_force_difference_rms_m_s2: float
     largest_position_deviation_m: float
+    total_perceived_rms_error: float
 
 
 def commanded_motion(model: RobotModel, commands: list[JointCommand]) -> HeadMotion:
@@ -95,12 +100,15 @@ def delivered_motion(motion: HeadMotion, series: CueSeries, config: CueingConfig
         channels[axis] = DeliveredChannel(
             correlation_with_cue=against_cue.perceived_correlation,
             correlation_with_aircraft=against_aircraft.perceived_correlation,
+            perceived_rms_error=against_aircraft.perceived_rms_error,
             rms_difference_from_cue=against_cue.rms_error,
             false_cues=against_aircraft.false_cues, missing_cues=against_aircraft.missing_cues,
             reversals=against_aircraft.reversals, false_cue_s=against_aircraft.false_cue_s,
             reversed_cue_s=against_aircraft.reversed_cue_s)
     force_difference = raw_delivered[:, :3] - raw_cue[:, :3]
     deviation = np.linalg.norm(motion.displacement[index] - series.position[keep], axis=1)
+    total = float(np.sqrt(sum((channels[a].perceived_rms_error / thresholds[k]) ** 2
+                              for k, a in enumerate(AXES))))
     return DeliveredMotion(channels,
                            float(np.sqrt(np.mean(np.sum(force_difference**2, axis=1)))),
-                           float(deviation.max()) if len(deviation) else 0.0)
+                           float(deviation.max()) if len(deviation) else 0.0, total)

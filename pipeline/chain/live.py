@@ -121,7 +121,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                         paused, pauses = True, pauses + 1
                     elif command == "resume" and paused:
                         paused = False
-                        chain.cueing.reset(sample)
+                        chain.resume(sample)
                     elif command == "reset":
                         # A fresh flight model at the threshold (JSBSim does not trim again
                         # in place); paused until resumed.

@@ -3,9 +3,11 @@ setpoints out (and handed to a publisher), with what each stage cost.
 
 Stages, in order (ARCHITECTURE.md, data flow): ``flight`` (the flight model's frame, measured
 by the caller), ``cueing`` (conditioning, scaling, washout, tilt coordination, vestibular
-models: :class:`pipeline.cueing.stage.CueingStage`), ``robot`` (IK, collision filter,
-Ruckig: :class:`robot.motion.stage.RobotMotionStage`) and ``publish`` (the joint command
-encoded and put on Zenoh, when a publisher is given).
+models: :class:`pipeline.cueing.stage.CueingStage`; or the joint-space MPC,
+:class:`pipeline.chain.mpc_stage.MpcCueingStage`), ``robot`` (IK, collision filter,
+Ruckig: :class:`robot.motion.stage.RobotMotionStage`; without the IK after the MPC, which
+plans the axes itself) and ``publish`` (the joint command encoded and put on Zenoh, when a
+publisher is given).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from aircraft.sample import AircraftSample
+from pipeline.chain.mpc_stage import MpcCueingStage
 from pipeline.cueing.head_cue import HeadCue
 from pipeline.cueing.stage import CueingStage
 from robot.joint_command import JointCommand
@@ -41,7 +44,7 @@ class ChainFrame:
 class MotionChain:
     """cueing → robot motion → publish, frame by frame."""
 
-    def __init__(self, cueing: CueingStage, robot: RobotMotionStage,
+    def __init__(self, cueing: CueingStage | MpcCueingStage, robot: RobotMotionStage,
                  publish: Callable[[JointCommand], None] | None = None,
                  clock: Callable[[], float] = time.perf_counter):
         self.cueing = cueing
@@ -56,6 +59,14 @@ class MotionChain:
         self.robot.reset()
         self._started = True
 
+    def resume(self, sample: AircraftSample) -> None:
+        """Starts the cueing again on ``sample`` from where the robot stage left the axes
+        (after a pause in which the robot stage alone took the head back to neutral)."""
+        if self.cueing.plans_joints:
+            self.cueing.reset(sample, self.robot.target)
+        else:
+            self.cueing.reset(sample)
+
     def step(self, sample: AircraftSample, flight_cost: float = 0.0) -> ChainFrame:
         """The frame for ``sample``; ``flight_cost`` [s] is what producing it cost."""
         if not self._started:
@@ -64,7 +75,11 @@ class MotionChain:
         start = clock()
         cue = self.cueing.step(sample)
         cued = clock()
-        motion = self.robot.step(sample.t, cue.position, cue.rotation())
+        if self.cueing.plans_joints:
+            motion = self.robot.step_joints(sample.t, self.cueing.joint_target)
+            self.cueing.adopt(motion.target)
+        else:
+            motion = self.robot.step(sample.t, cue.position, cue.rotation())
         moved = clock()
         if self.publish is not None:
             self.publish(motion.command)

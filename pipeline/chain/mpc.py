@@ -43,9 +43,9 @@ import numpy as np
 from scipy.signal import cont2discrete
 
 from aircraft.flight_model import FRAME_DT
-from aircraft.sample import AircraftSample
 from aircraft.units import G0
 from pipeline.chain.mpc_solvers import SOLVERS, QuadraticProgram
+from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
@@ -55,27 +55,30 @@ _EYE7 = np.eye(7)
 PLAN_ACCELERATION = 0.85
 """The share of each axis's acceleration limit a plan may use."""
 
+PLAN_JERK = 0.5
+"""The share of each axis's jerk limit a plan may use: the trajectory limiter's spline through
+the targets turns the plan's jerk round smoothly, and overshoots it on the way."""
+
+PLAN_SHARE = 0.95
+"""The share of each axis's speed limit a plan may use."""
+
+SLACK_LINEAR = 1e4
+SLACK_QUADRATIC = 1e6
+"""The cost of the slack of a softened bound, per metre or radian (and squared)."""
+
+LIMIT_FRAMES = 2
+"""A plan keeps off each position limit by what the axis covers in this many frames at full
+speed."""
+
 STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2
 """The horizon's steps [s]: four frames, then 50, 150 and 300 ms (2.17 s in all)."""
-
-
-@dataclass(frozen=True, slots=True)
-class MpcWeights:
-    """sensed: weight of the squared sensed error in threshold units [1/s]; neutral: of the
-    squared distance from neutral [1/(m² s) or 1/(rad² s)]; velocity, acceleration: of the
-    squared axis velocity and acceleration."""
-
-    sensed: float = 1.0
-    neutral: float = 2.0
-    velocity: float = 0.2
-    acceleration: float = 0.02
 
 
 @dataclass(frozen=True, slots=True)
 class MpcFrame:
     """One frame: the target configuration (7,), the axes' velocity and acceleration there,
     the predicted head specific force and angular velocity (pilot's axes), the solve time
-    [s] and whether the solve succeeded."""
+    [s], whether the solve succeeded and whether it was late (past the deadline: braked)."""
 
     q: np.ndarray
     v: np.ndarray
@@ -84,6 +87,7 @@ class MpcFrame:
     omega: np.ndarray
     solve_s: float
     solved: bool
+    late: bool = False
 
 
 _REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
@@ -96,61 +100,87 @@ def _vestibular_input(f: np.ndarray, omega: np.ndarray) -> np.ndarray:
 
 
 class JointSpaceMpc:
-    """Joint-space cueing for the robot of ``model``; ``steps`` [s] the horizon."""
+    """Joint-space cueing for the robot of ``model`` with the weights, solver and deadline
+    of ``params`` (the cueing configuration's ``[mpc]``); ``steps`` [s] the horizon."""
 
-    def __init__(self, model: RobotModel, weights: MpcWeights = MpcWeights(),
+    def __init__(self, model: RobotModel, params: MpcParams,
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
-                 steps: tuple[float, ...] = STEPS, solver: str = "daqp"):
+                 steps: tuple[float, ...] = STEPS):
         if abs(steps[0] - FRAME_DT) > 1e-12:
             raise ValueError("the horizon's first step must be the frame")
         self.model = model
-        self.solve = SOLVERS[solver]
+        self.solve = SOLVERS[params.solver]
+        self.deadline = params.deadline_s
         self.last_problem: QuadraticProgram | None = None
         self.sensing = HeadSensingModel(model)
-        self.weights = weights
+        self.weights = params
         self.steps = np.array(steps)
         cell = model.cell
         self.lower, self.upper = cell.lower, cell.upper
         self.v_max = np.array([a.speed for a in cell.axes])
+        # The plan keeps off the limits by what its axes cover in LIMIT_FRAMES frames at
+        # full speed, and within PLAN_SHARE of each speed: the trajectory limiter after it
+        # brakes an axis as if it were a frame further on, and gives up following the targets
+        # smoothly (all axes at once) when one leaves its window.
+        self._plan_lower = self.lower + LIMIT_FRAMES * FRAME_DT * self.v_max
+        self._plan_upper = self.upper - LIMIT_FRAMES * FRAME_DT * self.v_max
+        self._v_plan = PLAN_SHARE * self.v_max
         self.a_max = np.array([a.acceleration for a in cell.axes])
         self.neutral = cell.neutral
         a_plan = PLAN_ACCELERATION * self.a_max
         longer = np.maximum(self.steps, np.append(self.steps[1:], 0.0))
+        self._edges = np.concatenate(([0.0], np.cumsum(self.steps)))
+        n_steps = len(self.steps)
+        self._difference = np.eye(7 * n_steps) - np.eye(7 * n_steps, k=-7)
+        j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
+        spacing = np.concatenate(([self.steps[0]], (self.steps[1:] + self.steps[:-1]) / 2))
+        self._jerk_room = spacing[:, None] * j_plan
         self._overshoot = [a_plan * h * h / 8 for h in longer]
         a, b, c, d = vestibular.continuous()
         self._c, self._d = c, d
         self._discrete = {h: cont2discrete((a, b, c, d), h)[:2] for h in set(steps)}
         self._frame = self._discrete[steps[0]]  # the first step is the frame
-        self._scale = 1.0 / vestibular.thresholds
-        self.failures = 0
+        self._scale = np.sqrt(np.array(params.sensed)) / vestibular.thresholds
+        self.failures = self.late = 0
         self.reset(cell.neutral)
 
-    def reset(self, q: np.ndarray, first: AircraftSample | None = None) -> None:
-        """At rest at q; both pilots' vestibular models settled on ``first`` (at rest if
-        None): the simulator pilot's on what the robot's rest gives, 1 g."""
+    def reset(self, q: np.ndarray, first: np.ndarray | None = None) -> None:
+        """At rest at q; the aircraft pilot's vestibular model settled on the input ``first``
+        (see :meth:`step`; at rest if None), the simulator pilot's on what the robot's rest
+        gives, 1 g (at a configuration other than neutral, the gravity its tilt leaves)."""
         self.q, self.v = np.array(q, float), np.zeros(7)
-        n, steps = self._c.shape[1], len(self.steps)
-        self.x_sim = np.zeros(n)
+        steps = len(self.steps)
+        f, omega = self.sensing.at(self.q, self.v, np.zeros(7))
+        self.x_sim = self._settled(_vestibular_input(f, omega))
         self.x_ref = self._settled(first)
-        self.plan = np.zeros((steps, 7))
-        self.failures = 0
+        self.plan = self._solved = np.zeros((steps, 7))
+        self._age = 0.0
+        self.a_last = np.zeros(7)
+        self.failures = self.late = 0
 
-    def _settled(self, sample: AircraftSample | None) -> np.ndarray:
+    def adopt(self, q: np.ndarray, v: np.ndarray) -> None:
+        """The axes are at q moving at v, not where the last plan put them (a safety layer
+        after the MPC changed the target); the next frame plans from there."""
+        self.q = np.clip(np.array(q, float), self.lower, self.upper)
+        self.v = np.clip(np.array(v, float), -self.v_max, self.v_max)
+
+    def _settled(self, u: np.ndarray | None) -> np.ndarray:
         a_d, b_d = self._frame
-        if sample is None:
+        if u is None:
             return np.zeros(a_d.shape[0])
-        u = _vestibular_input(np.array((sample.fx, sample.fy, sample.fz)),
-                            np.array((sample.p, sample.q, sample.r)))
         return np.linalg.lstsq(np.eye(a_d.shape[0]) - a_d, b_d @ u, rcond=None)[0]
 
-    def step(self, sample: AircraftSample) -> MpcFrame:
-        """The next frame toward the sensations of ``sample`` (the aircraft pilot's)."""
+    def step(self, u_ref: np.ndarray, future: np.ndarray | None = None) -> MpcFrame:
+        """The next frame toward the sensations of the aircraft pilot's vestibular input
+        ``u_ref`` (specific force less the 1 g of rest [m/s²], body rates [rad/s]; the
+        pilot's axes), held over the horizon, or with ``future`` (one row per step) the
+        input at the start of each step (the known future of a scripted flight)."""
         started = time.perf_counter()
-        u_ref = _vestibular_input(np.array((sample.fx, sample.fy, sample.fz)),
-                                np.array((sample.p, sample.q, sample.r)))
+        u_ref = np.asarray(u_ref, float)
         h_all, n_steps = self.steps, len(self.steps)
-        # The nominal trajectory: the last plan's accelerations, shifted a frame.
-        nominal_a = np.vstack((self.plan[1:], self.plan[-1:] * 0.0))
+        u_steps = np.broadcast_to(u_ref, (n_steps, 6)) if future is None else future
+        # The nominal trajectory: the last solved plan from now on, resampled.
+        nominal_a = self._shifted(self._solved, self._age + FRAME_DT)
         q_nom, v_nom = [self.q], [self.v]
         for h, acc in zip(h_all, nominal_a, strict=True):
             q_nom.append(q_nom[-1] + h * v_nom[-1] + 0.5 * h * h * acc)
@@ -164,6 +194,7 @@ class JointSpaceMpc:
         hessian = np.zeros((nz, nz))
         gradient = np.zeros(nz)
         rows, lows, highs = [], [], []
+        soft_rows, soft_lows, soft_highs = [], [], []
         w = self.weights
         scale = self._scale
         for i, h in enumerate(h_all):
@@ -181,14 +212,15 @@ class JointSpaceMpc:
             a_d, b_d = self._discrete[h]
             x_off = a_d @ x_off + b_d @ u_off
             x_lin = a_d @ x_lin + b_d @ y_lin
-            x_ref = a_d @ x_ref + b_d @ u_ref
+            u_step = u_steps[i]
+            x_ref = a_d @ x_ref + b_d @ u_step
             sensed_off = self._c @ x_off + self._d @ u_off
             sensed_lin = self._c @ x_lin + self._d @ y_lin
-            reference = self._c @ x_ref + self._d @ u_ref
+            reference = self._c @ x_ref + self._d @ u_step
             error_off = (sensed_off - reference) * scale
             error_lin = sensed_lin * scale[:, None]
-            hessian += 2 * h * w.sensed * error_lin.T @ error_lin
-            gradient += 2 * h * w.sensed * error_lin.T @ error_off
+            hessian += 2 * h * error_lin.T @ error_lin
+            gradient += 2 * h * error_lin.T @ error_off
             # The axes after this step.
             q_off = q_off + h * v_off
             q_lin = q_lin + h * v_lin
@@ -199,33 +231,47 @@ class JointSpaceMpc:
             gradient += 2 * h * (w.neutral * q_lin.T @ (q_off - self.neutral)
                                  + w.velocity * v_lin.T @ v_off)
             hessian[cols, cols] += 2 * h * w.acceleration * _EYE7
-            rows += [q_lin, v_lin]
             # Between step ends the position is quadratic and can pass a bound by up to
             # a·h²/8: the bounds at a step's end are tightened by that of both its steps.
             room = self._overshoot[i]
-            lows += [self.lower + room - q_off, -self.v_max - v_off]
-            highs += [self.upper - room - q_off, self.v_max - v_off]
+            soft_rows += [q_lin, v_lin]
+            soft_lows += [self._plan_lower + room - q_off, -self._v_plan - v_off]
+            soft_highs += [self._plan_upper - room - q_off, self._v_plan - v_off]
         # At rest at the horizon's end.
         rows.append(v_lin)
         lows.append(-v_off)
         highs.append(-v_off)
-        a_plan = PLAN_ACCELERATION * self.a_max
-        qp = QuadraticProgram((hessian + hessian.T) / 2, gradient,
-                              -np.tile(a_plan, n_steps), np.tile(a_plan, n_steps),
-                              np.vstack(rows), np.concatenate(lows), np.concatenate(highs))
+        # The acceleration changes no faster than the axes' jerk allows: from the last
+        # frame's to the first step's, and from step to step over their centres' distance.
+        rows.append(self._difference)
+        lows.append(np.concatenate((self.a_last - self._jerk_room[0], -self._jerk_room[1:].ravel())))
+        highs.append(np.concatenate((self.a_last + self._jerk_room[0], self._jerk_room[1:].ravel())))
+        qp = self._problem(hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
+                           soft_highs)
         self.last_problem = qp
+        self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(14)))
         try:
-            z, solved = self.solve(qp, nominal_a.ravel())
+            z, solved = self.solve(qp, self.last_start)
             solved = solved and bool(np.isfinite(z).all())
+            z = z[:nz]
         except (ValueError, ArithmeticError, RuntimeError):
             solved = False
+        late = (solved and self.deadline is not None
+                and time.perf_counter() - started > self.deadline)
+        if late:
+            self.late += 1
+            solved = False
         if solved:
-            self.plan = z.reshape(n_steps, 7)
+            self.plan = self._solved = z.reshape(n_steps, 7)
+            self._age = 0.0
         else:
+            # The last solved plan goes on: it brakes every axis to rest inside the limits.
             self.failures += 1
-            self.plan = np.vstack((self._braking(), np.zeros((n_steps - 1, 7))))
+            self.plan = nominal_a
+            self._age += FRAME_DT
         h = h_all[0]
         a0 = np.clip(self.plan[0], -self.a_max, self.a_max)
+        self.a_last = a0
         f, omega = self.sensing.at(self.q, self.v, a0)
         u_sim = _vestibular_input(f, omega)
         a_d, b_d = self._frame
@@ -235,8 +281,46 @@ class JointSpaceMpc:
         self.q = np.clip(q, self.lower, self.upper)
         self.v = np.where(q == self.q, self.v + h * a0, 0.0)  # an axis at its limit stops
         return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
-                        time.perf_counter() - started, solved)
+                        time.perf_counter() - started, solved, late)
 
-    def _braking(self) -> np.ndarray:
-        """The acceleration that brings each axis to rest within the frame, within limits."""
-        return np.clip(-self.v / FRAME_DT, -self.a_max, self.a_max)
+    def _problem(self, hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
+                 soft_highs) -> QuadraticProgram:
+        """The QP over z = (accelerations, s_q, s_v): the hard rows as given, the positions'
+        and velocities' bounds softened by one slack per axis each (s ≥ 0, costing
+        SLACK_LINEAR·s + SLACK_QUADRATIC·s²: an exact penalty, so the bounds hold wherever
+        they can), so that a state the horizon's discretisation cannot bring back inside
+        them still has a plan; the trajectory limiter after the MPC keeps the hard limits."""
+        nz = hessian.shape[0]
+        n = nz + 14
+        h = np.zeros((n, n))
+        h[:nz, :nz] = (hessian + hessian.T) / 2
+        h[nz:, nz:] = 2 * SLACK_QUADRATIC * np.eye(14)
+        g = np.concatenate((gradient, np.full(14, SLACK_LINEAR)))
+        hard = np.hstack((np.vstack(rows), np.zeros((sum(len(r) for r in rows), 14))))
+        lower_rows, upper_rows = [], []
+        for k, r in enumerate(soft_rows):
+            slack = np.zeros((7, 14))
+            slack[:, 7 * (k % 2):7 * (k % 2) + 7] = _EYE7  # positions s_q, velocities s_v
+            lower_rows.append(np.hstack((r, slack)))
+            upper_rows.append(np.hstack((r, -slack)))
+        soft_low, soft_high = np.concatenate(soft_lows), np.concatenate(soft_highs)
+        infinite = np.full(len(soft_low), np.inf)
+        a_plan = np.tile(PLAN_ACCELERATION * self.a_max, nz // 7)
+        return QuadraticProgram(
+            h, g, np.concatenate((-a_plan, np.zeros(14))),
+            np.concatenate((a_plan, np.full(14, np.inf))),
+            np.vstack([hard, *lower_rows, *upper_rows]),
+            np.concatenate((np.concatenate(lows), soft_low, -infinite)),
+            np.concatenate((np.concatenate(highs), infinite, soft_high)))
+
+    def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
+        """The piecewise-constant ``plan`` (one row of accelerations per step) from
+        ``delay`` [s] after its start, on the horizon's steps: each step's mean of it (zero
+        beyond its end), so that the velocity it gives at every step's end is the plan's."""
+        edges, h = self._edges, self.steps
+        integral = np.vstack((np.zeros(7), np.cumsum(h[:, None] * plan, axis=0)))
+        later = edges + delay
+        k = np.clip(np.searchsorted(edges, later, side="right") - 1, 0, len(h) - 1)
+        share = np.clip((later - edges[k]) / h[k], 0.0, 1.0)[:, None]
+        moved = integral[k] + share * (integral[k + 1] - integral[k])
+        return np.diff(moved, axis=0) / h[:, None]

@@ -51,16 +51,19 @@ def solve_osqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, boo
     return result.x, result.info.status_val in (1, 2)
 
 
+_DAQP_INF = 1e30  # DAQP's infinity
+
+
 def solve_daqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
     import daqp
 
     m = len(qp.low)
     sense = np.zeros(len(qp.gradient) + m, dtype=np.int32)
     sense[len(qp.gradient):][qp.low == qp.high] = 5  # equality (DAQP's flag)
+    upper = np.minimum(np.concatenate((qp.upper, qp.high)), _DAQP_INF)
+    lower = np.maximum(np.concatenate((qp.lower, qp.low)), -_DAQP_INF)
     x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(qp.hessian), qp.gradient,
-                                   np.ascontiguousarray(qp.a),
-                                   np.concatenate((qp.upper, qp.high)),
-                                   np.concatenate((qp.lower, qp.low)), sense)
+                                   np.ascontiguousarray(qp.a), upper, lower, sense)
     return np.asarray(x), exitflag >= 1
 
 
@@ -84,12 +87,16 @@ def solve_clarabel(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray,
     equal = qp.low == qp.high
     rows = [qp.a[equal], np.eye(n), -np.eye(n), qp.a[~equal], -qp.a[~equal]]
     bounds = [qp.high[equal], qp.upper, -qp.lower, qp.high[~equal], -qp.low[~equal]]
+    # Clarabel's cones take finite bounds only: an infinite one is no constraint.
+    finite = [np.isfinite(b) for b in bounds]
+    rows = [r[f] for r, f in zip(rows, finite, strict=True)]
+    bounds = [b[f] for b, f in zip(bounds, finite, strict=True)]
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     solver = clarabel.DefaultSolver(sparse.csc_matrix(np.triu(qp.hessian)), qp.gradient,
                                     sparse.csc_matrix(np.vstack(rows)), np.concatenate(bounds),
                                     [clarabel.ZeroConeT(int(equal.sum())),
-                                     clarabel.NonnegativeConeT(2 * n + 2 * int((~equal).sum()))],
+                                     clarabel.NonnegativeConeT(sum(len(b) for b in bounds[1:]))],
                                     settings)
     result = solver.solve()
     return np.array(result.x), str(result.status) == "Solved"

@@ -75,8 +75,11 @@ def delivered_response(test: omct.OmctTest, omega: float, series: CueSeries,
     stage = RobotMotionStage(model)
     times, positions = [], []
     for k in range(len(series)):
-        command = stage.step(float(series.t[k]), series.position[k],
-                             series.cue(k).rotation()).command
+        if series.joints is not None:
+            command = stage.step_joints(float(series.t[k]), series.joints[k]).command
+        else:
+            command = stage.step(float(series.t[k]), series.position[k],
+                                 series.cue(k).rotation()).command
         times.extend(command.t + j * command.cycle for j in range(len(command)))
         positions.append(command.positions)
     motion = head_motion(model, np.array(times), np.vstack(positions))
@@ -101,8 +104,9 @@ def run_omct(algorithm: str, make_stage: Callable[[], CueingStage], model: Robot
             cue = omct.respond(test, omega, series.t, series.f_simulator,
                                series.omega_simulator, series.attitude)
             delivered = None if model is None else delivered_response(test, omega, series, model)
-            points.append(OmctPoint(omega, cue, delivered,
-                                    _tilt_limited(series, stage, omct.measured_from(omega))))
+            limited = (not stage.plans_joints  # the MPC has no tilt coordinator to limit
+                       and _tilt_limited(series, stage, omct.measured_from(omega)))
+            points.append(OmctPoint(omega, cue, delivered, limited))
             if progress is not None:
                 progress(name, omega)
         results[name] = points

@@ -106,9 +106,10 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
     """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to ``path``."""
     summary = outcome.summary
     rows = [
-        ("scenario", summary.scenario), ("washout", summary.algorithm),
+        ("scenario", summary.scenario), ("cueing", summary.algorithm),
         ("duration", f"{summary.duration_s:.1f} s, {summary.frames} frames"),
-        ("total sensed error", f"{summary.total_perceived_rms_error:.3f} (threshold units)"),
+        ("total sensed error", f"{summary.total_perceived_rms_error:.3f} on the cue, "
+         f"{summary.delivered.total_perceived_rms_error:.3f} delivered (threshold units)"),
         ("delivered vs cue", "sensed correlation " + ", ".join(
             f"{k} {c.correlation_with_cue:.2f}" for k, c in summary.delivered.channels.items())
          + f"; specific force {summary.delivered.specific_force_difference_rms_m_s2:.3f} m/s² "

@@ -31,6 +31,7 @@ from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.recording import RunRecorder
 from aircraft.scenario import Scenario, load_scenario
+from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.feedback import ControllerFeedback
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.recording import MotionRecorder
@@ -39,7 +40,6 @@ from pipeline.chain.run_summary import RunSummary
 from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.filter_set import FilterSet
-from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import RunError
 from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
@@ -206,13 +206,20 @@ def _record_unreadable(recorder: RunRecorder, feedback: ControllerFeedback, t: f
 
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
         filters: FilterSet | None = None, realtime: bool = False, progress=None,
-        on_started=None, link_file: Path | None = None) -> RunOutcome:
+        on_started=None, link_file: Path | None = None,
+        known_future: bool = False) -> RunOutcome:
     """Flies ``scenario_name`` through the whole chain into the run database ``out``; the
     bridge and the mock controller start from the link file ``link_file`` (None: the shipped
     one). ``progress(t)`` is called every frame with its simulated time [s];
-    ``on_started(link)`` once the processes serve (tests inject faults with it)."""
+    ``on_started(link)`` once the processes serve (tests inject faults with it);
+    ``known_future`` (``--algo mpc`` only) flies the scenario once beforehand and gives the
+    MPC its samples as the known future."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
+    future = None
+    if known_future:
+        future = []
+        fly(scenario, JSBSimFlightModel, on_frame=lambda sample, _phase: future.append(sample))
     settings = LaunchSettings(link=link_file, lockstep=not realtime)
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
             LinkProcesses(Path(directory), settings) as link, RunRecorder(out) as recorder:
@@ -224,8 +231,9 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         listening = link.watch(link.keys.joint_state, feedback.on_sample)
         if on_started is not None:
             on_started(link)
-        chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model),
-                            publisher.put)
+        chain = MotionChain(make_cueing(algo, config, model, filters=filters, realtime=realtime,
+                                        future=future),
+                            RobotMotionStage(model), publisher.put)
         loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress)
         try:
             _fly(scenario, loop, link, recorder, realtime)

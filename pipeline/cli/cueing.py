@@ -14,9 +14,12 @@ from aircraft.flight_model import FRAME_DT
 from aircraft.output_path import check_outputs
 from pipeline.cli.options import (
     add_algorithm,
+    add_cell,
     add_cueing,
+    add_known_future,
     add_tuning,
     cueing_config,
+    known_future,
     load_cue_input,
     positive_int,
     tuned_filters,
@@ -29,21 +32,27 @@ def _count(episodes: int, seconds: float) -> str:
 
 
 def _cmd_cue(args: argparse.Namespace) -> int:
+    from pipeline.chain.algorithms import MPC, describe, make_cueing
     from pipeline.cueing.cue_file import write_cues
     from pipeline.cueing.metrics import evaluate
-    from pipeline.cueing.washouts.registry import make_stage
     from pipeline.errors import CueInputError
+    from robot.model.kinematics import RobotModel
+    from robot.motion.neutral_check import load_checked_cell
 
     filters = tuned_filters(args)
     source = Path(args.input)
     out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
     metrics_path = out.with_suffix(".metrics.json")
-    check_outputs([source, args.filter, args.cueing], files=[out, metrics_path], dirs=[args.plot])
+    future = known_future(args)
+    check_outputs([source, args.filter, args.cueing, args.cell], files=[out, metrics_path],
+                  dirs=[args.plot])
     config = cueing_config(args)
     label, samples = load_cue_input(source)
     if len(samples) < 2:
         raise CueInputError(f"{source}: {len(samples)} sample(s); at least 2 are needed")
-    stage = make_stage(args.algo, config, filters=filters)
+    model = RobotModel(load_checked_cell(args.cell)) if args.algo == MPC else None
+    stage = make_cueing(args.algo, config, model, filters=filters,
+                        future=samples if future else None)
     series = stage.run(samples)
     dt = float(np.median(np.diff(series.t))) if len(series) > 1 else FRAME_DT
     measured = evaluate(series, config.vestibular.thresholds, config.budget,
@@ -61,7 +70,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(metrics, indent=2))
         return 0
-    print(f"{label}: {args.algo} washout, {len(series)} frames -> {out} (metrics {metrics_path})")
+    print(f"{label}: {describe(args.algo)}, {len(series)} frames -> {out} (metrics {metrics_path})")
     print(f"  {'channel':8} {'rho':>6} {'rho sensed':>10} {'err sensed':>10} {'delay s':>8} "
           f"{'false (s)':>12} {'missed (s)':>12} {'reversed (s)':>13}")
     for axis, c in metrics["channels"].items():
@@ -157,7 +166,9 @@ def register(sub) -> None:
                        "the metrics as JSON.")
     p.add_argument("input", metavar="INPUT", help="run database (.db) or aircraft CSV (.csv)")
     add_algorithm(p)
+    add_known_future(p)
     add_cueing(p, former="--config")
+    add_cell(p)
     p.add_argument("--out", metavar="OUT.csv",
                    help="cue series (default: INPUT-ALGO-cues.csv; metrics beside it as .metrics.json)")
     p.add_argument("--plot", metavar="DIR", help="write one PNG figure per channel into DIR")

@@ -36,16 +36,18 @@ def _frequencies(text: str) -> tuple[float, ...]:
 
 
 def _cmd_omct(args: argparse.Namespace) -> int:
+    from pipeline.chain.algorithms import MPC, describe, make_cueing
     from pipeline.chain.omct_run import run_omct
     from pipeline.cueing.omct import BOUNDARIES, DIRECT
-    from pipeline.cueing.washouts.registry import make_stage
     from robot.model.kinematics import RobotModel
     from robot.motion.neutral_check import load_checked_cell
 
     filters = tuned_filters(args)
     check_outputs([args.cueing, args.filter, args.cell], dirs=[args.out])
     config = cueing_config(args)
-    model = None if args.no_delivered else RobotModel(load_checked_cell(args.cell))
+    robot = (RobotModel(load_checked_cell(args.cell))
+             if args.algo == MPC or not args.no_delivered else None)
+    model = None if args.no_delivered else robot
     total = len(args.tests) * len(args.frequencies)
     bar = ProgressBar(total, f"omct {args.algo}", unit="points",
                       enabled=False if args.json else None)
@@ -56,7 +58,7 @@ def _cmd_omct(args: argparse.Namespace) -> int:
         bar.update(done[0], f"{test} {omega:g} rad/s")
 
     try:
-        result = run_omct(args.algo, lambda: make_stage(args.algo, config, filters=filters),
+        result = run_omct(args.algo, lambda: make_cueing(args.algo, config, robot, filters=filters),
                           model, args.tests, args.frequencies, progress)
     finally:
         bar.close()
@@ -71,7 +73,7 @@ def _cmd_omct(args: argparse.Namespace) -> int:
         print(json.dumps(plain, indent=2))
         return 0
     amplitudes = result.amplitudes
-    print(f"OMCT, {args.algo} washout: inputs of {amplitudes['translation']:g} m/s² and "
+    print(f"OMCT, {describe(args.algo)}: inputs of {amplitudes['translation']:g} m/s² and "
           f"{math.degrees(amplitudes['rotation']):g} deg/s; gain and phase [deg] of the "
           "simulator pilot against the aircraft pilot" + ("" if model is None else
                                                           ", on the cue and delivered by the robot"))

@@ -104,20 +104,21 @@ def cmd_publish_joints(args: argparse.Namespace) -> int:
 
 
 def cmd_motion(args: argparse.Namespace) -> int:
+    from pipeline.chain.algorithms import describe, make_cueing
     from pipeline.chain.motion_chain import MotionChain
     from pipeline.chain.motion_service import serve_motion
-    from pipeline.cueing.washouts.registry import make_stage
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
     filters = tuned_filters(args)
     config, cell = link_config(args), load_checked_cell(args.cell)
     cueing = cueing_config(args)
-    chain = MotionChain(make_stage(args.algo, cueing, filters=filters),
-                        RobotMotionStage(RobotModel(cell)))
+    model = RobotModel(cell)
+    chain = MotionChain(make_cueing(args.algo, cueing, model, filters=filters, realtime=True),
+                        RobotMotionStage(model))
     stop = stop_on_signals()
     counts = serve_motion(config, chain, stop, ready=lambda: print(
-        f"motion: {args.algo} washout, aircraft state in, joint commands out on "
+        f"motion: {describe(args.algo)}, aircraft state in, joint commands out on "
         f"{config.prefix}/{config.cell}", flush=True))
     print(json.dumps(counts), flush=True)
     return 0

@@ -8,8 +8,8 @@ import math
 import sys
 from pathlib import Path
 
+from pipeline.chain.algorithms import ALGORITHMS, SUMMARIES, needs_filter
 from pipeline.cli.exits import EXIT_USAGE
-from pipeline.cueing.washouts.registry import ALGORITHMS, REGISTRY
 from pipeline.errors import CueInputError
 
 
@@ -65,12 +65,27 @@ def positive_seconds(text: str) -> float:
 # -- options that mean the same in every command --------------------------------------------
 
 def add_algorithm(parser: argparse.ArgumentParser) -> None:
-    """``--algo`` (from the washout registry) and ``--filter``, the filter file ``ga`` runs."""
+    """``--algo`` (the washouts of the registry and the MPC) and ``--filter``, the filter
+    file ``ga`` runs."""
     parser.add_argument("--algo", choices=ALGORITHMS, default="optimal",
                         help="cueing algorithm: " + "; ".join(
-                            f"{a.name}: {a.summary}" for a in REGISTRY.values()))
+                            f"{name}: {summary}" for name, summary in SUMMARIES.items()))
     parser.add_argument("--filter", metavar="FILTER.toml",
                         help="the filter file of --algo ga (written by robocue tune)")
+
+
+def add_known_future(parser: argparse.ArgumentParser) -> None:
+    """``--known-future``: the MPC sees the whole scripted flight ahead (a bound, not causal)."""
+    parser.add_argument("--known-future", action="store_true",
+                        help="--algo mpc only: give the MPC the flight's known future (the "
+                        "scenario flown beforehand; the bound any causal cueing can approach)")
+
+
+def known_future(args: argparse.Namespace) -> bool:
+    """``--known-future``, which only the MPC takes: with another algorithm a usage error."""
+    if args.known_future and args.algo != "mpc":
+        raise CueInputError(f"--known-future is an option of --algo mpc, not of --algo {args.algo}")
+    return bool(args.known_future)
 
 
 # Every file a command takes has one flag name in every command: --cueing (the cueing
@@ -163,7 +178,7 @@ def tuned_filters(args: argparse.Namespace):
         from pipeline.cueing.washouts.ga import load_tuned_filters
 
         return load_tuned_filters(Path(args.filter))
-    if REGISTRY[args.algo].needs_filter:
+    if needs_filter(args.algo):
         raise CueInputError(f"--algo {args.algo} needs --filter FILTER.toml (written by robocue tune)")
     return None
 

@@ -16,9 +16,11 @@ from pipeline.cli.options import (
     add_algorithm,
     add_cell,
     add_cueing,
+    add_known_future,
     add_link,
     cueing_config,
     default_database,
+    known_future,
     link_file,
     positive_seconds,
     tuned_filters,
@@ -45,7 +47,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     bar = ProgressBar(scenario.nominal_duration, "run")
     try:
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
-                      lambda t: bar.update(t, f"t = {t:.0f} s"), link_file=link)
+                      lambda t: bar.update(t, f"t = {t:.0f} s"), link_file=link,
+                      known_future=known_future(args))
     finally:
         bar.close()
     report = write_run_report(report_path, outcome, cell)
@@ -91,9 +94,9 @@ def _cmd_live(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aircraft.catalog import aircraft_profile
+    from pipeline.chain.algorithms import make_cueing
     from pipeline.chain.live import PygameControls, live
     from pipeline.chain.motion_chain import MotionChain
-    from pipeline.cueing.washouts.registry import make_stage
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
@@ -101,8 +104,10 @@ def _cmd_live(args: argparse.Namespace) -> int:
     link = link_file(args)
     cell = load_checked_cell(args.cell)
     profile = aircraft_profile(args.aircraft)
-    chain = MotionChain(make_stage(args.algo, cueing_config(args), filters=filters),
-                        RobotMotionStage(RobotModel(cell)))
+    model = RobotModel(cell)
+    chain = MotionChain(make_cueing(args.algo, cueing_config(args), model, filters=filters,
+                                    realtime=True),
+                        RobotMotionStage(model))
     source = None
     if args.controls != "zenoh":
         source = PygameControls(profile.engines)
@@ -127,6 +132,7 @@ def register(sub) -> None:
     p.add_argument("scenario", help="shipped scenario name or a .toml file")
     add_algorithm(p)
     p.add_argument("--realtime", action="store_true", help="60 Hz and the controller's 4 ms clock")
+    add_known_future(p)
     p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
     p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
     add_cueing(p, former="--config")

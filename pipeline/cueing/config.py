@@ -15,6 +15,7 @@ from pathlib import Path
 from aircraft.motion_axes import MOTION_AXES
 from aircraft.toml_table import Table, load_layered
 from pipeline.cueing.metrics import WorkspaceBudget
+from pipeline.cueing.mpc_params import SOLVER_NAMES, MpcParams
 from pipeline.cueing.scaling import AxisScaling, PolynomialScaling
 from pipeline.cueing.vestibular import CanalParams, OtolithParams, VestibularParams
 from pipeline.cueing.washouts.base import CHANNELS
@@ -41,6 +42,17 @@ class CueingConfig:
     classical: ClassicalParams
     optimal: OptimalParams
     budget: WorkspaceBudget
+    mpc: MpcParams
+
+
+def _mpc(t: Table) -> MpcParams:
+    solver = t.string("solver", SOLVER_NAMES)
+    params = MpcParams(sensed=tuple(t.numbers("sensed", 6, 0, 1e6)),
+                       neutral=t.number("neutral", 0, 1e6), velocity=t.number("velocity", 0, 1e6),
+                       acceleration=t.number("acceleration", 1e-9, 1e6), solver=solver,
+                       deadline_s=t.number("deadline_ms", 0.1, 1000) / 1000)
+    t.finish()
+    return params
 
 
 def _scaling(t: Table) -> AxisScaling:
@@ -135,6 +147,7 @@ def load_config(path: Path | None = None) -> CueingConfig:
     budget = WorkspaceBudget(b.numbers("displacement_m", 3, 1e-3, 10),
                              tuple(math.radians(v) for v in b.numbers("rotation_deg", 3, 0.1, 180)))
     b.finish()
+    mpc = _mpc(root.table("mpc"))
     root.finish()
     return CueingConfig(scaling, hold_s, recover, spike, band, rate, tilt_acceleration, vestibular,
-                        classical, optimal, budget)
+                        classical, optimal, budget, mpc)

@@ -62,6 +62,8 @@ class CueSeries:
     sensed_simulator: np.ndarray
     held: np.ndarray
     events: list[CueEvent] = field(default_factory=list)
+    joints: np.ndarray | None = None
+    """The target configurations (N, 7) of a joint-space cueing; None from a washout."""
 
     def __len__(self) -> int:
         return len(self.t)
@@ -85,10 +87,14 @@ class CueSeries:
 class CueingStage:
     """One washout with its conditioning, tilt coordination and vestibular models.
 
+    Its cue is a head pose for the robot stage's IK (``plans_joints`` False).
+
     dt: frame period [s]; tilt_rate_limit [rad/s]; tilt_acceleration_limit [rad/s²]; hold_s
     [s]; spike_threshold [m/s²] or None; band_limit [rad/s] or None (see
     :mod:`pipeline.cueing.conditioning`).
     """
+
+    plans_joints = False
 
     def __init__(self, washout: Washout, scaling: AxisScaling, dt: float = FRAME_DT, *,
                  tilt_rate_limit: float = math.radians(3.0),

@@ -21,11 +21,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from aircraft.attitude import euler
 from aircraft.units import G0
 from robot.model.head_motion import CELL_TO_BODY
 from robot.model.kinematics import RobotModel
 
 _LOCAL = pin.ReferenceFrame.LOCAL
+_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _skew(u: np.ndarray) -> np.ndarray:
@@ -46,13 +48,31 @@ class HeadSensing:
     domega_dv: np.ndarray
 
 
+@dataclass(frozen=True, slots=True)
+class HeadState:
+    """The head at one state (q, v, a): its displacement from the neutral head point [m],
+    velocity [m/s] and acceleration [m/s²] in the cell frame; its attitude relative to
+    neutral (roll, pitch, yaw; the aircraft's convention, :mod:`aircraft.attitude`) [rad];
+    f [m/s²] and ω [rad/s] in the pilot's body axes, as :meth:`HeadSensingModel.at`."""
+
+    displacement: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    attitude: np.ndarray
+    f: np.ndarray
+    omega: np.ndarray
+
+
 class HeadSensingModel:
     """The head's specific force and angular velocity for the robot of ``model``."""
 
     def __init__(self, model: RobotModel):
         self.model = model
         self._fid = model.frame_ids["head"]
-        neutral = model.pose(model.cell.neutral, "head")[:3, :3]
+        neutral_pose = model.pose(model.cell.neutral, "head")
+        neutral = neutral_pose[:3, :3]
+        self._neutral_point = neutral_pose[:3, 3].copy()
+        self._neutral_rotation = neutral.copy()
         # Head-frame coordinates to the pilot's body axes: the head's axes at neutral are the
         # cell's (x forward, y left, z up), then z down and y right.
         self._to_body = CELL_TO_BODY @ neutral
@@ -68,6 +88,22 @@ class HeadSensingModel:
         acceleration = pin.getFrameClassicalAcceleration(m, d, self._fid, _LOCAL)
         f = acceleration.linear + rotation.T @ self._gravity
         return self._to_body @ f, self._to_body @ velocity.angular
+
+    def state(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> HeadState:
+        """Where the head is, how it moves and what the pilot there feels at (q, v, a)."""
+        m, d, fid = self.model.model, self.model.data, self._fid
+        pin.forwardKinematics(m, d, q, v, a)
+        pin.updateFramePlacement(m, d, fid)
+        rotation = d.oMf[fid].rotation
+        velocity = pin.getFrameVelocity(m, d, fid, _ALIGNED)
+        acceleration = pin.getFrameClassicalAcceleration(m, d, fid, _ALIGNED).linear
+        body = self._to_body
+        f = body @ (rotation.T @ (acceleration + self._gravity))
+        omega = body @ (rotation.T @ velocity.angular)
+        relative = rotation @ self._neutral_rotation.T
+        attitude = euler(CELL_TO_BODY @ relative @ CELL_TO_BODY)
+        return HeadState(d.oMf[fid].translation - self._neutral_point, velocity.linear.copy(),
+                         acceleration.copy(), attitude, f, omega)
 
     def linearised(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> HeadSensing:
         """(f, ω) of the state (q, v, a) and their Jacobians there."""

@@ -89,6 +89,24 @@ class RobotMotionStage:
                 f"t={t:.3f} s: head pose not reachable; closest {result.position_error_mm:.3f} mm, "
                 f"{result.rotation_error_deg:.4f}° away")))
         self._unreached = not result.reached
+        return self.step_joints(t, result.q, result.reached)
+
+    @property
+    def target(self) -> np.ndarray:
+        """The configuration the last frame passed to the limiter (7,) [m, rad]."""
+        return self._q
+
+    def step_joints(self, t: float, q: np.ndarray, reached: bool = True) -> MotionFrame:
+        """One frame at time t [s] toward the target configuration q (7,) [m, rad], inside
+        the working limits (the IK's solution, or a joint-space cueing's target): the
+        collision filter, then the trajectory limiter; ``reached`` is reported as given."""
+        q = np.asarray(q, float)
+        cell = self.model.cell
+        if not np.isfinite(q).all() or np.any(q < cell.lower) or np.any(q > cell.upper):
+            self.events.append(MotionEvent(t, "target", (
+                f"t={t:.3f} s: target configuration not finite or outside the working limits; "
+                "clamped (holding where not finite)")))
+            q = np.clip(np.where(np.isfinite(q), q, self._q), cell.lower, cell.upper)
         extra = self.PREDICTION_CLEARANCE
         # The setpoints lag and may overshoot the target: a frame is accepted only if
         # everything it touches keeps the margin with the prediction clearance to spare: where
@@ -96,11 +114,11 @@ class RobotMotionStage:
         # and the target itself. Most frames are vouched for by the clearance anchor alone.
         snapshot = self.limiter.snapshot()
         start = np.array(snapshot[0])
-        command = self.limiter.step(result.q)
+        command = self.limiter.step(q)
         stop = self.limiter.stop_point()
-        touched = np.vstack((start, command.positions, stop, result.q))
+        touched = np.vstack((start, command.positions, stop, q))
         if self.anchor.cover(touched, extra):
-            safe = result.q
+            safe = q
             self.collision.accept(safe)
             verified = True
         else:
@@ -108,7 +126,7 @@ class RobotMotionStage:
             # planned again toward what it passes.
             self.limiter.restore(snapshot)
             n_events = len(self.collision.events)
-            safe = self.collision.filter(result.q)
+            safe = self.collision.filter(q)
             for event in self.collision.events[n_events:]:
                 self.events.append(MotionEvent(t, "collision", (
                     f"t={t:.3f} s: {event.pair[0]} and {event.pair[1]} at "
@@ -127,7 +145,7 @@ class RobotMotionStage:
             self.events.append(MotionEvent(t, "collision", (
                 f"t={t:.3f} s: the planned motion would not keep the margin; braking")))
         self._q = safe
-        return MotionFrame(safe, command, result.reached)
+        return MotionFrame(safe, command, reached)
 
     def _path_keeps_margin(self, start: np.ndarray, setpoints: np.ndarray,
                            stop: np.ndarray) -> bool:

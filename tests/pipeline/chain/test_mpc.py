@@ -2,6 +2,7 @@
 limits kept on hostile input, a failed solve braking, and the solvers agreeing."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,11 +12,13 @@ from aircraft.mock_model import MockFlightModel, MotionScript
 from aircraft.units import G0
 from pipeline.chain.mpc import JointSpaceMpc
 from pipeline.chain.mpc_solvers import SOLVERS
+from pipeline.cueing.config import load_config
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
 from robot.cell import load_cell
 from robot.model.head_motion import head_motion
 from robot.model.kinematics import RobotModel
 
+PARAMS = replace(load_config().mpc, deadline_s=None)  # offline: no deadline
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
                       alt_agl=300.0, airspeed=50.0, ground=False)
 
@@ -32,10 +35,15 @@ def _samples(motion, seconds):
     return out
 
 
+def _u(s):
+    """The aircraft pilot's vestibular input of a sample: f less the 1 g of rest, rates."""
+    return np.array((s.fx, s.fy, s.fz + G0, s.p, s.q, s.r))
+
+
 def _fly(model, samples, **kwargs):
-    mpc = JointSpaceMpc(model, **kwargs)
-    mpc.reset(model.cell.neutral, samples[0])
-    return mpc, [mpc.step(s) for s in samples[1:]]
+    mpc = JointSpaceMpc(model, PARAMS, **kwargs)
+    mpc.reset(model.cell.neutral, _u(samples[0]))
+    return mpc, [mpc.step(_u(s)) for s in samples[1:]]
 
 
 def _level(t):
@@ -91,7 +99,9 @@ def test_hostile_input_keeps_every_axis_inside_its_limits(model):
     assert mpc.failures == sum(not f.solved for f in frames) < len(frames) // 20
 
 
-def test_a_failed_solve_is_counted_and_brakes(model):
+def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
+    """Every solve failing from a moving state: each frame counted, the last plan goes on,
+    and by the end of its horizon every axis is at rest inside its limits."""
     def failing(qp, start):
         raise ValueError("no solution")
 
@@ -100,9 +110,12 @@ def test_a_failed_solve_is_counted_and_brakes(model):
     moving = np.abs(frames[-1].v).max()
     assert moving > 0.01
     mpc.solve = failing
-    braked = [mpc.step(s) for s in samples[1:16]]
-    assert mpc.failures == 15 and not any(f.solved for f in braked)
+    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
+    braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    assert mpc.failures == horizon and not any(f.solved for f in braked)
     assert np.abs(braked[-1].v).max() < 1e-9
+    q = np.array([f.q for f in braked])
+    assert np.all(q >= model.cell.lower) and np.all(q <= model.cell.upper)
 
 
 def test_the_solvers_agree_on_the_mpc_problem(model):
@@ -110,7 +123,7 @@ def test_the_solvers_agree_on_the_mpc_problem(model):
                                   (0.1 * math.cos(t), 0.0, 0.05)), 1)
     mpc, _ = _fly(model, samples)
     qp = mpc.last_problem
-    start = mpc.plan.ravel()
+    start = mpc.last_start
     found = {name: solve(qp, start) for name, solve in SOLVERS.items()}
     best = qp.objective(found["daqp"][0])
     for name, (z, solved) in found.items():

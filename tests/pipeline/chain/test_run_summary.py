@@ -20,7 +20,8 @@ def _summary(faults=0, refused=0, inside=0, unreadable=0):
     return RunSummary(
         "lrop-08r-circuit", "optimal", 1, 10, 0.15, False,
         {"x": ChannelFidelity(0.9, 0.1, 2, 0.5, 1, 0.25, 0, 0.0)}, 1.2,
-        DeliveredMotion({"x": DeliveredChannel(0.99, 0.9, 0.01, 1, 2, 0, 0.1, 0.0)}, 0.02, 0.001),
+        DeliveredMotion({"x": DeliveredChannel(0.99, 0.9, 0.2, 0.01, 1, 2, 0, 0.1, 0.0)}, 0.02, 0.001,
+                        1.1),
         workspace,
         LimitApproach(5, 0.127), 0.269, inside,
         0, ControllerSummary(faults, "", 0, 40, unreadable),

@@ -26,7 +26,7 @@ def flight_csv(tmp_path):
     return path
 
 
-@pytest.mark.parametrize("algo", ["classical", "optimal"])
+@pytest.mark.parametrize("algo", ["classical", "optimal", "mpc"])
 def test_cue_a_csv(tmp_path, flight_csv, algo):
     proc = robocue("cue", str(flight_csv), "--algo", algo, "--json")
     assert proc.returncode == 0, proc.stderr
@@ -38,6 +38,18 @@ def test_cue_a_csv(tmp_path, flight_csv, algo):
         rows = list(csv.reader(handle))
     assert tuple(rows[0]) == COLUMNS and len(rows) == 602
     assert json.loads(out.with_suffix(".metrics.json").read_text())["frames"] == 601
+
+
+def test_cue_with_the_known_future(tmp_path, flight_csv):
+    proc = robocue("cue", str(flight_csv), "--algo", "mpc", "--known-future", "--json",
+                   "--out", str(tmp_path / "future.csv"))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["frames"] == 601
+
+
+def test_the_known_future_is_an_option_of_the_mpc_only(flight_csv):
+    assert_one_line_error(robocue("cue", str(flight_csv), "--known-future"), 2,
+                          "--known-future is an option of --algo mpc, not of --algo optimal")
 
 
 def test_plots(tmp_path, flight_csv):

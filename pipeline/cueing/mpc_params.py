@@ -1,0 +1,32 @@
+"""The parameters of joint-space motion cueing (``--algo mpc``): the weights of its cost, its
+solver and its deadline, read from the ``[mpc]`` table of the cueing configuration (the
+shipped values and their sources are in ``pipeline/data/cueing.toml``).
+
+The cost per second of horizon is Σ sensed_i·(e_i / threshold_i)² over the six vestibular
+channels (e_i the sensed error of channel i, threshold_i its perception threshold, so a unit
+weight makes one threshold of error on any channel cost the same), plus neutral·|q − q₀|²,
+velocity·|v|² and acceleration·|a|² over the seven axes (track [m], joints [rad]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+SOLVER_NAMES = ("daqp", "osqp", "proxqp", "clarabel")
+"""The QP solvers the MPC can use (:mod:`pipeline.chain.mpc_solvers`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class MpcParams:
+    """sensed: weights of the squared sensed error in threshold units per channel, in the
+    order of :data:`pipeline.cueing.vestibular.AXES` [1/s]; neutral: of the squared distance
+    from neutral [1/(m² s) or 1/(rad² s)]; velocity, acceleration: of the squared axis
+    velocity and acceleration; solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that
+    takes longer in a real-time run brakes instead [s] (None: no deadline)."""
+
+    sensed: tuple[float, ...]
+    neutral: float
+    velocity: float
+    acceleration: float
+    solver: str
+    deadline_s: float | None
