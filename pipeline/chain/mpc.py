@@ -78,7 +78,8 @@ STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2
 class MpcFrame:
     """One frame: the target configuration (7,), the axes' velocity and acceleration there,
     the predicted head specific force and angular velocity (pilot's axes), the solve time
-    [s], whether the solve succeeded and whether it was late (past the deadline: braked)."""
+    [s] (the whole frame: linearisation, condensing, QP) and the QP solver's alone (qp_s),
+    whether the solve succeeded and whether it was late (past the deadline: braked)."""
 
     q: np.ndarray
     v: np.ndarray
@@ -88,6 +89,7 @@ class MpcFrame:
     solve_s: float
     solved: bool
     late: bool = False
+    qp_s: float = 0.0
 
 
 _REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
@@ -250,12 +252,14 @@ class JointSpaceMpc:
                            soft_highs)
         self.last_problem = qp
         self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(14)))
+        solving = time.perf_counter()
         try:
             z, solved = self.solve(qp, self.last_start)
             solved = solved and bool(np.isfinite(z).all())
             z = z[:nz]
         except (ValueError, ArithmeticError, RuntimeError):
             solved = False
+        qp_s = time.perf_counter() - solving
         late = (solved and self.deadline is not None
                 and time.perf_counter() - started > self.deadline)
         if late:
@@ -281,7 +285,7 @@ class JointSpaceMpc:
         self.q = np.clip(q, self.lower, self.upper)
         self.v = np.where(q == self.q, self.v + h * a0, 0.0)  # an axis at its limit stops
         return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
-                        time.perf_counter() - started, solved, late)
+                        time.perf_counter() - started, solved, late, qp_s)
 
     def _problem(self, hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
                  soft_highs) -> QuadraticProgram:

@@ -84,6 +84,8 @@ class MpcCueingStage:
         self.vestibular = VestibularModel(config.vestibular, FRAME_DT, pilots=2)
         self.future = future
         self.braked = 0
+        self.solve_times: list[float] = []
+        """Per frame: the MPC's whole frame and its QP solve [s]."""
         self._events: list[CueEvent] = []
         self._braking = False
         self._previous = np.zeros(3)
@@ -111,6 +113,7 @@ class MpcCueingStage:
         self._events.clear()
         self._braking = False
         self.braked = 0
+        self.solve_times = []
 
     def adopt(self, target: np.ndarray) -> None:
         """The robot stage passed ``target`` (7,) for this frame; where the collision filter
@@ -125,6 +128,7 @@ class MpcCueingStage:
         c = self.conditioner.step(s)
         future = None if self.future is None else self.future.at(s.t)
         frame = self.mpc.step(c.cue_input, future)
+        self.solve_times.append((frame.solve_s, frame.qp_s))
         if not frame.solved:
             self.braked += 1
             if not self._braking:
