@@ -90,8 +90,7 @@ def main() -> int:
         filters = load_tuned_filters(Path(args.filter))
     rows = []
     for name in args.scenarios.split(","):
-        samples = []
-        fly(load_scenario(name), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
+        samples = _flown(name)
         scenario_rows = [measure(name, samples, a, config, model, filters)
                          for a in args.algos.split(",")]
         optimal = next((r for r in scenario_rows if r["algorithm"] == "optimal"), None)
@@ -105,6 +104,12 @@ def main() -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     return 0
+
+
+def _flown(name: str) -> list:
+    samples = []
+    fly(load_scenario(name), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
+    return samples
 
 
 def _print(rows: list[dict]) -> None:
