@@ -9,21 +9,26 @@ violation and objective difference from the default solver's.
 
 from __future__ import annotations
 
-import argparse
-import time
-from dataclasses import replace
+import os
 
-import numpy as np
+# Single-threaded BLAS, as robocue's commands run (pipeline/cli/__init__.py): before numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from aircraft.flight import fly
-from aircraft.jsbsim_model import JSBSimFlightModel
-from aircraft.scenario import load_scenario
-from aircraft.units import G0
-from pipeline.chain.mpc import JointSpaceMpc
-from pipeline.chain.mpc_solvers import SOLVERS
-from pipeline.cueing.config import load_config
-from robot.cell import load_cell
-from robot.model.kinematics import RobotModel
+import argparse  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from aircraft.flight import fly  # noqa: E402
+from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
+from aircraft.scenario import load_scenario  # noqa: E402
+from aircraft.units import G0  # noqa: E402
+from pipeline.chain.mpc import JointSpaceMpc  # noqa: E402
+from pipeline.chain.mpc_solvers import SOLVERS  # noqa: E402
+from pipeline.cueing.config import load_config  # noqa: E402
+from robot.cell import load_cell  # noqa: E402
+from robot.model.kinematics import RobotModel  # noqa: E402
 
 
 def main() -> int:

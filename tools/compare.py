@@ -14,28 +14,33 @@ condensing and solve).
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
-from pathlib import Path
+import os
 
-import numpy as np
+# Single-threaded BLAS, as robocue's commands run (pipeline/cli/__init__.py): before numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from aircraft.flight import fly
-from aircraft.jsbsim_model import JSBSimFlightModel
-from aircraft.motion_axes import MOTION_AXES
-from aircraft.scenario import load_scenario, shipped_scenarios
-from pipeline.chain.algorithms import make_cueing
-from pipeline.chain.delivered import commanded_motion, delivered_motion
-from pipeline.chain.motion_chain import MotionChain
-from pipeline.chain.run_analysis import near_obstacles
-from pipeline.cueing.config import load_config
-from pipeline.cueing.stage import CueSeries
-from robot.cell import load_cell
-from robot.model.clearance_anchor import chain_levers
-from robot.model.collision import CollisionFilter
-from robot.model.kinematics import RobotModel
-from robot.motion.stage import RobotMotionStage
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from aircraft.flight import fly  # noqa: E402
+from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
+from aircraft.motion_axes import MOTION_AXES  # noqa: E402
+from aircraft.scenario import load_scenario, shipped_scenarios  # noqa: E402
+from pipeline.chain.algorithms import make_cueing  # noqa: E402
+from pipeline.chain.delivered import commanded_motion, delivered_motion  # noqa: E402
+from pipeline.chain.motion_chain import MotionChain  # noqa: E402
+from pipeline.chain.run_analysis import near_obstacles  # noqa: E402
+from pipeline.cueing.config import load_config  # noqa: E402
+from pipeline.cueing.stage import CueSeries  # noqa: E402
+from robot.cell import load_cell  # noqa: E402
+from robot.model.clearance_anchor import chain_levers  # noqa: E402
+from robot.model.collision import CollisionFilter  # noqa: E402
+from robot.model.kinematics import RobotModel  # noqa: E402
+from robot.motion.stage import RobotMotionStage  # noqa: E402
 
 FUTURE = "+future"
 

@@ -62,9 +62,8 @@ the targets turns the plan's jerk round smoothly, and overshoots it on the way."
 PLAN_SHARE = 0.95
 """The share of each axis's speed limit a plan may use."""
 
-SLACK_LINEAR = 1e4
 SLACK_QUADRATIC = 1e6
-"""The cost of the slack of a softened bound, per metre or radian (and squared)."""
+"""The cost of shifting a softened bound, per squared metre or radian."""
 
 LIMIT_FRAMES = 2
 """A plan keeps off each position limit by what the axis covers in this many frames at full
@@ -137,6 +136,7 @@ class JointSpaceMpc:
         j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
         spacing = np.concatenate(([self.steps[0]], (self.steps[1:] + self.steps[:-1]) / 2))
         self._jerk_room = spacing[:, None] * j_plan
+        self._acceleration_weight = np.repeat(2 * self.steps * params.acceleration, 7)
         self._overshoot = [a_plan * h * h / 8 for h in longer]
         a, b, c, d = vestibular.continuous()
         self._c, self._d = c, d
@@ -193,8 +193,9 @@ class JointSpaceMpc:
         q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
         x_off, x_lin = self.x_sim.copy(), np.zeros((len(self.x_sim), nz))
         x_ref = self.x_ref.copy()
-        hessian = np.zeros((nz, nz))
-        gradient = np.zeros(nz)
+        # The cost is ½|M z + r|² (plus the acceleration's diagonal): M and r stacked over the
+        # steps, multiplied out once.
+        cost_rows, cost_offsets = [], []
         rows, lows, highs = [], [], []
         soft_rows, soft_lows, soft_highs = [], [], []
         w = self.weights
@@ -219,20 +220,18 @@ class JointSpaceMpc:
             sensed_off = self._c @ x_off + self._d @ u_off
             sensed_lin = self._c @ x_lin + self._d @ y_lin
             reference = self._c @ x_ref + self._d @ u_step
-            error_off = (sensed_off - reference) * scale
-            error_lin = sensed_lin * scale[:, None]
-            hessian += 2 * h * error_lin.T @ error_lin
-            gradient += 2 * h * error_lin.T @ error_off
+            root = np.sqrt(2 * h)
+            cost_rows.append(sensed_lin * (root * scale)[:, None])
+            cost_offsets.append((sensed_off - reference) * (root * scale))
             # The axes after this step.
             q_off = q_off + h * v_off
             q_lin = q_lin + h * v_lin
             q_lin[:, cols] += 0.5 * h * h * _EYE7
             v_lin = v_lin.copy()
             v_lin[:, cols] += h * _EYE7
-            hessian += 2 * h * (w.neutral * q_lin.T @ q_lin + w.velocity * v_lin.T @ v_lin)
-            gradient += 2 * h * (w.neutral * q_lin.T @ (q_off - self.neutral)
-                                 + w.velocity * v_lin.T @ v_off)
-            hessian[cols, cols] += 2 * h * w.acceleration * _EYE7
+            root_q, root_v = np.sqrt(2 * h * w.neutral), np.sqrt(2 * h * w.velocity)
+            cost_rows += [root_q * q_lin, root_v * v_lin]
+            cost_offsets += [root_q * (q_off - self.neutral), root_v * v_off]
             # Between step ends the position is quadratic and can pass a bound by up to
             # a·h²/8: the bounds at a step's end are tightened by that of both its steps.
             room = self._overshoot[i]
@@ -248,7 +247,10 @@ class JointSpaceMpc:
         rows.append(self._difference)
         lows.append(np.concatenate((self.a_last - self._jerk_room[0], -self._jerk_room[1:].ravel())))
         highs.append(np.concatenate((self.a_last + self._jerk_room[0], self._jerk_room[1:].ravel())))
-        qp = self._problem(hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
+        m, r = np.vstack(cost_rows), np.concatenate(cost_offsets)
+        hessian = m.T @ m
+        hessian[np.diag_indices(nz)] += self._acceleration_weight
+        qp = self._problem(hessian, m.T @ r, rows, lows, highs, soft_rows, soft_lows,
                            soft_highs)
         self.last_problem = qp
         self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(14)))
@@ -289,33 +291,28 @@ class JointSpaceMpc:
 
     def _problem(self, hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
                  soft_highs) -> QuadraticProgram:
-        """The QP over z = (accelerations, s_q, s_v): the hard rows as given, the positions'
-        and velocities' bounds softened by one slack per axis each (s ≥ 0, costing
-        SLACK_LINEAR·s + SLACK_QUADRATIC·s²: an exact penalty, so the bounds hold wherever
-        they can), so that a state the horizon's discretisation cannot bring back inside
-        them still has a plan; the trajectory limiter after the MPC keeps the hard limits."""
+        """The QP over z = (accelerations, s_q, s_v): the hard rows as given; the positions'
+        and velocities' bounds softened by a shift per axis each, s_q and s_v (the rows
+        bound q − s_q and v − s_v), costing SLACK_QUADRATIC·s², so that a state the
+        horizon's discretisation cannot bring back inside them still has a plan, and where
+        it can the bounds hold to within the gradient over that weight (micrometres); the
+        trajectory limiter after the MPC keeps the hard limits."""
         nz = hessian.shape[0]
         n = nz + 14
         h = np.zeros((n, n))
         h[:nz, :nz] = (hessian + hessian.T) / 2
         h[nz:, nz:] = 2 * SLACK_QUADRATIC * np.eye(14)
-        g = np.concatenate((gradient, np.full(14, SLACK_LINEAR)))
         hard = np.hstack((np.vstack(rows), np.zeros((sum(len(r) for r in rows), 14))))
-        lower_rows, upper_rows = [], []
-        for k, r in enumerate(soft_rows):
-            slack = np.zeros((7, 14))
-            slack[:, 7 * (k % 2):7 * (k % 2) + 7] = _EYE7  # positions s_q, velocities s_v
-            lower_rows.append(np.hstack((r, slack)))
-            upper_rows.append(np.hstack((r, -slack)))
-        soft_low, soft_high = np.concatenate(soft_lows), np.concatenate(soft_highs)
-        infinite = np.full(len(soft_low), np.inf)
+        soft = np.vstack(soft_rows)
+        shifts = np.zeros((len(soft), 14))
+        shifts[:, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (len(soft_rows) // 2, 1))
+        shifts[:, 7:] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (len(soft_rows) // 2, 1))
         a_plan = np.tile(PLAN_ACCELERATION * self.a_max, nz // 7)
+        free = np.full(14, np.inf)
         return QuadraticProgram(
-            h, g, np.concatenate((-a_plan, np.zeros(14))),
-            np.concatenate((a_plan, np.full(14, np.inf))),
-            np.vstack([hard, *lower_rows, *upper_rows]),
-            np.concatenate((np.concatenate(lows), soft_low, -infinite)),
-            np.concatenate((np.concatenate(highs), infinite, soft_high)))
+            h, np.concatenate((gradient, np.zeros(14))), np.concatenate((-a_plan, -free)),
+            np.concatenate((a_plan, free)), np.vstack((hard, np.hstack((soft, shifts)))),
+            np.concatenate(lows + soft_lows), np.concatenate(highs + soft_highs))
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
         """The piecewise-constant ``plan`` (one row of accelerations per step) from
