@@ -4,7 +4,7 @@ per 60 Hz frame on a scenario flown by JSBSim, median and p99, and each QP solve
 with their agreement: solved count, median and p99 solve time, largest constraint
 violation and objective difference from the default solver's.
 
-    .venv/bin/python tools/bench_mpc.py [SCENARIO] [--frames N]
+    .venv/bin/python tools/bench_mpc.py [SCENARIO] [--frames N] [--solvers daqp,osqp,...]
 """
 
 from __future__ import annotations
@@ -35,6 +35,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default="manoeuvre-power-step")
     parser.add_argument("--frames", type=int, default=1200)
+    parser.add_argument("--solvers", default=",".join(SOLVERS),
+                        help="the solvers to compare on the recorded problems")
     args = parser.parse_args()
     samples = []
     fly(load_scenario(args.scenario), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
@@ -53,7 +55,8 @@ def main() -> int:
     print(f"whole MPC frame ({mpc.solve.__name__}): median {np.median(cost):.2f} ms, "
           f"p99 {np.percentile(cost, 99):.2f} ms, failed solves {mpc.failures}")
     reference = None
-    for name, solve in SOLVERS.items():
+    for name in args.solvers.split(","):
+        solve = SOLVERS[name]
         times, objectives, worst, solved = [], [], 0.0, 0
         for qp, start in problems:
             begun = time.perf_counter()

@@ -136,15 +136,60 @@ class JointSpaceMpc:
         j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
         spacing = np.concatenate(([self.steps[0]], (self.steps[1:] + self.steps[:-1]) / 2))
         self._jerk_room = spacing[:, None] * j_plan
-        self._acceleration_weight = np.repeat(2 * self.steps * params.acceleration, 7)
         self._overshoot = [a_plan * h * h / 8 for h in longer]
         a, b, c, d = vestibular.continuous()
         self._c, self._d = c, d
         self._discrete = {h: cont2discrete((a, b, c, d), h)[:2] for h in set(steps)}
         self._frame = self._discrete[steps[0]]  # the first step is the frame
         self._scale = np.sqrt(np.array(params.sensed)) / vestibular.thresholds
+        self._constant_parts(params)
         self.failures = self.late = 0
         self.reset(cell.neutral)
+
+    def _constant_parts(self, params: MpcParams) -> None:
+        """What does not change from frame to frame: the axes' positions and velocities at
+        the steps' ends are q + t·v + Q z and v + V z with constant Q, V; so are the cost's
+        neutral, velocity and acceleration terms (a constant Hessian part, a gradient
+        linear in q and v) and every constraint row (only the bounds move)."""
+        h_all, n_steps = self.steps, len(self.steps)
+        nz = 7 * n_steps
+        q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
+        ends_q, ends_v = [], []
+        for i, h in enumerate(h_all):
+            cols = slice(7 * i, 7 * i + 7)
+            q_lin = q_lin + h * v_lin
+            q_lin[:, cols] += 0.5 * h * h * _EYE7
+            v_lin = v_lin.copy()
+            v_lin[:, cols] += h * _EYE7
+            ends_q.append(q_lin)
+            ends_v.append(v_lin)
+        self._ends_t = self._edges[1:]
+        # At each step's start (the linearisation points): the previous step's end.
+        self._starts_q = [np.zeros((7, nz))] + ends_q[:-1]
+        self._starts_v = [np.zeros((7, nz))] + ends_v[:-1]
+        hessian = np.zeros((nz, nz))
+        grad_q, grad_v = np.zeros((nz, 7)), np.zeros((nz, 7))
+        for h, t, qe, ve in zip(h_all, self._ends_t, ends_q, ends_v, strict=True):
+            hessian += 2 * h * (params.neutral * qe.T @ qe + params.velocity * ve.T @ ve)
+            grad_q += 2 * h * params.neutral * qe.T
+            grad_v += 2 * h * (params.neutral * t * qe.T + params.velocity * ve.T)
+        hessian[np.diag_indices(nz)] += np.repeat(2 * h_all * params.acceleration, 7)
+        self._hessian_axes, self._grad_q, self._grad_v = hessian, grad_q, grad_v
+        # Rows: at rest at the horizon's end; the jerk (differences of accelerations); the
+        # softened position and velocity bounds at every step's end, shifted by s_q, s_v.
+        soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
+        shifts = np.zeros((len(soft), 14))
+        shifts[:, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
+        shifts[:, 7:] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
+        hard = np.vstack((ends_v[-1], self._difference))
+        self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), 14)))),
+                                np.hstack((soft, shifts))))
+        a_plan = np.tile(PLAN_ACCELERATION * self.a_max, n_steps)
+        free = np.full(14, np.inf)
+        self._z_lower = np.concatenate((-a_plan, -free))
+        self._z_upper = np.concatenate((a_plan, free))
+        self._room = np.array(self._overshoot)  # (steps, 7)
+        self._slack_hessian = 2 * SLACK_QUADRATIC * np.eye(14)
 
     def reset(self, q: np.ndarray, first: np.ndarray | None = None) -> None:
         """At rest at q; the aircraft pilot's vestibular model settled on the input ``first``
@@ -188,28 +233,23 @@ class JointSpaceMpc:
             q_nom.append(q_nom[-1] + h * v_nom[-1] + 0.5 * h * h * acc)
             v_nom.append(v_nom[-1] + h * acc)
         nz = 7 * n_steps
-        # Affine maps of the decision z = (a_0 .. a_N-1): q_i = q0[i] + Qz[i] z, and so on.
-        q_off, v_off = self.q.copy(), self.v.copy()
-        q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
+        q, v = self.q, self.v
         x_off, x_lin = self.x_sim.copy(), np.zeros((len(self.x_sim), nz))
         x_ref = self.x_ref.copy()
-        # The cost is ½|M z + r|² (plus the acceleration's diagonal): M and r stacked over the
-        # steps, multiplied out once.
+        # The sensed error's part of the cost is ½|M z + r|², M and r stacked over the steps.
         cost_rows, cost_offsets = [], []
-        rows, lows, highs = [], [], []
-        soft_rows, soft_lows, soft_highs = [], [], []
-        w = self.weights
         scale = self._scale
+        t_start = 0.0
         for i, h in enumerate(h_all):
             cols = slice(7 * i, 7 * i + 7)
             lin = self.sensing.linearised(q_nom[i], v_nom[i], nominal_a[i])
             # y = y0 + Fq (q - qn) + Fv (v - vn) + Fa (a - an), with q, v affine in z.
-            y_off = np.concatenate((lin.f, lin.omega))
             jq = np.concatenate((lin.df_dq, lin.domega_dq))
             jv = np.concatenate((lin.df_dv, lin.domega_dv))
-            y_off = (y_off + jq @ (q_off - q_nom[i]) + jv @ (v_off - v_nom[i])
-                     - np.concatenate((lin.df_da @ nominal_a[i], np.zeros(3))))
-            y_lin = jq @ q_lin + jv @ v_lin
+            y_off = (np.concatenate((lin.f, lin.omega)) + jq @ (q + t_start * v - q_nom[i])
+                     + jv @ (v - v_nom[i]))
+            y_off[:3] -= lin.df_da @ nominal_a[i]
+            y_lin = jq @ self._starts_q[i] + jv @ self._starts_v[i]
             y_lin[:3, cols] += lin.df_da
             u_off = y_off + _REST
             a_d, b_d = self._discrete[h]
@@ -220,38 +260,30 @@ class JointSpaceMpc:
             sensed_off = self._c @ x_off + self._d @ u_off
             sensed_lin = self._c @ x_lin + self._d @ y_lin
             reference = self._c @ x_ref + self._d @ u_step
-            root = np.sqrt(2 * h)
-            cost_rows.append(sensed_lin * (root * scale)[:, None])
-            cost_offsets.append((sensed_off - reference) * (root * scale))
-            # The axes after this step.
-            q_off = q_off + h * v_off
-            q_lin = q_lin + h * v_lin
-            q_lin[:, cols] += 0.5 * h * h * _EYE7
-            v_lin = v_lin.copy()
-            v_lin[:, cols] += h * _EYE7
-            root_q, root_v = np.sqrt(2 * h * w.neutral), np.sqrt(2 * h * w.velocity)
-            cost_rows += [root_q * q_lin, root_v * v_lin]
-            cost_offsets += [root_q * (q_off - self.neutral), root_v * v_off]
-            # Between step ends the position is quadratic and can pass a bound by up to
-            # a·h²/8: the bounds at a step's end are tightened by that of both its steps.
-            room = self._overshoot[i]
-            soft_rows += [q_lin, v_lin]
-            soft_lows += [self._plan_lower + room - q_off, -self._v_plan - v_off]
-            soft_highs += [self._plan_upper - room - q_off, self._v_plan - v_off]
-        # At rest at the horizon's end.
-        rows.append(v_lin)
-        lows.append(-v_off)
-        highs.append(-v_off)
-        # The acceleration changes no faster than the axes' jerk allows: from the last
-        # frame's to the first step's, and from step to step over their centres' distance.
-        rows.append(self._difference)
-        lows.append(np.concatenate((self.a_last - self._jerk_room[0], -self._jerk_room[1:].ravel())))
-        highs.append(np.concatenate((self.a_last + self._jerk_room[0], self._jerk_room[1:].ravel())))
+            weight = np.sqrt(2 * h) * scale
+            cost_rows.append(sensed_lin * weight[:, None])
+            cost_offsets.append((sensed_off - reference) * weight)
+            t_start += h
         m, r = np.vstack(cost_rows), np.concatenate(cost_offsets)
-        hessian = m.T @ m
-        hessian[np.diag_indices(nz)] += self._acceleration_weight
-        qp = self._problem(hessian, m.T @ r, rows, lows, highs, soft_rows, soft_lows,
-                           soft_highs)
+        hessian = m.T @ m + self._hessian_axes
+        gradient = m.T @ r + self._grad_q @ (q - self.neutral) + self._grad_v @ v
+        # Bounds: at rest, the jerk from the last frame's acceleration, and the softened
+        # position (less a·h²/8 of the longer neighbouring step: the overshoot between step
+        # ends) and velocity bounds at each step's end.
+        q_ends = q + self._ends_t[:, None] * v
+        room = self._room
+        v_rows = np.broadcast_to(v, q_ends.shape)
+        soft_low = np.stack((self._plan_lower + room - q_ends, -self._v_plan - v_rows), axis=1)
+        soft_high = np.stack((self._plan_upper - room - q_ends, self._v_plan - v_rows), axis=1)
+        jerk = self._jerk_room
+        low = np.concatenate((-v, self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel()))
+        high = np.concatenate((-v, self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel()))
+        n = nz + 14
+        full = np.zeros((n, n))
+        full[:nz, :nz] = hessian
+        full[nz:, nz:] = self._slack_hessian
+        qp = QuadraticProgram(full, np.concatenate((gradient, np.zeros(14))), self._z_lower,
+                              self._z_upper, self._rows, low, high)
         self.last_problem = qp
         self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(14)))
         solving = time.perf_counter()
@@ -288,31 +320,6 @@ class JointSpaceMpc:
         self.v = np.where(q == self.q, self.v + h * a0, 0.0)  # an axis at its limit stops
         return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
-
-    def _problem(self, hessian, gradient, rows, lows, highs, soft_rows, soft_lows,
-                 soft_highs) -> QuadraticProgram:
-        """The QP over z = (accelerations, s_q, s_v): the hard rows as given; the positions'
-        and velocities' bounds softened by a shift per axis each, s_q and s_v (the rows
-        bound q − s_q and v − s_v), costing SLACK_QUADRATIC·s², so that a state the
-        horizon's discretisation cannot bring back inside them still has a plan, and where
-        it can the bounds hold to within the gradient over that weight (micrometres); the
-        trajectory limiter after the MPC keeps the hard limits."""
-        nz = hessian.shape[0]
-        n = nz + 14
-        h = np.zeros((n, n))
-        h[:nz, :nz] = (hessian + hessian.T) / 2
-        h[nz:, nz:] = 2 * SLACK_QUADRATIC * np.eye(14)
-        hard = np.hstack((np.vstack(rows), np.zeros((sum(len(r) for r in rows), 14))))
-        soft = np.vstack(soft_rows)
-        shifts = np.zeros((len(soft), 14))
-        shifts[:, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (len(soft_rows) // 2, 1))
-        shifts[:, 7:] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (len(soft_rows) // 2, 1))
-        a_plan = np.tile(PLAN_ACCELERATION * self.a_max, nz // 7)
-        free = np.full(14, np.inf)
-        return QuadraticProgram(
-            h, np.concatenate((gradient, np.zeros(14))), np.concatenate((-a_plan, -free)),
-            np.concatenate((a_plan, free)), np.vstack((hard, np.hstack((soft, shifts)))),
-            np.concatenate(lows + soft_lows), np.concatenate(highs + soft_highs))
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
         """The piecewise-constant ``plan`` (one row of accelerations per step) from
