@@ -36,6 +36,7 @@ after it, and the commands (`--algo mpc`).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -47,8 +48,10 @@ from aircraft.units import G0
 from pipeline.chain.mpc_solvers import SOLVERS, QuadraticProgram
 from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
+from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
 
 _EYE7 = np.eye(7)
 
@@ -61,6 +64,21 @@ the targets turns the plan's jerk round smoothly, and overshoots it on the way."
 
 PLAN_SHARE = 0.95
 """The share of each axis's speed limit a plan may use."""
+
+_SLACKS = 15
+"""The slack variables: position and velocity bound shifts per axis, one for clearance."""
+
+CLEARANCE_ACTIVE = 0.3
+"""A collision pair within this distance [m] of its required clearance is a constraint."""
+
+CLEARANCE_RESERVE = 0.02
+"""Kept beyond what the robot stage's check asks [m] (see :class:`JointSpaceMpc`)."""
+
+PROBES_PER_FRAME = 2
+"""Axes whose clearance gradient is refreshed a frame while a pair is near."""
+
+_PROBE = 1e-4
+"""The step [m or rad] of the clearance gradient's differences."""
 
 SLACK_QUADRATIC = 1e6
 """The cost of shifting a softened bound, per squared metre or radian."""
@@ -106,13 +124,22 @@ class JointSpaceMpc:
 
     def __init__(self, model: RobotModel, params: MpcParams,
                  vestibular: VestibularParams = DEFAULT_VESTIBULAR,
-                 steps: tuple[float, ...] = STEPS):
+                 steps: tuple[float, ...] = STEPS, collision: CollisionFilter | None = None):
         if abs(steps[0] - FRAME_DT) > 1e-12:
             raise ValueError("the horizon's first step must be the frame")
         self.model = model
         self.solve = SOLVERS[params.solver]
         self.deadline = params.deadline_s
         self.last_problem: QuadraticProgram | None = None
+        # The robot stage accepts a frame whose grown copies (boxes grown by the margin and
+        # its prediction clearance, which reach up to √3 of that at their corners) keep clear:
+        # the FCL distance the plan keeps is that, and a reserve.
+        self.collision = collision
+        grown = model.cell.collision.margin + RobotMotionStage.PREDICTION_CLEARANCE
+        self._required = math.sqrt(3.0) * grown + CLEARANCE_RESERVE
+        self.clearance_rows = 0
+        self._gradient: np.ndarray | None = None
+        self._next_probe = 0
         self.sensing = HeadSensingModel(model)
         self.weights = params
         self.steps = np.array(steps)
@@ -178,18 +205,21 @@ class JointSpaceMpc:
         # Rows: at rest at the horizon's end; the jerk (differences of accelerations); the
         # softened position and velocity bounds at every step's end, shifted by s_q, s_v.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
-        shifts = np.zeros((len(soft), 14))
+        shifts = np.zeros((len(soft), _SLACKS))
         shifts[:, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
-        shifts[:, 7:] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
+        shifts[:, 7:14] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
         hard = np.vstack((ends_v[-1], self._difference))
-        self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), 14)))),
+        self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), _SLACKS)))),
                                 np.hstack((soft, shifts))))
         a_plan = np.tile(PLAN_ACCELERATION * self.a_max, n_steps)
-        free = np.full(14, np.inf)
+        free = np.full(_SLACKS, np.inf)
         self._z_lower = np.concatenate((-a_plan, -free))
         self._z_upper = np.concatenate((a_plan, free))
         self._room = np.array(self._overshoot)  # (steps, 7)
-        self._slack_hessian = 2 * SLACK_QUADRATIC * np.eye(14)
+        self._slack_hessian = 2 * SLACK_QUADRATIC * np.eye(_SLACKS)
+        self._ends_q = np.array(ends_q)  # (steps, 7, nz)
+        # Linearised afresh at every step but the second of each pair of frame-long steps.
+        self._relinearise = [not (0 < i < 4 and i % 2 == 1) for i in range(n_steps)]
 
     def reset(self, q: np.ndarray, first: np.ndarray | None = None) -> None:
         """At rest at q; the aircraft pilot's vestibular model settled on the input ``first``
@@ -203,6 +233,7 @@ class JointSpaceMpc:
         self.plan = self._solved = np.zeros((steps, 7))
         self._age = 0.0
         self.a_last = np.zeros(7)
+        self._gradient = None
         self.failures = self.late = 0
 
     def adopt(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -242,13 +273,18 @@ class JointSpaceMpc:
         t_start = 0.0
         for i, h in enumerate(h_all):
             cols = slice(7 * i, 7 * i + 7)
-            lin = self.sensing.linearised(q_nom[i], v_nom[i], nominal_a[i])
-            # y = y0 + Fq (q - qn) + Fv (v - vn) + Fa (a - an), with q, v affine in z.
-            jq = np.concatenate((lin.df_dq, lin.domega_dq))
-            jv = np.concatenate((lin.df_dv, lin.domega_dv))
-            y_off = (np.concatenate((lin.f, lin.omega)) + jq @ (q + t_start * v - q_nom[i])
-                     + jv @ (v - v_nom[i]))
-            y_off[:3] -= lin.df_da @ nominal_a[i]
+            if self._relinearise[i]:
+                # Where the nominal moves little from one step to the next (the first
+                # frames), one linearisation serves two steps.
+                point = i
+                lin = self.sensing.linearised(q_nom[i], v_nom[i], nominal_a[i])
+                jq = np.concatenate((lin.df_dq, lin.domega_dq))
+                jv = np.concatenate((lin.df_dv, lin.domega_dv))
+                y0 = np.concatenate((lin.f, lin.omega))
+            # y = y0 + Fq (q - qn) + Fv (v - vn) + Fa (a - an), with q, v affine in z, about
+            # the linearisation point's nominal state.
+            y_off = y0 + jq @ (q + t_start * v - q_nom[point]) + jv @ (v - v_nom[point])
+            y_off[:3] -= lin.df_da @ nominal_a[point]
             y_lin = jq @ self._starts_q[i] + jv @ self._starts_v[i]
             y_lin[:3, cols] += lin.df_da
             u_off = y_off + _REST
@@ -278,14 +314,21 @@ class JointSpaceMpc:
         jerk = self._jerk_room
         low = np.concatenate((-v, self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel()))
         high = np.concatenate((-v, self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel()))
-        n = nz + 14
+        rows = self._rows
+        if self.collision is not None:
+            extra, extra_low = self._clearance_rows(q, v)
+            if len(extra):
+                rows = np.vstack((rows, extra))
+                low = np.concatenate((low, extra_low))
+                high = np.concatenate((high, np.full(len(extra_low), np.inf)))
+        n = nz + _SLACKS
         full = np.zeros((n, n))
         full[:nz, :nz] = hessian
         full[nz:, nz:] = self._slack_hessian
-        qp = QuadraticProgram(full, np.concatenate((gradient, np.zeros(14))), self._z_lower,
-                              self._z_upper, self._rows, low, high)
+        qp = QuadraticProgram(full, np.concatenate((gradient, np.zeros(_SLACKS))), self._z_lower,
+                              self._z_upper, rows, low, high)
         self.last_problem = qp
-        self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(14)))
+        self.last_start = np.concatenate((nominal_a.ravel(), np.zeros(_SLACKS)))
         solving = time.perf_counter()
         try:
             z, solved = self.solve(qp, self.last_start)
@@ -320,6 +363,38 @@ class JointSpaceMpc:
         self.v = np.where(q == self.q, self.v + h * a0, 0.0)  # an axis at its limit stops
         return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
+
+    def _clearance_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows keeping each pair of the collision filter's (the closest scene pair, the
+        cabin to each link) that is within CLEARANCE_ACTIVE of the required clearance at
+        least that far apart at every step's end, its distance linearised at q; softened by
+        s_c like the bounds. The gradient comes from one-sided differences of FCL distances:
+        all seven axes when a pair first comes near, then PROBES_PER_FRAME axes a frame in
+        turn (the gradient turns slowly; a frame's cost stays bounded)."""
+        distances = self.collision.pair_distances(q)
+        near = np.flatnonzero(distances < self._required + CLEARANCE_ACTIVE)
+        if not len(near):
+            self._gradient = None
+            return np.zeros((0, self._rows.shape[1])), np.zeros(0)
+        if self._gradient is None:
+            self._gradient = np.empty((len(distances), 7))
+            probed = range(7)
+        else:
+            probed = [(self._next_probe + k) % 7 for k in range(PROBES_PER_FRAME)]
+            self._next_probe = (self._next_probe + PROBES_PER_FRAME) % 7
+        for j in probed:
+            moved = q.copy()
+            moved[j] += _PROBE
+            self._gradient[:, j] = (self.collision.pair_distances(moved) - distances) / _PROBE
+        gradient = self._gradient[near]
+        # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i.
+        lin = np.einsum("pj,ijk->pik", gradient, self._ends_q).reshape(-1, self._ends_q.shape[2])
+        low = (self._required - distances[near][:, None]
+               - np.outer(gradient @ v, self._ends_t)).ravel()
+        slack = np.zeros((len(lin), _SLACKS))
+        slack[:, 14] = 1.0
+        self.clearance_rows = len(lin)
+        return np.hstack((lin, slack)), low
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
         """The piecewise-constant ``plan`` (one row of accelerations per step) from

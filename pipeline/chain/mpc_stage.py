@@ -37,6 +37,7 @@ from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.head_cue import HeadCue
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.vestibular import VestibularModel
+from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 
 _ONE_G = np.array((0.0, 0.0, G0))
@@ -79,7 +80,8 @@ class MpcCueingStage:
         params = config.mpc if realtime else replace(config.mpc, deadline_s=None)
         self.model = model
         self.dt = FRAME_DT
-        self.mpc = JointSpaceMpc(model, params, config.vestibular)
+        self.mpc = JointSpaceMpc(model, params, config.vestibular,
+                                 collision=CollisionFilter(model))
         self.conditioner = _conditioner(config)
         self.vestibular = VestibularModel(config.vestibular, FRAME_DT, pilots=2)
         self.future = future
