@@ -218,6 +218,8 @@ class JointSpaceMpc:
         self._room = np.array(self._overshoot)  # (steps, 7)
         self._slack_hessian = 2 * SLACK_QUADRATIC * np.eye(_SLACKS)
         self._ends_q = np.array(ends_q)  # (steps, 7, nz)
+        starts = self._edges[:-1]
+        self._decay = np.exp(-starts[:, None] / np.array(params.reference_decay_s))
         # Linearised afresh at every step but the second of each pair of frame-long steps.
         self._relinearise = [not (0 < i < 4 and i % 2 == 1) for i in range(n_steps)]
 
@@ -256,7 +258,9 @@ class JointSpaceMpc:
         started = time.perf_counter()
         u_ref = np.asarray(u_ref, float)
         h_all, n_steps = self.steps, len(self.steps)
-        u_steps = np.broadcast_to(u_ref, (n_steps, 6)) if future is None else future
+        # The reference over the horizon: the known future, or the current input decaying
+        # toward rest (held when the decay time is infinite).
+        u_steps = self._decay * u_ref if future is None else future
         # The nominal trajectory: the last solved plan from now on, resampled.
         nominal_a = self._shifted(self._solved, self._age + FRAME_DT)
         q_nom, v_nom = [self.q], [self.v]

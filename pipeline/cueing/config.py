@@ -49,7 +49,9 @@ def _mpc(t: Table) -> MpcParams:
     solver = t.string("solver", SOLVER_NAMES)
     params = MpcParams(sensed=tuple(t.numbers("sensed", 6, 0, 1e6)),
                        neutral=t.number("neutral", 0, 1e6), velocity=t.number("velocity", 0, 1e6),
-                       acceleration=t.number("acceleration", 1e-9, 1e6), solver=solver,
+                       acceleration=t.number("acceleration", 1e-9, 1e6),
+                       reference_decay_s=tuple(t.numbers("reference_decay_s", 6, 0.01, 1e6)),
+                       solver=solver,
                        deadline_s=t.number("deadline_ms", 0.1, 1000) / 1000)
     t.finish()
     return params

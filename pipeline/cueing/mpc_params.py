@@ -21,12 +21,16 @@ class MpcParams:
     """sensed: weights of the squared sensed error in threshold units per channel, in the
     order of :data:`pipeline.cueing.vestibular.AXES` [1/s]; neutral: of the squared distance
     from neutral [1/(m² s) or 1/(rad² s)]; velocity, acceleration: of the squared axis
-    velocity and acceleration; solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that
+    velocity and acceleration; reference_decay_s: per channel, the time constant with
+    which the aircraft's current input is assumed to decay to rest over the horizon [s] (a
+    large value holds it);
+    solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that
     takes longer in a real-time run brakes instead [s] (None: no deadline)."""
 
     sensed: tuple[float, ...]
     neutral: float
     velocity: float
     acceleration: float
+    reference_decay_s: tuple[float, ...]
     solver: str
     deadline_s: float | None
