@@ -1,4 +1,5 @@
-"""Model predictive motion cueing in the robot's joint space: the core, run offline.
+"""Model predictive motion cueing in the robot's joint space (``--algo mpc``; the cueing stage
+around it is :mod:`pipeline.chain.mpc_stage`).
 
 Each 60 Hz frame solves one quadratic programme over a horizon of non-uniform steps (a frame
 first, then longer ones to 2 s; :data:`STEPS`) for the seven axes' accelerations, piecewise
@@ -7,31 +8,35 @@ pilot's:
 
 - **prediction**: the axes integrate their accelerations exactly (positions and velocities
   are linear in them); the head's specific force and angular velocity are linearised along
-  the nominal trajectory (the last plan's accelerations from the current state) with
+  the nominal trajectory (the last solved plan from now on, resampled on the steps) with
   :class:`robot.model.head_sensing.HeadSensingModel`, once a frame (real-time iteration);
   both pilots' otoliths and canals (:mod:`pipeline.cueing.vestibular`) run on them, the
-  simulator's from its current state, the aircraft's on its current input held;
+  simulator's from its current state, the aircraft's on its current input held or decaying
+  per channel (``reference_decay_s``), or on its known future;
 - **cost**: the sensed error of every channel over its threshold, squared and weighted by
-  the step's length; small terms pull the axes toward neutral and penalise velocity and
-  acceleration (:class:`MpcWeights`); tilt coordination is not coded: gravity in the head's
-  specific force is part of the model, so tilting is what the optimum does when it pays;
-- **constraints**: every axis's position at every step's end inside the working limits,
-  less what it can pass them by between step ends (a·h²/8 of the longer neighbouring step),
-  its velocity within the cell's, its acceleration within :data:`PLAN_ACCELERATION` of the
-  cell's, and every axis at rest at the horizon's end: each plan brakes to rest inside the
-  limits with acceleration to spare, so that the fallback, braking at the cell's full
-  acceleration, can stop from where a plan left the axes. The horizon's steps do not shift
-  onto themselves from frame to frame, so a problem can still have no solution near a limit
-  (hostile input: 18 frames in 840); those frames brake;
+  the step's length and the channel's weight; small terms pull the axes toward neutral and
+  penalise velocity and acceleration (:class:`pipeline.cueing.mpc_params.MpcParams`). Tilt
+  coordination is not coded: gravity in the head's specific force is part of the model, so
+  tilting is what the optimum does when it pays, and the canals sense the tilting (the
+  tilt-rate perception limit is that channel's threshold in the cost, not a post-limiter);
+- **constraints**: every axis's position at every step's end inside the working limits less
+  two frames of travel at full speed (:data:`LIMIT_FRAMES`) and less what it can pass them
+  by between step ends (a·h²/8 of the longer neighbouring step); its velocity within
+  :data:`PLAN_SHARE` of the cell's; its acceleration within :data:`PLAN_ACCELERATION` and
+  its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
+  MPC follows such targets smoothly); every axis at rest at the horizon's end; and every
+  collision pair near its required clearance kept clear, its FCL distance linearised at the
+  current configuration. Position, velocity and clearance bounds are softened by a shift
+  each (a quadratic penalty of :data:`SLACK_QUADRATIC`), so that a state the discretisation
+  cannot bring back inside them still has a plan; the robot stage after the MPC (collision
+  filter, trajectory limiter) keeps the hard limits and the margin;
 - **solver**: one of :data:`pipeline.chain.mpc_solvers.SOLVERS` (DAQP by default: the
-  fastest on these problems, ``tools/bench_mpc.py``), given the last plan shifted a frame as
-  a start (OSQP and ProxQP use it; DAQP and Clarabel start cold).
+  fastest on these problems, ``tools/bench_mpc.py``), given the last plan from now on as a
+  start (OSQP and ProxQP use it; DAQP and Clarabel start cold).
 
-The first step's end state is the frame's target configuration. A solve that fails is
-counted and every axis brakes toward rest at the cell's full acceleration for the frame (the
-plan's 15 % reserve leaves the room); the next frame solves again from there.
-What this module does not yet do: the robot stage's collision filter and trajectory limiter
-after it, and the commands (`--algo mpc`).
+The first step's end state is the frame's target configuration. A solve that fails, or runs
+past the deadline, is counted and the last solved plan goes on (it brakes every axis to rest
+inside the limits by its horizon's end); the next frame solves again.
 """
 
 from __future__ import annotations
@@ -68,7 +73,7 @@ PLAN_SHARE = 0.95
 _SLACKS = 15
 """The slack variables: position and velocity bound shifts per axis, one for clearance."""
 
-CLEARANCE_ACTIVE = 0.3
+CLEARANCE_ACTIVE = 1.0
 """A collision pair within this distance [m] of its required clearance is a constraint."""
 
 CLEARANCE_RESERVE = 0.02
@@ -369,13 +374,13 @@ class JointSpaceMpc:
                         time.perf_counter() - started, solved, late, qp_s)
 
     def _clearance_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rows keeping each pair of the collision filter's (the closest scene pair, the
-        cabin to each link) that is within CLEARANCE_ACTIVE of the required clearance at
+        """Rows keeping each pair of the collision filter's (each obstacle and the moving
+        set, the base and the scene, the cabin and each link; its separations) that is within CLEARANCE_ACTIVE of the required clearance at
         least that far apart at every step's end, its distance linearised at q; softened by
         s_c like the bounds. The gradient comes from one-sided differences of FCL distances:
         all seven axes when a pair first comes near, then PROBES_PER_FRAME axes a frame in
         turn (the gradient turns slowly; a frame's cost stays bounded)."""
-        distances = self.collision.pair_distances(q)
+        distances = self.collision.separations(q)
         near = np.flatnonzero(distances < self._required + CLEARANCE_ACTIVE)
         if not len(near):
             self._gradient = None
@@ -389,7 +394,7 @@ class JointSpaceMpc:
         for j in probed:
             moved = q.copy()
             moved[j] += _PROBE
-            self._gradient[:, j] = (self.collision.pair_distances(moved) - distances) / _PROBE
+            self._gradient[:, j] = (self.collision.separations(moved) - distances) / _PROBE
         gradient = self._gradient[near]
         # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i.
         lin = np.einsum("pj,ijk->pik", gradient, self._ends_q).reshape(-1, self._ends_q.shape[2])

@@ -238,6 +238,26 @@ class CollisionFilter:
         scene, own = self.distances(q)
         return np.array([scene.distance, *(c.distance for c in own)])
 
+    def separations(self, q: np.ndarray) -> np.ndarray:
+        """At configuration q, each obstacle's distance to the moving set (robot links, cabin,
+        pilot; in the cell file's order), then the base's to what it does not stand on, then
+        the cabin's to each robot link of :attr:`SELF_CARRIERS` [m]: one smooth distance per
+        pair of things that can meet (FCL: -1 in contact), where :meth:`pair_distances`
+        gives the scene's closest only."""
+        self._place(q, self._exact)
+        out = []
+        for obstacle in self._scene.getObjects():
+            data = fcl.DistanceData()
+            self._exact.manager.distance(obstacle, data, fcl.defaultDistanceCallback)
+            out.append(data.result.min_distance)
+        if len(self._queries) > 1:
+            data = fcl.DistanceData()
+            self._base_scene.distance(self._exact.base, data, fcl.defaultDistanceCallback)
+            out.append(data.result.min_distance)
+        for link in self._exact.links[:-1]:
+            out.append(fcl.distance(self._exact.cabin, link))
+        return np.array(out)
+
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""
         scene, own = self.distances(q)

@@ -15,6 +15,7 @@ from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.cueing.config import load_config
 from robot.cell import load_cell
+from robot.model.collision import CollisionFilter
 from robot.model.head_motion import head_motion
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -108,3 +109,32 @@ def test_a_target_outside_the_limits_is_clamped_and_recorded(model):
     assert np.all(frame.target >= cell.lower) and np.all(frame.target <= cell.upper)
     assert frame.target[4] == cell.neutral[4]  # the non-finite axis held
     assert stage.events[0].layer == "target"
+
+
+def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
+    """Ten seconds of 4 g and 3 rad/s switching each second (the MPC alone drives the cabin
+    into the floor here), with a burst of non-finite samples: every setpoint the chain sends
+    is inside the working limits and keeps the collision margin, and its velocity,
+    acceleration and jerk stay within the cell's."""
+    def hostile(t):
+        s = 1.0 if int(t) % 2 == 0 else -1.0
+        return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
+
+    samples = _samples(hostile, 10)
+    for k in range(300, 320):
+        samples[k] = replace(samples[k], p=float("inf"))
+    chain = MotionChain(make_cueing("mpc", load_config(), model), RobotMotionStage(model))
+    commands = [chain.step(s).motion.command for s in samples]
+    positions = np.vstack([c.positions for c in commands])
+    cell = model.cell
+    assert np.all(positions >= cell.lower) and np.all(positions <= cell.upper)
+    check = CollisionFilter(model)
+    assert all(check.keeps_margin(q) for q in positions)
+    cycle = commands[0].cycle
+    velocity = np.diff(positions, axis=0) / cycle
+    acceleration = np.diff(velocity, axis=0) / cycle
+    jerk = np.diff(acceleration, axis=0) / cycle
+    for values, limit in ((velocity, "speed"), (acceleration, "acceleration"), (jerk, "jerk")):
+        bound = np.array([getattr(a, limit) for a in cell.axes])
+        assert np.all(np.abs(values) <= bound * 1.01 + 1e-9), limit
+    assert any(e.kind == "input-rejected" for e in chain.cueing.events)
