@@ -374,10 +374,13 @@ class JointSpaceMpc:
                         time.perf_counter() - started, solved, late, qp_s)
 
     def _clearance_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rows keeping each pair of the collision filter's (each obstacle and the moving
-        set, the base and the scene, the cabin and each link; its separations) that is within CLEARANCE_ACTIVE of the required clearance at
-        least that far apart at every step's end, its distance linearised at q; softened by
-        s_c like the bounds. The gradient comes from one-sided differences of FCL distances:
+        """Rows keeping each pair of the collision filter's separations (each obstacle and
+        the moving set, the base and the scene, the cabin and each link) that is within
+        CLEARANCE_ACTIVE of the required clearance at least that far apart at every step's
+        end, its distance linearised at q; softened by s_c like the bounds. An obstacle's
+        distance is to the closest moving part: a part coming at it from behind a closer
+        one is seen when it becomes the closest (the robot stage's collision filter after
+        the MPC is the safety net; the chain's hostile-input test). The gradient comes from one-sided differences of FCL distances:
         all seven axes when a pair first comes near, then PROBES_PER_FRAME axes a frame in
         turn (the gradient turns slowly; a frame's cost stays bounded)."""
         distances = self.collision.separations(q)
