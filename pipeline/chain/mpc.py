@@ -380,9 +380,10 @@ class JointSpaceMpc:
         end, its distance linearised at q; softened by s_c like the bounds. An obstacle's
         distance is to the closest moving part: a part coming at it from behind a closer
         one is seen when it becomes the closest (the robot stage's collision filter after
-        the MPC is the safety net; the chain's hostile-input test). The gradient comes from one-sided differences of FCL distances:
-        all seven axes when a pair first comes near, then PROBES_PER_FRAME axes a frame in
-        turn (the gradient turns slowly; a frame's cost stays bounded)."""
+        the MPC is the safety net; the chain's hostile-input test). The gradient comes from
+        one-sided differences of FCL distances: all seven axes when a pair first comes near,
+        then PROBES_PER_FRAME axes a frame in turn (the gradient turns slowly; a frame's
+        cost stays bounded)."""
         distances = self.collision.separations(q)
         near = np.flatnonzero(distances < self._required + CLEARANCE_ACTIVE)
         if not len(near):
