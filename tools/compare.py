@@ -1,5 +1,6 @@
 """Cueing algorithms side by side on the delivered motion: for each scenario, each algorithm
-(classical, optimal, ga with --filter, mpc, mpc with the known future) through the chain in
+(classical, optimal, ga with --filter, mpc, mpc with the known future;
+pipeline/chain/comparison.py) through the chain in
 one process (JSBSim flight flown once, the robot stage after the cueing), the total sensed
 error of the delivered motion against the aircraft (threshold units) and its ratio to the
 optimal washout's, the delivered sensed correlation with the aircraft in the scenario's
@@ -21,69 +22,22 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import time  # noqa: E402
 from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
 
 from aircraft.flight import fly  # noqa: E402
 from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
-from aircraft.motion_axes import MOTION_AXES  # noqa: E402
 from aircraft.scenario import load_scenario, shipped_scenarios  # noqa: E402
-from pipeline.chain.algorithms import make_cueing  # noqa: E402
-from pipeline.chain.delivered import commanded_motion, delivered_motion  # noqa: E402
-from pipeline.chain.motion_chain import MotionChain  # noqa: E402
-from pipeline.chain.run_analysis import near_obstacles  # noqa: E402
+from pipeline.chain.comparison import COMPARED, compare  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
-from pipeline.cueing.stage import CueSeries  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
-from robot.model.clearance_anchor import chain_levers  # noqa: E402
-from robot.model.collision import CollisionFilter  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
-from robot.motion.stage import RobotMotionStage  # noqa: E402
-
-FUTURE = "+future"
-
-
-def measure(name: str, samples: list, algo: str, config, model: RobotModel, filters) -> dict:
-    base = algo.removesuffix(FUTURE)
-    cueing = make_cueing(base, config, model, filters=filters,
-                         future=samples if algo.endswith(FUTURE) else None)
-    chain = MotionChain(cueing, RobotMotionStage(model))
-    costs, frames = [], []
-    for s in samples:
-        started = time.perf_counter()
-        frames.append(chain.step(s))
-        costs.append(time.perf_counter() - started)
-    series = CueSeries.of([f.cue for f in frames], chain.cueing.events)
-    delivered = delivered_motion(commanded_motion(model, [f.motion.command for f in frames]),
-                                 series, config)
-    judged = load_scenario(name).judged_on or MOTION_AXES
-    positions = np.vstack([f.motion.command.positions for f in frames])
-    cell = model.cell
-    inside, closest = near_obstacles(CollisionFilter(model), chain_levers(model), frames)
-    ms = np.array(costs) * 1e3
-    row = {"scenario": name, "algorithm": algo,
-           "delivered_total_sensed_error": delivered.total_perceived_rms_error,
-           "correlation": {a: delivered.channels[a].correlation_with_aircraft for a in judged},
-           "reversals": {a: c.reversals for a, c in delivered.channels.items()},
-           "limit_violations": int(np.sum((positions < cell.lower) | (positions > cell.upper))),
-           "inside_collision_margin": inside, "closest_obstacle_m": closest,
-           "robot_events": len(chain.robot.events),
-           "frame_ms": {"median": float(np.median(ms)), "p99": float(np.percentile(ms, 99))}}
-    if base == "mpc":
-        whole, qp = (np.array(cueing.solve_times) * 1e3).T
-        row["mpc"] = {"braked": cueing.braked,
-                      "mpc_frame_ms": {"median": float(np.median(whole)),
-                                       "p99": float(np.percentile(whole, 99))},
-                      "qp_ms": {"median": float(np.median(qp)), "p99": float(np.percentile(qp, 99))}}
-    return row
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", default=",".join(shipped_scenarios()))
-    parser.add_argument("--algos", default="classical,optimal,mpc,mpc+future")
+    parser.add_argument("--algos", default="classical,optimal,mpc,mpc+future",
+                        help=f"comma-separated, of {', '.join(COMPARED)}")
     parser.add_argument("--filter", help="the GA's filter file (for --algos ga)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -95,14 +49,9 @@ def main() -> int:
         filters = load_tuned_filters(Path(args.filter))
     rows = []
     for name in args.scenarios.split(","):
-        samples = _flown(name)
-        scenario_rows = [measure(name, samples, a, config, model, filters)
-                         for a in args.algos.split(",")]
-        optimal = next((r for r in scenario_rows if r["algorithm"] == "optimal"), None)
-        for r in scenario_rows:
-            r["ratio_to_optimal"] = (r["delivered_total_sensed_error"]
-                                     / optimal["delivered_total_sensed_error"]
-                                     if optimal else None)
+        runs = compare(_flown(name), tuple(args.algos.split(",")), config, model, filters,
+                       load_scenario(name).judged_on)
+        scenario_rows = [{"scenario": name, **r.to_json()} for r in runs]
         rows += scenario_rows
         if not args.json:
             _print(scenario_rows)
@@ -121,15 +70,15 @@ def _print(rows: list[dict]) -> None:
     print(rows[0]["scenario"])
     for r in rows:
         ratio = f"{r['ratio_to_optimal']:.2f}" if r["ratio_to_optimal"] is not None else "-"
-        line = (f"  {r['algorithm']:11} total {r['delivered_total_sensed_error']:6.3f} "
+        line = (f"  {r['algorithm']:11} total {r['total_sensed_error']:6.3f} "
                 f"(x{ratio} optimal)  rho " + " ".join(f"{a} {c:.2f}"
                                                       for a, c in r["correlation"].items())
                 + f"  reversals {sum(r['reversals'].values())}  limits {r['limit_violations']}"
                 f"  margin {r['inside_collision_margin']}  frame {r['frame_ms']['median']:.2f}/"
                 f"{r['frame_ms']['p99']:.2f} ms")
-        if "mpc" in r:
+        if r["mpc"]:
             m = r["mpc"]
-            line += (f"  mpc {m['mpc_frame_ms']['median']:.2f}/{m['mpc_frame_ms']['p99']:.2f} ms"
+            line += (f"  mpc {m['frame_ms']['median']:.2f}/{m['frame_ms']['p99']:.2f} ms"
                      f" (qp {m['qp_ms']['median']:.2f}/{m['qp_ms']['p99']:.2f})"
                      f"  braked {m['braked']}")
         print(line, flush=True)

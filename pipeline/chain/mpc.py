@@ -241,6 +241,7 @@ class JointSpaceMpc:
         self._age = 0.0
         self.a_last = np.zeros(7)
         self._gradient = None
+        self._next_probe = 0
         self.failures = self.late = 0
 
     def adopt(self, q: np.ndarray, v: np.ndarray) -> None:

@@ -107,6 +107,10 @@ class MpcCueingStage:
         """At rest at q (neutral by default), the filters in the steady state of ``first``."""
         start = self.conditioner.reset(first)
         q = self.model.cell.neutral if q is None else np.asarray(q, float)
+        # One frame solved and thrown away: the solver's first call (its import, its
+        # workspace) happens here, not in the first frame a real-time run times.
+        self.mpc.reset(q, start.cue_input)
+        self.mpc.step(start.cue_input)
         self.mpc.reset(q, start.cue_input)
         self._target = self._before = self.mpc.q.copy()
         head = self.mpc.sensing.state(self.mpc.q, self.mpc.v, np.zeros(7))

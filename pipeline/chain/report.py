@@ -102,8 +102,29 @@ def _figures(outcome, cell: Cell) -> list[tuple[str, str]]:
     return figures
 
 
-def write_run_report(path: Path, outcome, cell: Cell) -> Path:
-    """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to ``path``."""
+def _comparison_table(runs) -> str:
+    """The algorithms compared on the run's flight (:mod:`pipeline.chain.comparison`)."""
+    if not runs:
+        return ""
+    head = ("algorithm", "delivered total sensed error", "vs optimal", "sensed correlation",
+            "reversals", "limit violations", "inside margin", "frame p99")
+    body = []
+    for r in runs:
+        ratio = "" if r.ratio_to_optimal is None else f"{r.ratio_to_optimal:.2f}"
+        cells = (r.algorithm, f"{r.total_sensed_error:.3f}", ratio,
+                 ", ".join(f"{a} {c:.2f}" for a, c in r.correlation.items()),
+                 str(sum(r.reversals.values())), str(r.limit_violations),
+                 str(r.inside_collision_margin), f"{r.frame_ms['p99']:.2f} ms")
+        body.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+    return ("<h2>Cueing algorithms on this flight (delivered motion, one process)</h2>"
+            "<table class=\"comparison\"><tr>" + "".join(f"<th>{h}</th>" for h in head)
+            + "</tr>" + "".join(body) + "</table>")
+
+
+def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
+    """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to
+    ``path``; ``comparison``, the runs of :func:`pipeline.chain.comparison.compare` on its
+    flight, as a table when given."""
     summary = outcome.summary
     rows = [
         ("scenario", summary.scenario), ("cueing", summary.algorithm),
@@ -136,6 +157,7 @@ def write_run_report(path: Path, outcome, cell: Cell) -> Path:
 img{{max-width:100%}}figure{{margin:2em 0}}</style></head>
 <body><h1>robocue run {outcome.run_id}: {html.escape(summary.scenario)}</h1>
 <table>{table}</table>
+{_comparison_table(comparison)}
 {figures}
 <h2>Summary (JSON)</h2><pre>{html.escape(json.dumps(summary.to_json(), indent=2))}</pre>
 <script>

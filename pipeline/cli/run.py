@@ -51,7 +51,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       known_future=known_future(args))
     finally:
         bar.close()
-    report = write_run_report(report_path, outcome, cell)
+    comparison = None
+    if args.compare:
+        from pipeline.chain.comparison import COMPARED, compare
+        from robot.model.kinematics import RobotModel
+
+        print("comparing the cueing algorithms on the flight ...", flush=True)
+        comparison = compare([f.sample for f in outcome.frames], COMPARED, config,
+                             RobotModel(cell), filters, scenario.judged_on)
+    report = write_run_report(report_path, outcome, cell, comparison)
     s = outcome.summary
     print(f"{s.scenario}: {s.frames} frames ({s.duration_s:.1f} s) through the whole chain "
           f"-> {out} (run {s.run_id})")
@@ -85,6 +93,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"{bridge.internal_errors} internal errors")
     print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v.p99_us:.0f} us"
                                                for name, v in s.stage_latency.items()))
+    for r in comparison or ():
+        ratio = "" if r.ratio_to_optimal is None else f" ({r.ratio_to_optimal:.2f} of optimal)"
+        print(f"  compared {r.algorithm:11} delivered total sensed error "
+              f"{r.total_sensed_error:.3f}{ratio}, reversals {sum(r.reversals.values())}, "
+              f"limit violations {r.limit_violations}, inside margin {r.inside_collision_margin}")
     print(f"  report               {report}")
     return EXIT_RUN_FAILED if outcome.failures else 0
 
@@ -133,6 +146,10 @@ def register(sub) -> None:
     add_algorithm(p)
     p.add_argument("--realtime", action="store_true", help="60 Hz and the controller's 4 ms clock")
     add_known_future(p)
+    p.add_argument("--compare", action="store_true",
+                   help="after the run, compare classical, optimal, ga (--filter, else the "
+                   "untuned LQR), mpc and mpc on the known future on its flight, in one "
+                   "process, and put the table in the report")
     p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
     p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
     add_cueing(p, former="--config")
