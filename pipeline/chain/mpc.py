@@ -400,6 +400,12 @@ class JointSpaceMpc:
             moved = q.copy()
             moved[j] += _PROBE
             self._gradient[:, j] = (self.collision.separations(moved) - distances) / _PROBE
+        # A pair no axis moves apart or together (the cabin and the link it is fixed to)
+        # constrains nothing.
+        moving = np.linalg.norm(self._gradient[near], axis=1) > 1e-3
+        near = near[moving]
+        if not len(near):
+            return np.zeros((0, self._rows.shape[1])), np.zeros(0)
         gradient = self._gradient[near]
         # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i.
         lin = np.einsum("pj,ijk->pik", gradient, self._ends_q).reshape(-1, self._ends_q.shape[2])
