@@ -26,13 +26,13 @@ from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.motion_axes import MOTION_AXES
 from aircraft.scenario import load_scenario, shipped_scenarios
+from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.delivered import commanded_motion, delivered_motion
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.run_analysis import near_obstacles
 from pipeline.cueing.config import load_config
 from pipeline.cueing.metrics import evaluate
 from pipeline.cueing.stage import CueSeries
-from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
 from robot.model.clearance_anchor import chain_levers
 from robot.model.collision import CollisionFilter
@@ -42,7 +42,7 @@ from robot.motion.stage import RobotMotionStage
 
 def measure(name: str, algo: str, config, model: RobotModel) -> dict:
     scenario = load_scenario(name)
-    chain = MotionChain(make_stage(algo, config), RobotMotionStage(model))
+    chain = MotionChain(make_cueing(algo, config, model), RobotMotionStage(model))
     frames = []
     fly(scenario, JSBSimFlightModel, on_frame=lambda s, _p: frames.append(chain.step(s)))
     series = CueSeries.of([f.cue for f in frames], chain.cueing.events)

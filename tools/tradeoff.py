@@ -31,13 +31,13 @@ from aircraft.flight import fly
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.motion_axes import MOTION_AXES
 from aircraft.scenario import load_scenario
+from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.delivered import commanded_motion, delivered_motion, sensed_motion
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.omct_run import run_omct
 from pipeline.cueing.config import load_config
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.ga import load_tuned_filters
-from pipeline.cueing.washouts.registry import make_stage
 from pipeline.errors import CueingConfigError
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
@@ -78,7 +78,7 @@ def _turn_figures(series: CueSeries, delivered_sensed: np.ndarray, thresholds) -
 
 
 def _scenario_figures(samples, algo: str, config, model: RobotModel, filters=None) -> dict:
-    chain = MotionChain(make_stage(algo, config, filters=filters), RobotMotionStage(model))
+    chain = MotionChain(make_cueing(algo, config, model, filters=filters), RobotMotionStage(model))
     frames = [chain.step(s) for s in samples]
     series = CueSeries.of([f.cue for f in frames], chain.cueing.events)
     motion = commanded_motion(model, [f.motion.command for f in frames])
@@ -103,7 +103,7 @@ def _flown(name: str) -> list:
 def measure(point: str, algo: str, flights: dict, model: RobotModel, folder: Path,
             filters=None) -> dict:
     config = _config(point, folder)
-    omct = run_omct(algo, lambda: make_stage(algo, config, filters=filters), model, OMCT_TESTS,
+    omct = run_omct(algo, lambda: make_cueing(algo, config, model, filters=filters), model, OMCT_TESTS,
                     (1.0,))
     rows = {}
     for name in OMCT_TESTS:

@@ -77,7 +77,8 @@ class MotionChain:
         cued = clock()
         if self.cueing.plans_joints:
             motion = self.robot.step_joints(sample.t, self.cueing.joint_target)
-            self.cueing.adopt(motion.target)
+            command = motion.command
+            self.cueing.adopt(motion.target, command.velocities[-1], command.accelerations[-1])
         else:
             motion = self.robot.step(sample.t, cue.position, cue.rotation())
         moved = clock()

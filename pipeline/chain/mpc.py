@@ -41,7 +41,6 @@ inside the limits by its horizon's end); the next frame solves again.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -50,13 +49,13 @@ from scipy.signal import cont2discrete
 
 from aircraft.flight_model import FRAME_DT
 from aircraft.units import G0
+from pipeline.chain.mpc_clearance import MpcClearance
 from pipeline.chain.mpc_solvers import SOLVERS, QuadraticProgram
 from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
-from robot.motion.stage import RobotMotionStage
 
 _EYE7 = np.eye(7)
 
@@ -72,18 +71,6 @@ PLAN_SHARE = 0.95
 
 _SLACKS = 15
 """The slack variables: position and velocity bound shifts per axis, one for clearance."""
-
-CLEARANCE_ACTIVE = 1.0
-"""A collision pair within this distance [m] of its required clearance is a constraint."""
-
-CLEARANCE_RESERVE = 0.02
-"""Kept beyond what the robot stage's check asks [m] (see :class:`JointSpaceMpc`)."""
-
-PROBES_PER_FRAME = 2
-"""Axes whose clearance gradient is refreshed a frame while a pair is near."""
-
-_PROBE = 1e-4
-"""The step [m or rad] of the clearance gradient's differences."""
 
 SLACK_QUADRATIC = 1e6
 """The cost of shifting a softened bound, per squared metre or radian."""
@@ -136,15 +123,7 @@ class JointSpaceMpc:
         self.solve = SOLVERS[params.solver]
         self.deadline = params.deadline_s
         self.last_problem: QuadraticProgram | None = None
-        # The robot stage accepts a frame whose grown copies (boxes grown by the margin and
-        # its prediction clearance, which reach up to √3 of that at their corners) keep clear:
-        # the FCL distance the plan keeps is that, and a reserve.
-        self.collision = collision
-        grown = model.cell.collision.margin + RobotMotionStage.PREDICTION_CLEARANCE
-        self._required = math.sqrt(3.0) * grown + CLEARANCE_RESERVE
-        self.clearance_rows = 0
-        self._gradient: np.ndarray | None = None
-        self._next_probe = 0
+        self.clearance = None if collision is None else MpcClearance(collision)
         self.sensing = HeadSensingModel(model)
         self.weights = params
         self.steps = np.array(steps)
@@ -240,15 +219,29 @@ class JointSpaceMpc:
         self.plan = self._solved = np.zeros((steps, 7))
         self._age = 0.0
         self.a_last = np.zeros(7)
-        self._gradient = None
-        self._next_probe = 0
+        if self.clearance is not None:
+            self.clearance.reset()
         self.failures = self.late = 0
 
-    def adopt(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The axes are at q moving at v, not where the last plan put them (a safety layer
-        after the MPC changed the target); the next frame plans from there."""
+    def adopt(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+        """The axes are at q moving at v with acceleration a, not where the last plan put
+        them (a safety layer after the MPC changed the target); the next frame plans from
+        there, and the plan a failed solve continues is one that brakes from there."""
         self.q = np.clip(np.array(q, float), self.lower, self.upper)
         self.v = np.clip(np.array(v, float), -self.v_max, self.v_max)
+        self.a_last = np.clip(np.array(a, float), -self.a_max, self.a_max)
+        self._brake_from_here()
+
+    def _brake_from_here(self) -> None:
+        """The stored plan becomes braking from the current state: each step's acceleration
+        takes the velocity toward zero within the plan's acceleration (the trajectory
+        limiter after the MPC bounds the jerk), starting now."""
+        v, a_plan = self.v.copy(), PLAN_ACCELERATION * self.a_max
+        plan = np.zeros((len(self.steps), 7))
+        for i, h in enumerate(self.steps):
+            plan[i] = np.clip(-v / h, -a_plan, a_plan)
+            v = v + h * plan[i]
+        self._solved, self._age = plan, -FRAME_DT  # read from its start at the next frame
 
     def _settled(self, u: np.ndarray | None) -> np.ndarray:
         a_d, b_d = self._frame
@@ -325,10 +318,12 @@ class JointSpaceMpc:
         low = np.concatenate((-v, self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel()))
         high = np.concatenate((-v, self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel()))
         rows = self._rows
-        if self.collision is not None:
-            extra, extra_low = self._clearance_rows(q, v)
+        if self.clearance is not None:
+            extra, extra_low = self.clearance.rows_for(q, v, self._ends_t, self._ends_q)
             if len(extra):
-                rows = np.vstack((rows, extra))
+                slack = np.zeros((len(extra), _SLACKS))
+                slack[:, 14] = 1.0  # s_c
+                rows = np.vstack((rows, np.hstack((extra, slack))))
                 low = np.concatenate((low, extra_low))
                 high = np.concatenate((high, np.full(len(extra_low), np.inf)))
         n = nz + _SLACKS
@@ -370,51 +365,11 @@ class JointSpaceMpc:
         self.x_ref = a_d @ self.x_ref + b_d @ u_ref
         q = self.q + h * self.v + 0.5 * h * h * a0
         self.q = np.clip(q, self.lower, self.upper)
-        self.v = np.where(q == self.q, self.v + h * a0, 0.0)  # an axis at its limit stops
+        self.v = np.clip(np.where(q == self.q, self.v + h * a0, 0.0), -self.v_max, self.v_max)
+        if not np.array_equal(q, self.q):
+            self._brake_from_here()  # an axis at its limit stops: the plan no longer holds
         return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
-
-    def _clearance_rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rows keeping each pair of the collision filter's separations (each obstacle and
-        the moving set, the base and the scene, the cabin and each link) that is within
-        CLEARANCE_ACTIVE of the required clearance at least that far apart at every step's
-        end, its distance linearised at q; softened by s_c like the bounds. An obstacle's
-        distance is to the closest moving part: a part coming at it from behind a closer
-        one is seen when it becomes the closest (the robot stage's collision filter after
-        the MPC is the safety net; the chain's hostile-input test). The gradient comes from
-        one-sided differences of FCL distances: all seven axes when a pair first comes near,
-        then PROBES_PER_FRAME axes a frame in turn (the gradient turns slowly; a frame's
-        cost stays bounded)."""
-        distances = self.collision.separations(q)
-        near = np.flatnonzero(distances < self._required + CLEARANCE_ACTIVE)
-        if not len(near):
-            self._gradient = None
-            return np.zeros((0, self._rows.shape[1])), np.zeros(0)
-        if self._gradient is None:
-            self._gradient = np.empty((len(distances), 7))
-            probed = range(7)
-        else:
-            probed = [(self._next_probe + k) % 7 for k in range(PROBES_PER_FRAME)]
-            self._next_probe = (self._next_probe + PROBES_PER_FRAME) % 7
-        for j in probed:
-            moved = q.copy()
-            moved[j] += _PROBE
-            self._gradient[:, j] = (self.collision.separations(moved) - distances) / _PROBE
-        # A pair no axis moves apart or together (the cabin and the link it is fixed to)
-        # constrains nothing.
-        moving = np.linalg.norm(self._gradient[near], axis=1) > 1e-3
-        near = near[moving]
-        if not len(near):
-            return np.zeros((0, self._rows.shape[1])), np.zeros(0)
-        gradient = self._gradient[near]
-        # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i.
-        lin = np.einsum("pj,ijk->pik", gradient, self._ends_q).reshape(-1, self._ends_q.shape[2])
-        low = (self._required - distances[near][:, None]
-               - np.outer(gradient @ v, self._ends_t)).ravel()
-        slack = np.zeros((len(lin), _SLACKS))
-        slack[:, 14] = 1.0
-        self.clearance_rows = len(lin)
-        return np.hstack((lin, slack)), low
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
         """The piecewise-constant ``plan`` (one row of accelerations per step) from

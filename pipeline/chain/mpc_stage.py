@@ -49,21 +49,19 @@ def _conditioner(config: CueingConfig) -> InputConditioner:
 
 
 class KnownFuture:
-    """The conditioned inputs of a whole flight, looked up at the starts of the horizon's
-    steps; beyond the flight's end its last input held."""
+    """The conditioned inputs of a whole flight (one sample a frame), looked up by frame at
+    the starts of the horizon's steps; beyond the flight's end its last input held."""
 
     def __init__(self, samples: list[AircraftSample], config: CueingConfig,
                  steps: tuple[float, ...] = STEPS):
         conditioner = _conditioner(config)
         conditioner.reset(samples[0])
         self.inputs, _, _ = conditioner.run(samples)
-        self.t0 = samples[0].t
         starts = np.concatenate(([0.0], np.cumsum(steps)[:-1]))
         self.offsets = np.rint(starts / FRAME_DT).astype(int)
 
-    def at(self, t: float) -> np.ndarray:
-        """One input row per horizon step for the frame at t [s]."""
-        k = int(round((t - self.t0) / FRAME_DT))
+    def at(self, k: int) -> np.ndarray:
+        """One input row per horizon step for the flight's frame k (its k-th sample)."""
         return self.inputs[np.clip(k + self.offsets, 0, len(self.inputs) - 1)]
 
 
@@ -90,8 +88,9 @@ class MpcCueingStage:
         """Per frame: the MPC's whole frame and its QP solve [s]."""
         self._events: list[CueEvent] = []
         self._braking = False
+        self._frame = 0
         self._previous = np.zeros(3)
-        self._target = self._before = model.cell.neutral.copy()
+        self._target = model.cell.neutral.copy()
 
     @property
     def events(self) -> list[CueEvent]:
@@ -112,27 +111,30 @@ class MpcCueingStage:
         self.mpc.reset(q, start.cue_input)
         self.mpc.step(start.cue_input)
         self.mpc.reset(q, start.cue_input)
-        self._target = self._before = self.mpc.q.copy()
+        self._target = self.mpc.q.copy()
         head = self.mpc.sensing.state(self.mpc.q, self.mpc.v, np.zeros(7))
         self.vestibular.reset(np.concatenate((start.reference, head.f + _ONE_G, head.omega)))
         self._previous = self._euler_rates(head.attitude, head.omega)
         self._events.clear()
+        self._frame = 0
         self._braking = False
         self.braked = 0
         self.solve_times = []
 
-    def adopt(self, target: np.ndarray) -> None:
-        """The robot stage passed ``target`` (7,) for this frame; where the collision filter
-        or the limiter's braking changed the MPC's, the next frame plans from it."""
+    def adopt(self, target: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> None:
+        """The robot stage passed ``target`` (7,) for this frame, its setpoints ending at
+        ``velocity`` and ``acceleration``; where the collision filter or the limiter's
+        braking changed the MPC's target, the next frame plans from there."""
         if np.array_equal(target, self._target):
             return
-        self.mpc.adopt(target, (np.asarray(target) - self._before) / self.dt)
+        self.mpc.adopt(target, velocity, acceleration)
         self._target = self.mpc.q.copy()
 
     def step(self, s: AircraftSample) -> HeadCue:
         """The cue for sample ``s`` (after :meth:`reset`); the target in :attr:`joint_target`."""
         c = self.conditioner.step(s)
-        future = None if self.future is None else self.future.at(s.t)
+        future = None if self.future is None else self.future.at(self._frame)
+        self._frame += 1
         frame = self.mpc.step(c.cue_input, future)
         self.solve_times.append((frame.solve_s, frame.qp_s))
         if not frame.solved:
@@ -142,7 +144,7 @@ class MpcCueingStage:
                 self._events.append(CueEvent(s.t, "mpc-braking", (
                     f"t={s.t:.3f} s: the MPC's solve {why}; braking")))
         self._braking = not frame.solved
-        self._before, self._target = self._target, frame.q
+        self._target = frame.q
         head = self.mpc.sensing.state(frame.q, frame.v, frame.a)
         sensed = self.vestibular.step(np.concatenate((c.reference, head.f + _ONE_G, head.omega)))
         rates = self._euler_rates(head.attitude, head.omega)

@@ -247,7 +247,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                 _record_unreadable(recorder, feedback, loop.t)
                 for event in chain.robot.events:
                     recorder.event(event.t, f"robot-{event.layer}", event.message)
-        flown = FlownRun(scenario_name, algo, recorder.run_id, realtime, loop.frames,
+        label = f"{algo}+future" if known_future else algo
+        flown = FlownRun(scenario_name, label, recorder.run_id, realtime, loop.frames,
                          CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
                          np.array(loop.frame_costs), link.bridge_status, link.controller_status,
                          len(chain.robot.events), feedback.unreadable)

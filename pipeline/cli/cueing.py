@@ -41,7 +41,8 @@ def _cmd_cue(args: argparse.Namespace) -> int:
 
     filters = tuned_filters(args)
     source = Path(args.input)
-    out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{args.algo}-cues.csv")
+    algorithm = f"{args.algo}+future" if args.known_future else args.algo
+    out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{algorithm}-cues.csv")
     metrics_path = out.with_suffix(".metrics.json")
     future = known_future(args)
     check_outputs([source, args.filter, args.cueing, args.cell], files=[out, metrics_path],
@@ -58,7 +59,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     measured = evaluate(series, config.vestibular.thresholds, config.budget,
                         config.tilt_rate_limit, dt)
     # What is written and what is printed are this one object.
-    metrics = {"input": str(source), "algorithm": args.algo, **measured.to_json()}
+    metrics = {"input": str(source), "algorithm": algorithm, **measured.to_json()}
     write_cues(series, out)
     metrics_path.write_text(json.dumps(metrics, indent=2))
     plots = []

@@ -130,3 +130,21 @@ def test_the_solvers_agree_on_the_mpc_problem(model):
         assert solved, name
         assert qp.violation(z) < 1e-5, name
         assert qp.objective(z) == pytest.approx(best, rel=1e-4, abs=1e-6), name
+
+
+def test_after_an_adopted_state_a_failed_solve_still_brakes_to_rest(model):
+    """A safety layer moved the axes (adopt) and every solve then fails: the plan that goes
+    on brakes from the adopted state, not from the one the last plan was made for."""
+    def failing(qp, start):
+        raise ValueError("no solution")
+
+    samples = _samples(lambda t: ((2.0, 0.0, -G0), (0.0, 0.0, 0.0)), 0.5)
+    mpc, frames = _fly(model, samples)
+    moved = frames[-1].q + 0.5 * (frames[-1].q - frames[-2].q)
+    mpc.adopt(moved, 1.5 * frames[-1].v, np.zeros(7))
+    mpc.solve = failing
+    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
+    braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    assert np.abs(braked[-1].v).max() < 1e-9
+    q = np.array([f.q for f in braked])
+    assert np.all(q > model.cell.lower) and np.all(q < model.cell.upper)

@@ -18,13 +18,10 @@ def _choices(command: str) -> tuple:
 
 
 @pytest.mark.parametrize("command", ["cue", "run", "live", "motion", "omct"])
-def test_every_command_offers_the_registrys_algorithms(command, monkeypatch):
-    assert tuple(_choices(command)) == tuple(registry.REGISTRY)
-    extra = registry.Algorithm("test-only", "an algorithm added for this test", False,
-                               registry.REGISTRY["optimal"].build)
-    grown = {**registry.REGISTRY, extra.name: extra}
-    monkeypatch.setattr(options, "REGISTRY", grown)
-    monkeypatch.setattr(options, "ALGORITHMS", tuple(grown))
+def test_every_command_offers_the_registrys_algorithms_and_the_mpc(command, monkeypatch):
+    assert tuple(_choices(command)) == (*registry.REGISTRY, "mpc")
+    monkeypatch.setattr(options, "ALGORITHMS", (*options.ALGORITHMS, "test-only"))
+    monkeypatch.setattr(options, "SUMMARIES", {**options.SUMMARIES, "test-only": "for this test"})
     assert _choices(command)[-1] == "test-only"
 
 
@@ -81,7 +78,7 @@ FILE_FLAGS = {"--cueing": "cueing", "--tuning": "tuning", "--link": "link", "--c
               "--filter": "filter"}
 
 USES = {  # the files each command reads: it takes each under the one flag name
-    "cue": {"--cueing", "--filter"}, "run": {"--cueing", "--filter", "--cell", "--link"},
+    "cue": {"--cueing", "--filter", "--cell"}, "run": {"--cueing", "--filter", "--cell", "--link"},
     "live": {"--cueing", "--filter", "--cell", "--link"},
     "motion": {"--cueing", "--filter", "--cell", "--link"},
     "tune": {"--cueing", "--tuning", "--filter"}, "bridge": {"--cell", "--link"},
