@@ -25,7 +25,8 @@ from robot.motion.trajectory import TrajectoryLimiter
 
 @dataclass(frozen=True, slots=True)
 class MotionEvent:
-    """Something a robot layer did on its own: t [s], layer ('ik', 'collision'), message."""
+    """Something a robot layer did on its own: t [s], layer ('ik', 'collision', 'target': a
+    joint target not finite or outside the working limits), message."""
 
     t: float
     layer: str
@@ -93,7 +94,8 @@ class RobotMotionStage:
 
     @property
     def target(self) -> np.ndarray:
-        """The configuration the last frame passed to the limiter (7,) [m, rad]."""
+        """The last frame's accepted configuration (7,) [m, rad]: the target passed to the
+        limiter, or where the axes are after a frame that braked."""
         return self._q
 
     def step_joints(self, t: float, q: np.ndarray, reached: bool = True) -> MotionFrame:

@@ -8,8 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from aircraft.flight_model import FRAME_DT, InitialCondition
-from aircraft.mock_model import MockFlightModel, MotionScript
+from aircraft.flight_model import FRAME_DT
 from aircraft.units import G0
 from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.motion_chain import MotionChain
@@ -19,21 +18,12 @@ from robot.model.collision import CollisionFilter
 from robot.model.head_motion import head_motion
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
-
-IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
-                      alt_agl=300.0, airspeed=50.0, ground=False)
+from tests.pipeline.chain.test_mpc import _samples
 
 
 @pytest.fixture(scope="module")
 def model():
     return RobotModel(load_cell())
-
-
-def _samples(motion, seconds):
-    flight = MockFlightModel(MotionScript(motion))
-    out = [flight.start(IC)]
-    out += [flight.step(flight.trim_controls()) for _ in range(int(seconds * 60))]
-    return out
 
 
 def _surge_and_roll(t):
