@@ -83,6 +83,7 @@ class MpcCueingStage:
         self.conditioner = _conditioner(config)
         self.vestibular = VestibularModel(config.vestibular, FRAME_DT, pilots=2)
         self.future = future
+        self._warm = False
         self.braked = 0
         self.solve_times: list[float] = []
         """Per frame: the MPC's whole frame and its QP solve [s]."""
@@ -106,11 +107,14 @@ class MpcCueingStage:
         """At rest at q (neutral by default), the filters in the steady state of ``first``."""
         start = self.conditioner.reset(first)
         q = self.model.cell.neutral if q is None else np.asarray(q, float)
-        # One frame solved and thrown away: the solver's first call (its import, its
-        # workspace) happens here, not in the first frame a real-time run times.
+        # At the first reset, one frame solved and thrown away: the solver's first call (its
+        # import, its workspace) happens here, not in the first frame a real-time run times
+        # (a live resume resets too, inside a 60 Hz frame: it need not solve twice).
         self.mpc.reset(q, start.cue_input)
-        self.mpc.step(start.cue_input)
-        self.mpc.reset(q, start.cue_input)
+        if not self._warm:
+            self.mpc.step(start.cue_input)
+            self.mpc.reset(q, start.cue_input)
+            self._warm = True
         self._target = self.mpc.q.copy()
         head = self.mpc.sensing.state(self.mpc.q, self.mpc.v, np.zeros(7))
         self.vestibular.reset(np.concatenate((start.reference, head.f + _ONE_G, head.omega)))
