@@ -17,6 +17,20 @@ def braking_speed(distance: float, acceleration: float, jerk: float) -> float:
     return acceleration * (-ratio + math.sqrt(ratio * ratio + 2.0 * d / acceleration))
 
 
+def stopping_offset(velocity: float, acceleration: float, a_max: float, j_max: float) -> float:
+    """Signed distance [units] an axis moving at ``velocity`` with ``acceleration`` covers if
+    it brakes now with the limits a_max and j_max (toward its direction of motion, or of its
+    acceleration when momentarily at rest): an acceleration still pushing on is turned round
+    at the jerk limit first (v·a/j + a³/3j², and a²/2j more speed), then the stop from zero
+    acceleration (v²/2a + v·a/j). Conservative: the trajectory limiter's stop point."""
+    moving = velocity if velocity != 0 else acceleration
+    direction = 1.0 if moving > 0 else -1.0 if moving < 0 else 0.0
+    pushing = max(acceleration * direction, 0.0)
+    ramp = abs(velocity) * pushing / j_max + pushing**3 / (3 * j_max * j_max)
+    speed = abs(velocity) + pushing**2 / (2 * j_max)
+    return direction * (speed * speed / (2 * a_max) + speed * a_max / j_max + ramp)
+
+
 def velocity_window(position, velocity, acceleration, travel, lower, upper, v_max, a_max,
                     j_max) -> tuple[list[float], list[float]]:
     """Per-axis (max, min) velocity: what each axis can still stop from before each limit,

@@ -202,6 +202,8 @@ class JointSpaceMpc:
         self._room = np.array(self._overshoot)  # (steps, 7)
         self._slack_hessian = 2 * SLACK_QUADRATIC * np.eye(_SLACKS)
         self._ends_q = np.array(ends_q)  # (steps, 7, nz)
+        self._ends_v = np.array(ends_v)
+        self._step_a = [np.eye(7, nz, 7 * i) for i in range(n_steps)]  # each step's a
         starts = self._edges[:-1]
         self._decay = np.exp(-starts[:, None] / np.array(params.reference_decay_s))
         # Linearised afresh at every step but the second of each pair of frame-long steps.
@@ -219,8 +221,6 @@ class JointSpaceMpc:
         self.plan = self._solved = np.zeros((steps, 7))
         self._age = 0.0
         self.a_last = np.zeros(7)
-        if self.clearance is not None:
-            self.clearance.reset()
         self.failures = self.late = 0
 
     def adopt(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
@@ -320,6 +320,13 @@ class JointSpaceMpc:
         rows = self._rows
         if self.clearance is not None:
             extra, extra_low = self.clearance.rows_for(q, v, self._ends_t, self._ends_q)
+            k = range(self.clearance.stop_steps)
+            if k:
+                stop, stop_low = self.clearance.stop_rows(
+                    [(q_nom[i + 1], v_nom[i + 1], nominal_a[i]) for i in k],
+                    [(q + self._ends_t[i] * v, self._ends_q[i]) for i in k],
+                    [(v, self._ends_v[i]) for i in k], [self._step_a[i] for i in k])
+                extra, extra_low = np.vstack((extra, stop)), np.concatenate((extra_low, stop_low))
             if len(extra):
                 slack = np.zeros((len(extra), _SLACKS))
                 slack[:, 14] = 1.0  # s_c

@@ -156,6 +156,13 @@ class CollisionFilter:
             self._name(shape, name)
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
+        # The joint each moving shape is fixed to, for the gradients of the distances.
+        wrist = m.frames[model.frame_ids["cabin"]].parentJoint
+        self._carriers = {id(shape): joint for shape, (joint, _) in
+                          _pairs(self._exact.link_shapes, self._capsules)}
+        self._carriers[id(self._exact.cabin_shape)] = wrist
+        self._carriers[id(self._exact.pilot_shape)] = wrist
+        self._nearest = fcl.DistanceRequest(enable_nearest_points=True)
         self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
         self._pose_q: np.ndarray | None = None  # pragma: no mutate (cache)
         self._pose: tuple | None = None  # pragma: no mutate (cache)
@@ -257,6 +264,75 @@ class CollisionFilter:
         for link in self._exact.links[:-1]:
             out.append(fcl.distance(self._exact.cabin, link))
         return np.array(out)
+
+    def separation_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`separations` at configuration q [m] and their gradient (pairs, 7) [m per m
+        or rad]: for each pair the unit vector between its nearest points (FCL, in the cell
+        frame) on the velocity Jacobians of those points (Pinocchio), the moving one's less
+        the other's. A pair in contact (FCL's -1) has no nearest points: its row comes from
+        one-sided differences of the distances."""
+        q = np.asarray(q, dtype=float)
+        self._place(q, self._exact)
+        m, d = self.model.model, self.model.data
+        pin.computeJointJacobians(m, d, q)
+        jacobians: dict[int, np.ndarray] = {}
+        rows = []
+
+        def velocity(shape_id: int, point: np.ndarray) -> np.ndarray:
+            """(3, 7) velocity Jacobian of a point fixed to a moving shape (zero: fixed)."""
+            joint = self._carriers.get(shape_id)
+            if joint is None:
+                return np.zeros((3, 7))
+            if joint not in jacobians:
+                jacobians[joint] = pin.getJointJacobian(m, d, joint,
+                                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            jac = jacobians[joint]
+            rx, ry, rz = (point - d.oMi[joint].translation).tolist()
+            w = jac[3:]
+            # v = v_joint + ω × r
+            return jac[:3] + np.array((w[1] * rz - w[2] * ry, w[2] * rx - w[0] * rz,
+                                       w[0] * ry - w[1] * rx))
+
+        def row(result) -> tuple[float, np.ndarray | None]:
+            distance = result.min_distance
+            if distance <= 0.0:
+                return distance, None
+            p1, p2 = (np.asarray(p, dtype=float) for p in result.nearest_points)
+            gap = p1 - p2
+            length = math.sqrt(float(gap @ gap))
+            if length < 1e-12:
+                return distance, None
+            return distance, (gap / length) @ (velocity(id(result.o1), p1)
+                                               - velocity(id(result.o2), p2))
+
+        for obstacle in self._scene.getObjects():
+            data = fcl.DistanceData(self._nearest)
+            self._exact.manager.distance(obstacle, data, fcl.defaultDistanceCallback)
+            rows.append(row(data.result))
+        if len(self._queries) > 1:
+            data = fcl.DistanceData(self._nearest)
+            self._base_scene.distance(self._exact.base, data, fcl.defaultDistanceCallback)
+            rows.append(row(data.result))
+        for link in self._exact.links[:-1]:
+            result = fcl.DistanceResult()
+            fcl.distance(self._exact.cabin, link, self._nearest, result)
+            rows.append(row(result))
+        distances = np.array([r[0] for r in rows])
+        gradient = np.zeros((len(rows), 7))
+        missing = [k for k, r in enumerate(rows) if r[1] is None]
+        for k, r in enumerate(rows):
+            if r[1] is not None:
+                gradient[k] = r[1]
+        if missing:
+            for j in range(7):
+                moved = q.copy()
+                moved[j] += self.PROBE
+                gradient[missing, j] = (self.separations(moved)[missing]
+                                        - distances[missing]) / self.PROBE
+        return distances, gradient
+
+    PROBE = 1e-4
+    """The step [m or rad] of the differences where a pair has no nearest points."""
 
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""

@@ -38,7 +38,7 @@ from robot.cell import Cell
 from robot.errors import RobotError
 from robot.joint_command import CONTROLLER_CYCLE, JointCommand
 from robot.motion.spline_tracking import FOLLOWED, follow_spline
-from robot.speed_window import velocity_window
+from robot.speed_window import stopping_offset, velocity_window
 
 TRACKING_POLE = 25.0
 """Where the setpoints' error from the spline decays [rad/s] (a triple pole: an error within
@@ -50,12 +50,16 @@ it from, their jerk clipped to the limits where the spline's own passes them; a 
 (a step, a braking frame) is Ruckig's to close: a linear law saturating far from its
 reference overshoots."""
 
+LIMIT_SHARE = 0.98
+"""The share of each velocity, acceleration and jerk limit the limiter uses by default, so
+that rounding never puts a setpoint over a limit."""
+
 
 class TrajectoryLimiter:
     """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
 
     def __init__(self, cell: Cell, cycle: float = CONTROLLER_CYCLE, frame: float = FRAME_DT,
-                 margin: float = 0.98, position_margin: float = 1e-4):
+                 margin: float = LIMIT_SHARE, position_margin: float = 1e-4):
         """margin: fraction of each velocity, acceleration and jerk limit the limiter uses,
         so that rounding never puts a setpoint over a limit. position_margin [m or rad]: the
         limiter works inside the position limits by this much (the braking estimate starts
@@ -138,13 +142,7 @@ class TrajectoryLimiter:
         for x, v, acc, lo, hi, a, j in zip(inp.current_position, inp.current_velocity,
                                            inp.current_acceleration, self._lower, self._upper,
                                            self._a_max, self._j_max, strict=True):
-            moving = v if v != 0 else acc
-            direction = 1.0 if moving > 0 else -1.0 if moving < 0 else 0.0
-            pushing = max(acc * direction, 0.0)
-            ramp = abs(v) * pushing / j + pushing**3 / (3 * j * j)
-            speed = abs(v) + pushing**2 / (2 * j)
-            travel = speed * speed / (2 * a) + speed * a / j + ramp
-            stops.append(min(max(x + direction * travel, lo), hi))
+            stops.append(min(max(x + stopping_offset(v, acc, a, j), lo), hi))
         return np.array(stops)
 
     def hold(self) -> JointCommand:

@@ -1,5 +1,6 @@
 """The joint-space MPC core: still when nothing happens, the onset of a surge felt at once,
-limits kept on hostile input, a failed solve braking, and the solvers agreeing."""
+limits kept on hostile input, the trajectory limiter's stop point kept clear, a failed solve
+braking, and the solvers agreeing."""
 
 import math
 from dataclasses import replace
@@ -15,8 +16,12 @@ from pipeline.chain.mpc_solvers import SOLVERS
 from pipeline.cueing.config import load_config
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
 from robot.cell import load_cell
+from robot.model.collision import CollisionFilter
 from robot.model.head_motion import head_motion
 from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
+from robot.motion.trajectory import LIMIT_SHARE
+from robot.speed_window import stopping_offset
 
 PARAMS = replace(load_config().mpc, deadline_s=None)  # offline: no deadline
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
@@ -148,3 +153,31 @@ def test_after_an_adopted_state_a_failed_solve_still_brakes_to_rest(model):
     assert np.abs(braked[-1].v).max() < 1e-9
     q = np.array([f.q for f in braked])
     assert np.all(q > model.cell.lower) and np.all(q < model.cell.upper)
+
+
+def _stop_point(cell, frame):
+    """Where the trajectory limiter's axes come to rest braking each on its own from the
+    state of an MPC frame (the point the robot stage verifies before it passes a frame)."""
+    stops = [x + stopping_offset(v, a, LIMIT_SHARE * axis.acceleration, LIMIT_SHARE * axis.jerk)
+             for x, v, a, axis in zip(frame.q, frame.v, frame.a, cell.axes, strict=True)]
+    return np.clip(stops, cell.lower, cell.upper)
+
+
+@pytest.mark.parametrize("stop_steps, keeps", [(None, True), (0, False)])
+def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
+    """Heave of ±4 m/s² for a second each: the arm swings the cabin at full speed past the
+    track, where each axis braking on its own would take it inside the robot stage's
+    clearance. With the stop-point rows no frame's stop point comes inside it; without them
+    (the control) some do."""
+    def heave(t):
+        return (0.0, 0.0, -G0 + (4.0 if 1 < t < 2 else -4.0 if 2 < t < 3 else 0.0)), (0, 0, 0)
+
+    mpc = JointSpaceMpc(model, PARAMS, collision=CollisionFilter(model))
+    if stop_steps is not None:
+        mpc.clearance.stop_steps = stop_steps
+    samples = _samples(heave, 4)
+    mpc.reset(model.cell.neutral, _u(samples[0]))
+    check = CollisionFilter(model, clearances=(RobotMotionStage.PREDICTION_CLEARANCE,))
+    unsafe = sum(not check.safe(_stop_point(model.cell, mpc.step(_u(s))),
+                                RobotMotionStage.PREDICTION_CLEARANCE) for s in samples[1:])
+    assert (unsafe == 0) == keeps, unsafe

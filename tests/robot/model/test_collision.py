@@ -327,3 +327,25 @@ def test_a_cell_with_no_obstacles_has_nothing_to_meet_but_itself(model):
     q = cell.neutral.copy()
     q[2], q[3] = math.radians(80.0), math.radians(30.0)
     assert filt.safe(q)
+
+
+def test_separation_gradients_are_the_distances_derivatives(setup):
+    """The nearest points' gradients against differences of the distances themselves, on
+    configurations around the cell (FCL's distances are accurate to about 1e-6 m, so the
+    differences step 1e-4 and the tolerance is a few percent of a unit gradient)."""
+    cell, _, filt = setup
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(20):
+        q = cell.neutral + rng.uniform(-0.15, 0.15, 7) * (cell.upper - cell.lower)
+        distances, gradient = filt.separation_gradients(q)
+        assert np.allclose(distances, filt.separations(q))
+        for j in range(7):
+            ahead, behind = q.copy(), q.copy()
+            ahead[j] += 1e-4
+            behind[j] -= 1e-4
+            numeric = (filt.separations(ahead) - filt.separations(behind)) / 2e-4
+            apart = distances > 0
+            assert np.allclose(gradient[apart, j], numeric[apart], atol=0.03), (q, j)
+            checked += int(apart.sum())
+    assert checked > 1000
