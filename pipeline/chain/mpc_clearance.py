@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from robot.model.clearance_anchor import chain_levers
 from robot.model.collision import CollisionFilter
 from robot.motion.stage import RobotMotionStage
 from robot.motion.trajectory import LIMIT_SHARE
@@ -62,28 +63,35 @@ class MpcClearance:
         self._a_stop = [LIMIT_SHARE * a.acceleration for a in cell.axes]
         self._j_stop = [LIMIT_SHARE * a.jerk for a in cell.axes]
         self._lower, self._upper = cell.lower, cell.upper
+        self._v_max = np.array([a.speed for a in cell.axes])
+        self._levers = chain_levers(collision.model)
         grown = collision.margin + RobotMotionStage.PREDICTION_CLEARANCE
         self.required = math.sqrt(3.0) * grown + RESERVE
         self.rows = 0
         """Clearance rows of the last frame (step ends and stop points)."""
+        self._at: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def rows_for(self, q: np.ndarray, v: np.ndarray, ends_t: np.ndarray,
                  ends_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(G, low): G z ≥ low keeps every near pair clear at every step's end, where the
         positions there are q + t_i v + Q_i z (``ends_t`` (steps,), ``ends_q`` (steps, 7,
-        nz)); G has one row per pair and step, pair-major."""
+        nz)); one row per near pair and step it can reach."""
         nz = ends_q.shape[2]
         self.rows = 0
-        distances = self.collision.separations(q)
-        near = np.flatnonzero(distances < self.required + ACTIVE)
+        distances, gradient = self.collision.separation_gradients(q, self.required + ACTIVE)
+        self._at = (q.copy(), distances, gradient)
+        near = np.flatnonzero((distances < self.required + ACTIVE)
+                              & (np.linalg.norm(gradient, axis=1) > _MOVES))
         if not len(near):
             return np.zeros((0, nz)), np.zeros(0)
-        distances, gradient = self.collision.separation_gradients(q)
-        near = near[np.linalg.norm(gradient[near], axis=1) > _MOVES]
-        gradient = gradient[near]
-        # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i.
-        lin = np.einsum("pj,ijk->pik", gradient, ends_q).reshape(-1, nz)
-        low = (self.required - distances[near][:, None] - np.outer(gradient @ v, ends_t)).ravel()
+        g, room = gradient[near], distances[near] - self.required
+        # d(q_i) ≈ d + g·(t_i v + Q_i z) ≥ required, at each step's end i; a row the axes
+        # cannot reach by then at full speed (the linearised distance falls at most
+        # Σ|g_j| v_max,j per second) never binds and is left out.
+        reach = np.abs(g) @ self._v_max
+        pairs, steps = np.nonzero(room[:, None] < reach[:, None] * ends_t[None, :])
+        lin = np.einsum("rj,rjk->rk", g[pairs], ends_q[steps])
+        low = self.required - distances[near][pairs] - (g[pairs] * v).sum(axis=1) * ends_t[steps]
         self.rows = len(lin)
         return lin, low
 
@@ -113,12 +121,23 @@ class MpcClearance:
         none = np.zeros((0, nz)), np.zeros(0)
         q_0, v_0, a_0 = nominal[0]
         first = np.clip(q_0 + self._stop_offsets(v_0, a_0)[0], self._lower, self._upper)
-        distances = self.collision.separations(first)
-        near = np.flatnonzero(distances < self.required + STOP_ACTIVE)
-        if not len(near):
-            return none
-        distances, gradient = self.collision.separation_gradients(first)
-        near = near[np.linalg.norm(gradient[near], axis=1) > _MOVES]
+        if self._at is not None:
+            # Screened first on the current configuration's distances, linearised: the FCL
+            # query at the stop point only where some pair may be near there.
+            # (Pairs without a gradient there are bounded by the chain levers instead.)
+            q, d_q, g_q = self._at
+            moved = first - q
+            estimate = np.where(d_q < self.required + ACTIVE, d_q + g_q @ moved,
+                                d_q - self._levers @ np.abs(moved))
+            maybe = estimate < self.required + STOP_ACTIVE
+            if not maybe.any():
+                return none
+        else:
+            maybe = None
+        distances, gradient = self.collision.separation_gradients(
+            first, self.required + STOP_ACTIVE, maybe)
+        near = np.flatnonzero((distances < self.required + STOP_ACTIVE)
+                              & (np.linalg.norm(gradient, axis=1) > _MOVES))
         if not len(near):
             return none
         g, d = gradient[near], distances[near]

@@ -265,69 +265,79 @@ class CollisionFilter:
             out.append(fcl.distance(self._exact.cabin, link))
         return np.array(out)
 
-    def separation_gradients(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`separations` at configuration q [m] and their gradient (pairs, 7) [m per m
-        or rad]: for each pair the unit vector between its nearest points (FCL, in the cell
-        frame) on the velocity Jacobians of those points (Pinocchio), the moving one's less
-        the other's. A pair in contact (FCL's -1) has no nearest points: its row comes from
-        one-sided differences of the distances."""
+    def separation_gradients(self, q: np.ndarray, within: float = math.inf,
+                             pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`separations` at configuration q [m] and the gradient (pairs, 7) [m per m
+        or rad] of those closer than ``within`` [m] (zero rows for the others): for each
+        pair the unit vector n between its nearest points (FCL, in the cell frame) on the
+        velocity Jacobians of those points (Pinocchio), the first one's less the second's.
+        A pair in contact (FCL's -1) has no nearest points: its row comes from one-sided
+        differences of the distances. ``pairs`` (a boolean mask): only those are measured,
+        the others' distances infinite."""
         q = np.asarray(q, dtype=float)
         self._place(q, self._exact)
         m, d = self.model.model, self.model.data
+        # (manager, object) per obstacle, then the base's.
+        queries = [(self._exact.manager, obstacle) for obstacle in self._scene.getObjects()]
+        if len(self._queries) > 1:
+            queries.append((self._base_scene, self._exact.base))
+        results = []
+        for k, (manager, obj) in enumerate(queries):
+            if pairs is not None and not pairs[k]:
+                results.append(None)
+                continue
+            data = fcl.DistanceData(self._nearest)
+            manager.distance(obj, data, fcl.defaultDistanceCallback)
+            results.append(data.result)
+        for k, link in enumerate(self._exact.links[:-1], start=len(queries)):
+            if pairs is not None and not pairs[k]:
+                results.append(None)
+                continue
+            result = fcl.DistanceResult()
+            fcl.distance(self._exact.cabin, link, self._nearest, result)
+            results.append(result)
+        distances = np.array([math.inf if r is None else r.min_distance for r in results])
+        gradient = np.zeros((len(results), 7))
+        if not np.any(distances < within):
+            return distances, gradient
         pin.computeJointJacobians(m, d, q)
         jacobians: dict[int, np.ndarray] = {}
-        rows = []
 
-        def velocity(shape_id: int, point: np.ndarray) -> np.ndarray:
-            """(3, 7) velocity Jacobian of a point fixed to a moving shape (zero: fixed)."""
+        def along(shape_id: int, point: np.ndarray, n: np.ndarray) -> np.ndarray | None:
+            """n · (velocity Jacobian of a point fixed to a moving shape), (7,); None: fixed.
+            The point moves at v_joint + ω × r, and n·(ω × r) = (r × n)·ω."""
             joint = self._carriers.get(shape_id)
             if joint is None:
-                return np.zeros((3, 7))
-            if joint not in jacobians:
-                jacobians[joint] = pin.getJointJacobian(m, d, joint,
-                                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            jac = jacobians[joint]
+                return None
+            jac = jacobians.get(joint)
+            if jac is None:
+                jac = jacobians[joint] = pin.getJointJacobian(
+                    m, d, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             rx, ry, rz = (point - d.oMi[joint].translation).tolist()
-            w = jac[3:]
-            # v = v_joint + ω × r
-            return jac[:3] + np.array((w[1] * rz - w[2] * ry, w[2] * rx - w[0] * rz,
-                                       w[0] * ry - w[1] * rx))
+            nx, ny, nz = n.tolist()
+            lever = np.array((ry * nz - rz * ny, rz * nx - rx * nz, rx * ny - ry * nx))
+            return n @ jac[:3] + lever @ jac[3:]
 
-        def row(result) -> tuple[float, np.ndarray | None]:
-            distance = result.min_distance
-            if distance <= 0.0:
-                return distance, None
+        missing = []
+        for k, result in enumerate(results):
+            if distances[k] >= within:
+                continue
             p1, p2 = (np.asarray(p, dtype=float) for p in result.nearest_points)
             gap = p1 - p2
             length = math.sqrt(float(gap @ gap))
-            if length < 1e-12:
-                return distance, None
-            return distance, (gap / length) @ (velocity(id(result.o1), p1)
-                                               - velocity(id(result.o2), p2))
-
-        for obstacle in self._scene.getObjects():
-            data = fcl.DistanceData(self._nearest)
-            self._exact.manager.distance(obstacle, data, fcl.defaultDistanceCallback)
-            rows.append(row(data.result))
-        if len(self._queries) > 1:
-            data = fcl.DistanceData(self._nearest)
-            self._base_scene.distance(self._exact.base, data, fcl.defaultDistanceCallback)
-            rows.append(row(data.result))
-        for link in self._exact.links[:-1]:
-            result = fcl.DistanceResult()
-            fcl.distance(self._exact.cabin, link, self._nearest, result)
-            rows.append(row(result))
-        distances = np.array([r[0] for r in rows])
-        gradient = np.zeros((len(rows), 7))
-        missing = [k for k, r in enumerate(rows) if r[1] is None]
-        for k, r in enumerate(rows):
-            if r[1] is not None:
-                gradient[k] = r[1]
+            if distances[k] <= 0.0 or length < 1e-12:
+                missing.append(k)
+                continue
+            n = gap / length
+            for shape, point, sign in ((id(result.o1), p1, 1.0), (id(result.o2), p2, -1.0)):
+                moved = along(shape, point, n)
+                if moved is not None:
+                    gradient[k] += sign * moved
         if missing:
             for j in range(7):
-                moved = q.copy()
-                moved[j] += self.PROBE
-                gradient[missing, j] = (self.separations(moved)[missing]
+                probe = q.copy()
+                probe[j] += self.PROBE
+                gradient[missing, j] = (self.separations(probe)[missing]
                                         - distances[missing]) / self.PROBE
         return distances, gradient
 

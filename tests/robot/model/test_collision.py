@@ -349,3 +349,19 @@ def test_separation_gradients_are_the_distances_derivatives(setup):
             assert np.allclose(gradient[apart, j], numeric[apart], atol=0.03), (q, j)
             checked += int(apart.sum())
     assert checked > 1000
+
+
+def test_separation_gradients_of_chosen_pairs_only(setup):
+    """Pairs left out are not measured (infinite, no gradient); the others as measured."""
+    cell, _, filt = setup
+    q = cell.neutral + 0.1
+    distances, gradient = filt.separation_gradients(q)
+    chosen = np.arange(len(distances)) % 2 == 0
+    some, some_gradient = filt.separation_gradients(q, pairs=chosen)
+    assert np.allclose(some[chosen], distances[chosen])
+    assert np.allclose(some_gradient[chosen], gradient[chosen])
+    assert np.all(np.isinf(some[~chosen])) and not some_gradient[~chosen].any()
+    near, near_gradient = filt.separation_gradients(q, within=float(np.median(distances)))
+    assert np.allclose(near, distances)
+    far = distances >= np.median(distances)
+    assert not near_gradient[far].any() and np.allclose(near_gradient[~far], gradient[~far])
