@@ -26,8 +26,10 @@ pilot's:
   its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
   MPC follows such targets smoothly); every axis at rest at the horizon's end; and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
-  current configuration. Position, velocity and clearance bounds are softened by a shift
-  each (a quadratic penalty of :data:`SLACK_QUADRATIC`), so that a state the discretisation
+  current configuration, at every step's end and at the trajectory limiter's stop point of
+  the first steps' ends (:mod:`pipeline.chain.mpc_clearance`). Position, velocity and
+  clearance bounds are softened by a shift each (a quadratic penalty of
+  :data:`SLACK_QUADRATIC`), so that a state the discretisation
   cannot bring back inside them still has a plan; the robot stage after the MPC (collision
   filter, trajectory limiter) keeps the hard limits and the margin;
 - **solver**: one of :data:`pipeline.chain.mpc_solvers.SOLVERS` (DAQP by default: the
