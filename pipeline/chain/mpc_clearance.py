@@ -102,7 +102,8 @@ class MpcClearance:
         for j, (vj, aj, a_max, j_max) in enumerate(zip(v.tolist(), a.tolist(), self._a_stop,
                                                        self._j_stop, strict=True)):
             offset[j] = stopping_offset(vj, aj, a_max, j_max)
-            step = _PROBE if vj >= 0 else -_PROBE
+            moving = vj if vj != 0 else aj  # at rest the braking direction follows a
+            step = _PROBE if moving >= 0 else -_PROBE
             dv[j] = (stopping_offset(vj + step, aj, a_max, j_max) - offset[j]) / step
             step = _PROBE if aj >= 0 else -_PROBE
             da[j] = (stopping_offset(vj, aj + step, a_max, j_max) - offset[j]) / step
@@ -122,14 +123,12 @@ class MpcClearance:
         q_0, v_0, a_0 = nominal[0]
         first = np.clip(q_0 + self._stop_offsets(v_0, a_0)[0], self._lower, self._upper)
         if self._at is not None:
-            # Screened first on the current configuration's distances, linearised: the FCL
-            # query at the stop point only where some pair may be near there.
-            # (Pairs without a gradient there are bounded by the chain levers instead.)
-            q, d_q, g_q = self._at
-            moved = first - q
-            estimate = np.where(d_q < self.required + ACTIVE, d_q + g_q @ moved,
-                                d_q - self._levers @ np.abs(moved))
-            maybe = estimate < self.required + STOP_ACTIVE
+            # Screened first on the current configuration's distances, bounded (no point
+            # moves further than the chain levers allow; a linear estimate would miss a
+            # part swinging in behind the closest): the FCL query at the stop point only
+            # for the pairs that may be near there.
+            q, d_q, _ = self._at
+            maybe = d_q - self._levers @ np.abs(first - q) < self.required + STOP_ACTIVE
             if not maybe.any():
                 return none
         else:
