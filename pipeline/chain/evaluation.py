@@ -1,0 +1,237 @@
+"""Batch evaluation (``robocue evaluate``): a matrix of flights (shipped scenarios and
+recordings) × cueing algorithms × cueing configurations, each cell through the chain in one
+process and measured on the delivered motion (:func:`pipeline.chain.comparison.compare_one`),
+on a Dask cluster or in this process.
+
+A cell is independent of the others and deterministic (the flight model and the chain run
+offline, on simulated time), so a cluster gives the numbers a sequential run gives; only the
+cost per frame, a wall-clock measure, differs. Each worker flies a scenario once and keeps its
+samples (and the robot model, and each configuration) for the cells that follow. A cell that
+raises is reported with its error (the others go on); a worker that dies is replaced and its
+cell retried (:data:`RETRIES` times) before the cell is reported as failed.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+from pipeline.chain.comparison import compare_one
+
+RETRIES = 2
+"""Times a cell whose worker died is run again on another."""
+
+
+@dataclass(frozen=True, order=True)
+class FlightSource:
+    """A shipped scenario (by name, or a scenario file by path) or a recorded run (a run
+    database or an aircraft CSV)."""
+
+    kind: str  # "scenario" or "recording"
+    name: str
+
+    @property
+    def label(self) -> str:
+        return self.name if self.kind == "scenario" else Path(self.name).name
+
+
+@dataclass(frozen=True)
+class EvaluationCell:
+    """One cell of the matrix: a flight, an algorithm (``mpc+future``: the MPC on the
+    flight's known future) and a cueing configuration file (None: the shipped one); the
+    cell file and the ga filter file every cell shares."""
+
+    flight: FlightSource
+    algorithm: str
+    cueing: str | None = None
+    cell_file: str | None = None
+    filter_file: str | None = None
+
+    @property
+    def configuration(self) -> str:
+        return Path(self.cueing).name if self.cueing else "shipped"
+
+
+@dataclass
+class CellResult:
+    """A cell's measures (:class:`pipeline.chain.comparison.ComparedRun` as JSON, with the
+    ratio to the optimal washout's on the same flight and configuration), or its error."""
+
+    cell: EvaluationCell
+    measures: dict | None = None
+    error: str | None = None
+    attempts: int = 1
+    extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"flight": self.cell.flight.label, "kind": self.cell.flight.kind,
+                "algorithm": self.cell.algorithm, "configuration": self.cell.configuration,
+                "error": self.error, **(self.measures or {})}
+
+
+def matrix(flights: Iterable[FlightSource], algorithms: Iterable[str],
+           configurations: Iterable[str | None] = (None,), cell_file: str | None = None,
+           filter_file: str | None = None) -> list[EvaluationCell]:
+    """Every flight × algorithm × configuration, flight-major."""
+    algorithms, configurations = list(algorithms), list(configurations)
+    return [EvaluationCell(f, a, c, cell_file, filter_file)
+            for f in flights for c in configurations for a in algorithms]
+
+
+# -- one cell, in whichever process runs it --------------------------------------------------
+
+@lru_cache(maxsize=8)
+def _flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
+    """(samples, judged channels) of a flight, flown or read once per process."""
+    if source.kind == "scenario":
+        from aircraft.flight import fly
+        from aircraft.jsbsim_model import JSBSimFlightModel
+        from aircraft.scenario import load_scenario
+
+        samples: list = []
+        fly(load_scenario(source.name), JSBSimFlightModel,
+            on_frame=lambda s, _phase: samples.append(s))
+        return tuple(samples), tuple(load_scenario(source.name).judged_on)
+    path = Path(source.name)
+    if path.suffix.lower() == ".csv":
+        from aircraft.csv_layout import read_csv
+
+        # Non-finite values are the cueing's to guard (hold, return to neutral, event).
+        return tuple(read_csv(path, allow_non_finite=True)), ()
+    from aircraft.recording import read_run
+
+    return tuple(read_run(path)[1]), ()
+
+
+@lru_cache(maxsize=4)
+def _model(cell_file: str | None):
+    from robot.model.kinematics import RobotModel
+    from robot.motion.neutral_check import load_checked_cell
+
+    return RobotModel(load_checked_cell(Path(cell_file) if cell_file else None))
+
+
+@lru_cache(maxsize=8)
+def _config(cueing: str | None):
+    from pipeline.cueing.config import load_config
+
+    return load_config(Path(cueing) if cueing else None)
+
+
+@lru_cache(maxsize=2)
+def _filters(filter_file: str | None):
+    if not filter_file:
+        return None
+    from pipeline.cueing.washouts.ga import load_tuned_filters
+
+    return load_tuned_filters(Path(filter_file))
+
+
+def fly_flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
+    """(samples, judged channels) of a flight: a task of its own on a cluster, so that each
+    flight is flown once whichever workers run its cells."""
+    return _flight(source)
+
+
+def evaluate_cell(cell: EvaluationCell, flown: tuple | None = None) -> CellResult:
+    """The cell through the chain, measured on the delivered motion (``flown``: its flight's
+    samples and judged channels, flown here when None); an error of the cell itself (a bad
+    file, a fault of the chain) is its result, not raised."""
+    try:
+        samples, judged = _flight(cell.flight) if flown is None else flown
+        run = compare_one(list(samples), cell.algorithm, _config(cell.cueing),
+                          _model(cell.cell_file), _filters(cell.filter_file), judged)
+    except Exception as exc:  # reported in the table; the other cells go on
+        return CellResult(cell, error=f"{type(exc).__name__}: {exc}")
+    return CellResult(cell, run.to_json(), extra={"pid": os.getpid()})
+
+
+# -- the executors -----------------------------------------------------------------------------
+
+def run_sequential(cells: list[EvaluationCell], progress: Callable[[int], None] | None = None,
+                   task: Callable[..., CellResult] = evaluate_cell) -> list[CellResult]:
+    """Every cell in this process, in order."""
+    results = []
+    for k, cell in enumerate(cells):
+        results.append(task(cell))
+        if progress is not None:
+            progress(k + 1)
+    return with_ratios(results)
+
+
+def run_on_dask(cells: list[EvaluationCell], client,
+                progress: Callable[[int], None] | None = None,
+                task: Callable[..., CellResult] = evaluate_cell) -> list[CellResult]:
+    """Every cell as a task of the Dask ``client`` (retried :data:`RETRIES` times when its
+    worker dies), each flight flown once as a task its cells take, the longest flights
+    first; the results in the cells' order."""
+    from distributed import as_completed
+
+    batch = uuid.uuid4().hex  # keys unique on a cluster other runs share
+    flights = sorted({c.flight for c in cells}, key=lambda f: -_length(f))
+    flown = {f: client.submit(fly_flight, f, pure=False, retries=RETRIES,
+                              priority=len(flights) - k, key=f"robocue-flight-{batch}-{k}")
+             for k, f in enumerate(flights)}
+    rank = {f: len(flights) - k for k, f in enumerate(flights)}
+    futures = [client.submit(task, cell, flown[cell.flight], pure=False, retries=RETRIES,
+                             priority=rank[cell.flight], key=f"robocue-cell-{batch}-{k}")
+               for k, cell in enumerate(cells)]
+    index = {f.key: k for k, f in enumerate(futures)}
+    results: list[CellResult | None] = [None] * len(cells)
+    done = 0
+    for future in as_completed(futures):
+        k = index[future.key]
+        try:
+            results[k] = future.result()
+        except Exception as exc:  # its worker died on every attempt, or its flight failed
+            results[k] = CellResult(cells[k], error=f"{type(exc).__name__}: {exc}",
+                                    attempts=RETRIES + 1)
+        done += 1
+        if progress is not None:
+            progress(done)
+    for future in flown.values():
+        future.release()
+    return with_ratios([r for r in results if r is not None])
+
+
+def _length(source: FlightSource) -> float:
+    """A flight's expected length [s], to start the longest first (0 if unknown)."""
+    if source.kind != "scenario":
+        return 0.0
+    from aircraft.errors import AircraftError
+    from aircraft.scenario import load_scenario
+
+    try:
+        return float(load_scenario(source.name).nominal_duration)
+    except AircraftError:  # an unreadable scenario fails in its own task, with its error
+        return 0.0
+
+
+def local_client(workers: int):
+    """A Dask client on a local cluster of ``workers`` processes, one thread each, on
+    loopback, with no dashboard."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           host="127.0.0.1", dashboard_address=None,
+                           silence_logs=40)  # logging.ERROR: no worker chatter on the terminal
+    return Client(cluster)
+
+
+def with_ratios(results: list[CellResult]) -> list[CellResult]:
+    """Each cell's total sensed error over the optimal washout's on the same flight and
+    configuration (None where that cell is missing or failed)."""
+    optimal = {(r.cell.flight, r.cell.cueing): r.measures["total_sensed_error"]
+               for r in results if r.cell.algorithm == "optimal" and r.measures}
+    for r in results:
+        if r.measures is None:
+            continue
+        base = optimal.get((r.cell.flight, r.cell.cueing))
+        r.measures["ratio_to_optimal"] = (r.measures["total_sensed_error"] / base
+                                          if base and base > 0 else None)
+    return results
+

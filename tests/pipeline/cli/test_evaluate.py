@@ -1,0 +1,50 @@
+"""robocue evaluate: the matrix's table on the terminal, as JSON and as HTML; bad input a
+one-line error."""
+
+import json
+import math
+
+import pytest
+
+from aircraft.csv_layout import write_csv
+from aircraft.flight_model import InitialCondition
+from aircraft.mock_model import MockFlightModel, MotionScript
+from tests.pipeline.cli.test_flight import assert_one_line_error, robocue
+
+IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
+                      alt_agl=300.0, airspeed=50.0, ground=False)
+
+
+@pytest.fixture
+def flight_csv(tmp_path):
+    model = MockFlightModel(MotionScript(lambda t: ((math.sin(0.5 * t), 0.0, -9.80665),
+                                                    (0.0, 0.05 * math.sin(t), 0.0))))
+    samples = [model.start(IC)] + [model.step(model.trim_controls()) for _ in range(300)]
+    path = tmp_path / "flight.csv"
+    write_csv(samples, path)
+    return path
+
+
+def test_evaluate_writes_the_table(tmp_path, flight_csv):
+    out, page = tmp_path / "table.json", tmp_path / "table.html"
+    proc = robocue("evaluate", "--scenarios", "none", "--recordings", str(flight_csv),
+                   "--algos", "classical,optimal", "--sequential", "--json", str(out),
+                   "--html", str(page))
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("flight.csv")]
+    assert len(lines) == 2 and "optimal" in lines[1] and "(x1.00)" in lines[1]
+    rows = json.loads(out.read_text())
+    assert [r["algorithm"] for r in rows] == ["classical", "optimal"]
+    assert rows[1]["ratio_to_optimal"] == 1.0 and rows[0]["total_sensed_error"] > 0
+    html = page.read_text()
+    assert html.count("<tr class=\"ok\">") == 2 and "total sensed error" in html
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--algos", "fancy"], "unknown algorithm 'fancy'"),
+    (["--algos", "ga"], "--algos ga needs --filter FILTER.toml"),
+    (["--scenarios", "no-such-scenario"], "no-such-scenario"),
+    (["--scenarios", "none"], "nothing to evaluate"),
+])
+def test_bad_input_is_a_one_line_error(args, message):
+    assert_one_line_error(robocue("evaluate", "--sequential", *args), 2, message)
