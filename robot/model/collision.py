@@ -26,6 +26,7 @@ import fcl
 import numpy as np
 import pinocchio as pin
 
+from robot.model.collision_shapes import MovingSet, pairs, segment_pose
 from robot.model.kinematics import RobotModel
 
 _LINKS = ("base", "upper-arm", "elbow", "forearm", "wrist")
@@ -48,59 +49,6 @@ class CollisionEvent:
     pair: tuple[str, str]
     distance: float
     fraction: float
-
-
-def _segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """Rotation taking z onto a→b, the midpoint, the length (scalar arithmetic: np.cross
-    costs tens of microseconds on 3-vectors)."""
-    ax, ay, az = (b - a).tolist()
-    length = math.sqrt(ax * ax + ay * ay + az * az)
-    if length < 1e-9:
-        return np.eye(3), (a + b) / 2, length
-    zx, zy, zz = ax / length, ay / length, az / length
-    # x = helper × z with helper = e_x (or e_y when z is near e_x), normalised; y = z × x.
-    if abs(zx) < 0.9:
-        xx, xy, xz = 0.0, -zz, zy
-    else:
-        xx, xy, xz = zz, 0.0, -zx
-    n = math.sqrt(xx * xx + xy * xy + xz * xz)
-    xx, xy, xz = xx / n, xy / n, xz / n
-    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
-    rotation = np.array(((xx, yx, zx), (xy, yy, zy), (xz, yz, zz)))
-    return rotation, (a + b) / 2, length
-
-
-def _pairs(first, second):
-    """Two sequences of one length side by side (a length mismatch is a bug: it raises)."""
-    return zip(first, second, strict=True)  # pragma: no mutate (strict= only asserts)
-
-
-class _MovingSet:
-    """The moving objects (links, cabin, pilot) grown by ``grow`` [m], with their manager."""
-
-    def __init__(self, radii, lengths, cabin_size, pilot_radius, grow: float):
-        self.link_shapes = [fcl.Capsule(r + grow, length) for r, length in _pairs(radii, lengths)]
-        self.cabin_shape = fcl.Box(*(v + 2 * grow for v in cabin_size))
-        self.pilot_shape = fcl.Sphere(pilot_radius + grow)
-        # Placed at the identity until :meth:`place`.
-        self.links = [fcl.CollisionObject(s) for s in self.link_shapes]
-        self.cabin = fcl.CollisionObject(self.cabin_shape)
-        # The cabin at its true size, for the cabin against the grown links (one side grown).
-        self.cabin_core = fcl.CollisionObject(fcl.Box(*cabin_size))
-        self.pilot = fcl.CollisionObject(self.pilot_shape)
-        # The base is queried on its own: it is not checked against what it stands on.
-        self.base = self.links[0]
-        self.manager = fcl.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects([*self.links[1:], self.cabin, self.pilot])
-        self.manager.setup()
-
-    def place(self, link_tfs, cabin_tf, pilot_tf) -> None:
-        for obj, tf in _pairs(self.links, link_tfs):
-            obj.setTransform(tf)
-        self.cabin.setTransform(cabin_tf)
-        self.cabin_core.setTransform(cabin_tf)
-        self.pilot.setTransform(pilot_tf)
-        self.manager.update()
 
 
 class CollisionFilter:
@@ -139,31 +87,31 @@ class CollisionFilter:
         self._joint_ids = [m.getJointId(f"joint_{k}") for k in range(1, 7)]
         carriers = [self._joint_ids[k] for k in (0, 1, 2, 3, 5)]
         lengths, self._capsules = [], []
-        for (a, b), joint in _pairs(self._segments(model.cell.neutral), carriers):
-            rotation, middle, length = _segment_pose(a, b)
+        for (a, b), joint in pairs(self._segments(model.cell.neutral), carriers):
+            rotation, middle, length = segment_pose(a, b)
             lengths.append(max(length, 1e-3))
             local = d.oMi[joint].actInv(pin.SE3(rotation, middle))
             self._capsules.append((joint, local))
         args = (geometry.link_radii, lengths, geometry.cabin_size, geometry.pilot_radius)
-        self._exact = _MovingSet(*args, 0.0)
+        self._exact = MovingSet(*args, 0.0)
         # The distance queries: the scene against the moving set, the base against what it
         # does not stand on; only scenes with something in them (FCL's distance to an empty
         # one is its initial value, between no objects).
         self._queries = [(fixed, moving) for fixed, moving, objects in (
             (self._scene, self._exact.manager, scene),
             (self._base_scene, self._exact.base, base_scene)) if objects]
-        for shape, name in _pairs(self._exact.link_shapes, _LINKS):
+        for shape, name in pairs(self._exact.link_shapes, _LINKS):
             self._name(shape, name)
         self._name(self._exact.cabin_shape, "cabin")
         self._name(self._exact.pilot_shape, "pilot")
         # The joint each moving shape is fixed to, for the gradients of the distances.
         wrist = m.frames[model.frame_ids["cabin"]].parentJoint
         self._carriers = {id(shape): joint for shape, (joint, _) in
-                          _pairs(self._exact.link_shapes, self._capsules)}
+                          pairs(self._exact.link_shapes, self._capsules)}
         self._carriers[id(self._exact.cabin_shape)] = wrist
         self._carriers[id(self._exact.pilot_shape)] = wrist
         self._nearest = fcl.DistanceRequest(enable_nearest_points=True)
-        self._grown = {c: _MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
+        self._grown = {c: MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
         self._pose_q: np.ndarray | None = None  # pragma: no mutate (cache)
         self._pose: tuple | None = None  # pragma: no mutate (cache)
         self._placed: dict[int, np.ndarray] = {}
@@ -206,7 +154,7 @@ class CollisionFilter:
         self._pose_q, self._pose = q.copy(), (link_tfs, cabin_tf, pilot_tf)  # pragma: no mutate (cache)
         return self._pose
 
-    def _place(self, q: np.ndarray, moving: _MovingSet) -> None:
+    def _place(self, q: np.ndarray, moving: MovingSet) -> None:
         """Places one set of moving objects at q (each set only when it is queried)."""
         q = np.asarray(q, dtype=float)
         placed = self._placed.get(id(moving))  # pragma: no mutate (cache)
@@ -234,7 +182,7 @@ class CollisionFilter:
                                   (self._names[id(data.result.o1)],
                                    self._names[id(data.result.o2)]))
         own = []
-        for link, shape in _pairs(self._exact.links[:-1], self._exact.link_shapes[:-1]):
+        for link, shape in pairs(self._exact.links[:-1], self._exact.link_shapes[:-1]):
             distance = fcl.distance(self._exact.cabin, link)
             own.append(Clearance(distance, ("cabin", self._names[id(shape)])))
         return scene, own
