@@ -16,6 +16,7 @@ from pipeline.cli.options import (
     add_algorithm,
     add_cell,
     add_cueing,
+    add_executor,
     add_known_future,
     add_tuning,
     cueing_config,
@@ -132,7 +133,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         bar.update(generation, f"gen {generation} best {best:.4f} mean {mean:.4f}")
 
     try:
-        outcome = tune(inputs, base, config, tuning, progress)
+        if args.sequential:
+            outcome = tune(inputs, base, config, tuning, progress, workers=1)
+        elif args.scheduler:
+            from distributed import Client
+
+            with Client(args.scheduler, timeout=30) as client:
+                outcome = tune(inputs, base, config, tuning, progress, client=client)
+        else:
+            from pipeline.chain.evaluation import local_client
+
+            with local_client(args.workers) as client:
+                outcome = tune(inputs, base, config, tuning, progress, client=client)
+                client.cluster.close()
     finally:
         bar.close()
     result = outcome.result
@@ -189,4 +202,5 @@ def register(sub) -> None:
     p.add_argument("--filter", metavar="FILTER.toml", help="start from this filter file, not the LQR design")
     p.add_argument("--holdout", metavar="INPUT", help="an input kept out of the tuning, for the report")
     p.add_argument("--report", metavar="DIR", help="write the comparison figures and tables into DIR")
+    add_executor(p)
     p.set_defaults(func=_cmd_tune)

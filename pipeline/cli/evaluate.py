@@ -4,11 +4,10 @@ chain, measured on the delivered motion, on a Dask cluster (a local one by defau
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from aircraft.output_path import check_outputs
-from pipeline.cli.options import add_cell, load_cue_input, positive_int
+from pipeline.cli.options import add_cell, add_executor, load_cue_input
 from pipeline.cli.progress import ProgressBar
 from pipeline.errors import CueInputError
 
@@ -123,13 +122,7 @@ def register(sub) -> None:
                    "(default: the shipped one)")
     p.add_argument("--filter", metavar="FILTER.toml", help="the filter file of ga")
     add_cell(p)
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
-                       help="local cluster workers (default: one a core)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="an existing Dask scheduler (tcp://HOST:PORT)")
-    where.add_argument("--sequential", action="store_true",
-                       help="every cell in this process, one after another")
+    add_executor(p)
     p.add_argument("--json", metavar="FILE", help="write the table as JSON")
     p.add_argument("--html", metavar="FILE", help="write the table as an HTML page")
     p.set_defaults(func=_cmd_evaluate)

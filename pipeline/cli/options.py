@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -163,6 +164,18 @@ def link_file(args: argparse.Namespace) -> Path | None:
         return None
     link_config(args)
     return Path(args.link)
+
+
+def add_executor(parser: argparse.ArgumentParser) -> None:
+    """Where batch work runs: ``--workers`` of a local Dask cluster (the default, one a
+    core), ``--scheduler`` (an existing Dask cluster) or ``--sequential`` (this process)."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
+                       help="workers of the local Dask cluster (default: one a core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="an existing Dask scheduler (tcp://HOST:PORT) instead")
+    where.add_argument("--sequential", action="store_true",
+                       help="everything in this process, one after another")
 
 
 def add_json(parser: argparse.ArgumentParser, what: str = "the report") -> None:

@@ -129,6 +129,37 @@ class PopulationEvaluator:
         return np.concatenate(self._pool.map(_evaluate, chunks))
 
 
+def _evaluate_with(objectives: list[PopulationObjective], population: np.ndarray) -> np.ndarray:
+    return combine(np.array([o.evaluate(population) for o in objectives]))
+
+
+class DaskPopulationEvaluator:
+    """Evaluates a population on every input on the workers of a Dask ``client``: the
+    objectives sent to every worker once, each generation split into one chunk a worker;
+    the results are the same as in one process, row for row."""
+
+    def __init__(self, objectives: list[PopulationObjective], client):
+        self.objectives = objectives
+        self.client = client
+        self._remote = None
+
+    def __enter__(self) -> "DaskPopulationEvaluator":
+        self._remote = self.client.scatter([self.objectives], broadcast=True)[0]
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._remote is not None:
+            self._remote.release()
+            self._remote = None
+
+    def __call__(self, population: np.ndarray) -> np.ndarray:
+        workers = max(1, len(self.client.scheduler_info()["workers"]))
+        chunks = [c for c in np.array_split(population, workers) if len(c)]
+        futures = [self.client.submit(_evaluate_with, self._remote, chunk, pure=False)
+                   for chunk in chunks]
+        return np.concatenate(self.client.gather(futures))
+
+
 @dataclass
 class TuningOutcome:
     result: GAResult
@@ -140,9 +171,10 @@ class TuningOutcome:
 
 
 def tune(inputs: list[TuningInput], base: FilterSet, config: CueingConfig, tuning: TuningConfig,
-         progress=None, workers: int | None = None) -> TuningOutcome:
-    """Runs the genetic algorithm from ``base`` on ``inputs``, evaluating each generation over
-    ``workers`` processes (default: one per core, at most two)."""
+         progress=None, workers: int | None = None, client=None) -> TuningOutcome:
+    """Runs the genetic algorithm from ``base`` on ``inputs``, evaluating each generation on
+    the workers of the Dask ``client``, or without one over ``workers`` processes (default:
+    one per core, at most two)."""
     if not base.stable:
         raise FilterDesignError("the starting filter set is unstable")
     objectives = [PopulationObjective(base, item.u, item.dt, tuning.weights, config.budget,
@@ -157,7 +189,9 @@ def tune(inputs: list[TuningInput], base: FilterSet, config: CueingConfig, tunin
         raise FilterDesignError("the starting filter set cannot be evaluated on these inputs")
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
     began = time.perf_counter()
-    with PopulationEvaluator(objectives, workers) as evaluate:
+    evaluator = (PopulationEvaluator(objectives, workers) if client is None
+                 else DaskPopulationEvaluator(objectives, client))
+    with evaluator as evaluate:
         result = run_ga(evaluate, base.genes, tuning.ga, progress, feasible_below=INFEASIBLE)
     seconds = time.perf_counter() - began
     if result.objective >= INFEASIBLE:

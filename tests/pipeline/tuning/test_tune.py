@@ -122,7 +122,8 @@ def test_tune_and_cue_commands(fly_jsbsim, tmp_path, capsys):
     csv = tmp_path / "cruise.csv"
     write_csv(fly_jsbsim("cruise-1c").samples, csv)
     out = tmp_path / "ga.toml"
-    assert main(["tune", str(csv), "--generations", "2", "--seed", "3", "--out", str(out)]) == 0
+    assert main(["tune", str(csv), "--generations", "2", "--seed", "3", "--out", str(out),
+                 "--sequential"]) == 0
     assert "objective" in capsys.readouterr().out and out.is_file()
     assert main(["cue", str(csv), "--algo", "ga", "--filter", str(out),
                  "--out", str(tmp_path / "cues.csv")]) == 0
@@ -158,3 +159,21 @@ def test_bad_inputs_give_one_line_and_exit_2(fly_jsbsim, tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert message in err and len(err.splitlines()) == 1, err
+
+
+@pytest.mark.jsbsim
+def test_a_dask_cluster_evaluates_populations_row_for_row(setup):
+    """The population on two Dask workers: the same objectives as in this process."""
+    from distributed import Client, LocalCluster
+
+    from pipeline.tuning.tune import DaskPopulationEvaluator
+
+    config, base, inputs, _ = setup
+    objective = PopulationObjective(base, inputs[0].u, inputs[0].dt, budget=config.budget,
+                                    tilt_rate_limit=config.tilt_rate_limit)
+    ones = np.ones((1, base.genes))
+    population = np.vstack([ones, ones * 0.95, ones * 1.05, ones * 0.9, ones])
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client, \
+            DaskPopulationEvaluator([objective], client) as evaluate:
+        assert np.array_equal(evaluate(population), objective.evaluate(population))
