@@ -47,17 +47,16 @@ def main() -> int:
     sequential, distributed, same = [], [], True
     for _ in range(args.repeats):
         started = time.perf_counter()
-        # A fresh process's state for the sequential run too: no flight or model kept over.
+        # A fresh process's state for the sequential run too: no model kept over.
         from pipeline.chain import evaluation
 
-        for cache in (evaluation._flight, evaluation._model, evaluation._config):
+        for cache in (evaluation._model_of, evaluation._config_of, evaluation._filters_of):
             cache.cache_clear()
         plain = run_sequential(cells)
         sequential.append(time.perf_counter() - started)
         started = time.perf_counter()
         with local_client(args.workers) as client:
             spread = run_on_dask(cells, client)
-            client.cluster.close()
         distributed.append(time.perf_counter() - started)
         same = same and _numbers(plain) == _numbers(spread)
         print(f"sequential {sequential[-1]:6.1f} s   {args.workers} workers "

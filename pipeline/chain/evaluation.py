@@ -5,10 +5,13 @@ on a Dask cluster or in this process.
 
 A cell is independent of the others and deterministic (the flight model and the chain run
 offline, on simulated time), so a cluster gives the numbers a sequential run gives; only the
-cost per frame, a wall-clock measure, differs. Each worker flies a scenario once and keeps its
-samples (and the robot model, and each configuration) for the cells that follow. A cell that
-raises is reported with its error (the others go on); a worker that dies is replaced and its
-cell retried (:data:`RETRIES` times) before the cell is reported as failed.
+cost per frame, a wall-clock measure, differs. On a cluster each flight is flown once, as a
+task its cells take. A worker keeps the robot model, the configurations and the filter files
+it has read for the cells that follow, keyed by each file's path, size and modification time
+(a cluster outlives one evaluation; an edited file is read again). A cell that raises is
+reported with its error (the others go on); a worker that dies is replaced and its tasks run
+again by the scheduler (its allowed failures, 3 by default) before the cell is reported as
+failed.
 """
 
 from __future__ import annotations
@@ -16,27 +19,27 @@ from __future__ import annotations
 import os
 import uuid
 from collections.abc import Callable, Iterable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
 from pipeline.chain.comparison import compare_one
 
-RETRIES = 2
-"""Times a cell whose worker died is run again on another."""
-
 
 @dataclass(frozen=True, order=True)
 class FlightSource:
-    """A shipped scenario (by name, or a scenario file by path) or a recorded run (a run
-    database or an aircraft CSV)."""
+    """A shipped scenario (by name, or a scenario file by its absolute path) or a recorded
+    run (a run database or an aircraft CSV, by its absolute path); ``label`` as the user
+    named it (None: the name)."""
 
     kind: str  # "scenario" or "recording"
     name: str
+    given: str | None = None
 
     @property
     def label(self) -> str:
-        return self.name if self.kind == "scenario" else Path(self.name).name
+        return self.given or self.name
 
 
 @dataclass(frozen=True)
@@ -50,10 +53,12 @@ class EvaluationCell:
     cueing: str | None = None
     cell_file: str | None = None
     filter_file: str | None = None
+    cueing_label: str | None = None
 
     @property
     def configuration(self) -> str:
-        return Path(self.cueing).name if self.cueing else "shipped"
+        """The configuration as the user named it ("shipped" without one)."""
+        return self.cueing_label or self.cueing or "shipped"
 
 
 @dataclass
@@ -64,7 +69,6 @@ class CellResult:
     cell: EvaluationCell
     measures: dict | None = None
     error: str | None = None
-    attempts: int = 1
     extra: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
@@ -75,18 +79,21 @@ class CellResult:
 
 def matrix(flights: Iterable[FlightSource], algorithms: Iterable[str],
            configurations: Iterable[str | None] = (None,), cell_file: str | None = None,
-           filter_file: str | None = None) -> list[EvaluationCell]:
-    """Every flight × algorithm × configuration, flight-major."""
+           filter_file: str | None = None,
+           labels: Iterable[str | None] | None = None) -> list[EvaluationCell]:
+    """Every flight × algorithm × configuration, flight-major; ``labels``: the
+    configurations as the user named them."""
     algorithms, configurations = list(algorithms), list(configurations)
-    return [EvaluationCell(f, a, c, cell_file, filter_file)
-            for f in flights for c in configurations for a in algorithms]
+    labels = list(labels) if labels is not None else [None] * len(configurations)
+    return [EvaluationCell(f, a, c, cell_file, filter_file, label)
+            for f in flights for c, label in zip(configurations, labels, strict=True)
+            for a in algorithms]
 
 
 # -- one cell, in whichever process runs it --------------------------------------------------
 
-@lru_cache(maxsize=8)
 def _flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
-    """(samples, judged channels) of a flight, flown or read once per process."""
+    """(samples, judged channels) of a flight, flown or read."""
     if source.kind == "scenario":
         from aircraft.flight import fly
         from aircraft.jsbsim_model import JSBSimFlightModel
@@ -107,28 +114,37 @@ def _flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
     return tuple(read_run(path)[1]), ()
 
 
+def _stamp(path: str | None) -> tuple:
+    """A file's cache key: its path, size and modification time (an edited file is read
+    again by a worker that read it before)."""
+    if path is None:
+        return (None, 0, 0)
+    stat = os.stat(path)
+    return (path, stat.st_size, stat.st_mtime_ns)
+
+
 @lru_cache(maxsize=4)
-def _model(cell_file: str | None):
+def _model_of(stamp: tuple):
     from robot.model.kinematics import RobotModel
     from robot.motion.neutral_check import load_checked_cell
 
-    return RobotModel(load_checked_cell(Path(cell_file) if cell_file else None))
+    return RobotModel(load_checked_cell(Path(stamp[0]) if stamp[0] else None))
 
 
 @lru_cache(maxsize=8)
-def _config(cueing: str | None):
+def _config_of(stamp: tuple):
     from pipeline.cueing.config import load_config
 
-    return load_config(Path(cueing) if cueing else None)
+    return load_config(Path(stamp[0]) if stamp[0] else None)
 
 
-@lru_cache(maxsize=2)
-def _filters(filter_file: str | None):
-    if not filter_file:
+@lru_cache(maxsize=4)
+def _filters_of(stamp: tuple):
+    if not stamp[0]:
         return None
     from pipeline.cueing.washouts.ga import load_tuned_filters
 
-    return load_tuned_filters(Path(filter_file))
+    return load_tuned_filters(Path(stamp[0]))
 
 
 def fly_flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
@@ -143,8 +159,9 @@ def evaluate_cell(cell: EvaluationCell, flown: tuple | None = None) -> CellResul
     file, a fault of the chain) is its result, not raised."""
     try:
         samples, judged = _flight(cell.flight) if flown is None else flown
-        run = compare_one(list(samples), cell.algorithm, _config(cell.cueing),
-                          _model(cell.cell_file), _filters(cell.filter_file), judged)
+        run = compare_one(list(samples), cell.algorithm, _config_of(_stamp(cell.cueing)),
+                          _model_of(_stamp(cell.cell_file)),
+                          _filters_of(_stamp(cell.filter_file)), judged)
     except Exception as exc:  # reported in the table; the other cells go on
         return CellResult(cell, error=f"{type(exc).__name__}: {exc}")
     return CellResult(cell, run.to_json(), extra={"pid": os.getpid()})
@@ -154,10 +171,18 @@ def evaluate_cell(cell: EvaluationCell, flown: tuple | None = None) -> CellResul
 
 def run_sequential(cells: list[EvaluationCell], progress: Callable[[int], None] | None = None,
                    task: Callable[..., CellResult] = evaluate_cell) -> list[CellResult]:
-    """Every cell in this process, in order."""
+    """Every cell in this process, in order, each flight flown once."""
+    flown: dict[FlightSource, tuple | BaseException] = {}
     results = []
     for k, cell in enumerate(cells):
-        results.append(task(cell))
+        if cell.flight not in flown:
+            try:
+                flown[cell.flight] = _flight(cell.flight)
+            except Exception as exc:  # its cells report it
+                flown[cell.flight] = exc
+        flight = flown[cell.flight]
+        results.append(CellResult(cell, error=f"{type(flight).__name__}: {flight}")
+                       if isinstance(flight, BaseException) else task(cell, flight))
         if progress is not None:
             progress(k + 1)
     return with_ratios(results)
@@ -166,18 +191,18 @@ def run_sequential(cells: list[EvaluationCell], progress: Callable[[int], None] 
 def run_on_dask(cells: list[EvaluationCell], client,
                 progress: Callable[[int], None] | None = None,
                 task: Callable[..., CellResult] = evaluate_cell) -> list[CellResult]:
-    """Every cell as a task of the Dask ``client`` (retried :data:`RETRIES` times when its
-    worker dies), each flight flown once as a task its cells take, the longest flights
-    first; the results in the cells' order."""
+    """Every cell as a task of the Dask ``client``, each flight flown once as a task its
+    cells take, the longest flights first; the results in the cells' order (a cell whose
+    flight failed, or whose worker died on every attempt, with that error)."""
     from distributed import as_completed
 
     batch = uuid.uuid4().hex  # keys unique on a cluster other runs share
     flights = sorted({c.flight for c in cells}, key=lambda f: -_length(f))
-    flown = {f: client.submit(fly_flight, f, pure=False, retries=RETRIES,
-                              priority=len(flights) - k, key=f"robocue-flight-{batch}-{k}")
+    flown = {f: client.submit(fly_flight, f, pure=False, priority=len(flights) - k,
+                              key=f"robocue-flight-{batch}-{k}")
              for k, f in enumerate(flights)}
     rank = {f: len(flights) - k for k, f in enumerate(flights)}
-    futures = [client.submit(task, cell, flown[cell.flight], pure=False, retries=RETRIES,
+    futures = [client.submit(task, cell, flown[cell.flight], pure=False,
                              priority=rank[cell.flight], key=f"robocue-cell-{batch}-{k}")
                for k, cell in enumerate(cells)]
     index = {f.key: k for k, f in enumerate(futures)}
@@ -188,8 +213,7 @@ def run_on_dask(cells: list[EvaluationCell], client,
         try:
             results[k] = future.result()
         except Exception as exc:  # its worker died on every attempt, or its flight failed
-            results[k] = CellResult(cells[k], error=f"{type(exc).__name__}: {exc}",
-                                    attempts=RETRIES + 1)
+            results[k] = CellResult(cells[k], error=f"{type(exc).__name__}: {exc}")
         done += 1
         if progress is not None:
             progress(done)
@@ -211,15 +235,17 @@ def _length(source: FlightSource) -> float:
         return 0.0
 
 
+@contextmanager
 def local_client(workers: int):
     """A Dask client on a local cluster of ``workers`` processes, one thread each, on
-    loopback, with no dashboard."""
+    loopback, with no dashboard; the cluster and its workers end with the block, however it
+    ends."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           host="127.0.0.1", dashboard_address=None,
-                           silence_logs=40)  # logging.ERROR: no worker chatter on the terminal
-    return Client(cluster)
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      host="127.0.0.1", dashboard_address=None,
+                      silence_logs=40) as cluster, Client(cluster) as client:
+        yield client
 
 
 def with_ratios(results: list[CellResult]) -> list[CellResult]:

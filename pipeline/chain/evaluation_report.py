@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import html
 import json
+import math
 from pathlib import Path
 
 from pipeline.chain.evaluation import CellResult
@@ -41,8 +42,19 @@ def lines(results: list[CellResult]) -> list[str]:
     return out
 
 
+def _plain(value):
+    """JSON's null for NaN (a still channel's correlation), which JSON has no number for."""
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
 def write_json(results: list[CellResult], path: Path) -> None:
-    path.write_text(json.dumps(rows(results), indent=2) + "\n")
+    path.write_text(json.dumps(_plain(rows(results)), indent=2, allow_nan=False) + "\n")
 
 
 _STYLE = ("body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}"

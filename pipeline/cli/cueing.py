@@ -23,6 +23,7 @@ from pipeline.cli.options import (
     known_future,
     load_cue_input,
     positive_int,
+    scheduler_client,
     tuned_filters,
 )
 from pipeline.cli.progress import ProgressBar
@@ -135,17 +136,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     try:
         if args.sequential:
             outcome = tune(inputs, base, config, tuning, progress, workers=1)
-        elif args.scheduler:
-            from distributed import Client
-
-            with Client(args.scheduler, timeout=30) as client:
-                outcome = tune(inputs, base, config, tuning, progress, client=client)
         else:
-            from pipeline.chain.evaluation import local_client
+            from distributed import KilledWorker
 
-            with local_client(args.workers) as client:
-                outcome = tune(inputs, base, config, tuning, progress, client=client)
-                client.cluster.close()
+            from pipeline.chain.evaluation import local_client
+            from pipeline.errors import RunError
+
+            try:
+                with (scheduler_client(args.scheduler) if args.scheduler
+                      else local_client(args.workers)) as client:
+                    outcome = tune(inputs, base, config, tuning, progress, client=client)
+            except KilledWorker as exc:
+                raise RunError(f"a Dask worker died on every attempt at a generation: "
+                               f"{exc}") from None
     finally:
         bar.close()
     result = outcome.result

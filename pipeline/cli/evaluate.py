@@ -4,10 +4,11 @@ chain, measured on the delivered motion, on a Dask cluster (a local one by defau
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from aircraft.output_path import check_outputs
-from pipeline.cli.options import add_cell, add_executor, load_cue_input
+from pipeline.cli.options import add_cell, add_executor, load_cue_input, scheduler_client
 from pipeline.cli.progress import ProgressBar
 from pipeline.errors import CueInputError
 
@@ -33,6 +34,8 @@ def _checked(args: argparse.Namespace):
                                                                    args.scenarios)
     for name in scenarios:
         load_scenario(name)
+    # A scenario file by its absolute path (a worker may run elsewhere); a shipped one by name.
+    named = [(str(Path(n).resolve()) if Path(n).is_file() else n, n) for n in scenarios]
     recordings = args.recordings or []
     for path in recordings:
         _, samples = load_cue_input(Path(path))
@@ -51,36 +54,38 @@ def _checked(args: argparse.Namespace):
     for path in configurations:
         load_config(Path(path) if path else None)
     load_checked_cell(Path(args.cell) if args.cell else None)
-    flights = ([FlightSource("scenario", n) for n in scenarios]
-               + [FlightSource("recording", str(Path(p).resolve())) for p in recordings])
+    flights = ([FlightSource("scenario", n, given) for n, given in named]
+               + [FlightSource("recording", str(Path(p).resolve()), p) for p in recordings])
     if not flights:
         raise CueInputError("nothing to evaluate: give --scenarios or --recordings")
     return matrix(flights, args.algos, [str(Path(c).resolve()) if c else None
                                         for c in configurations],
                   str(Path(args.cell).resolve()) if args.cell else None,
-                  str(Path(args.filter).resolve()) if args.filter else None)
+                  str(Path(args.filter).resolve()) if args.filter else None,
+                  labels=configurations)
+
+
+def _scenario_files(args: argparse.Namespace) -> list[str]:
+    return [n for n in args.scenarios if Path(n).is_file()]
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from pipeline.chain.evaluation import local_client, run_on_dask, run_sequential
     from pipeline.chain.evaluation_report import lines, write_html, write_json
 
-    check_outputs([args.filter, args.cell, *(args.cueing or []), *(args.recordings or [])],
-                  files=[args.json, args.html])
+    check_outputs([args.filter, args.cell, *(args.cueing or []), *(args.recordings or []),
+                   *_scenario_files(args)], files=[args.json, args.html])
     cells = _checked(args)
     bar = ProgressBar(len(cells), "evaluate", unit="cells")
     try:
         if args.sequential:
             results = run_sequential(cells, bar.update)
         elif args.scheduler:
-            from distributed import Client
-
-            with Client(args.scheduler, timeout=30) as client:
+            with scheduler_client(args.scheduler) as client:
                 results = run_on_dask(cells, client, bar.update)
         else:
             with local_client(args.workers) as client:
                 results = run_on_dask(cells, client, bar.update)
-                client.cluster.close()
     finally:
         bar.close()
     for line in lines(results):
@@ -93,7 +98,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(f"  html   {args.html}")
     failed = [r for r in results if r.error]
     if failed:
-        print(f"robocue: error: {len(failed)} of {len(results)} cells failed (see the table)")
+        print(f"robocue: error: {len(failed)} of {len(results)} cells failed (see the table)",
+              file=sys.stderr)
         return 1
     return 0
 

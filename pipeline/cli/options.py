@@ -4,6 +4,7 @@ command (defined once here), and the inputs several commands read."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import sys
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from pipeline.chain.algorithms import ALGORITHMS, SUMMARIES, needs_filter
 from pipeline.cli.exits import EXIT_USAGE
-from pipeline.errors import CueInputError
+from pipeline.errors import CueInputError, RunError
 
 
 class Parser(argparse.ArgumentParser):
@@ -172,10 +173,39 @@ def add_executor(parser: argparse.ArgumentParser) -> None:
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1,
                        help="workers of the local Dask cluster (default: one a core)")
-    where.add_argument("--scheduler", metavar="ADDRESS",
+    where.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler_address,
                        help="an existing Dask scheduler (tcp://HOST:PORT) instead")
     where.add_argument("--sequential", action="store_true",
                        help="everything in this process, one after another")
+
+
+def _scheduler_address(text: str) -> str:
+    """A Dask scheduler's address (tcp://HOST:PORT), checked for its form."""
+    from distributed.comm import parse_address
+
+    try:
+        scheme, location = parse_address(text, strict=True)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"not a scheduler address (tcp://HOST:PORT): {exc}") from None
+    if scheme not in ("tcp", "tls", "inproc", "ucx", "ws", "wss") or ":" not in location:
+        raise argparse.ArgumentTypeError(
+            f"not a scheduler address (tcp://HOST:PORT): '{text}'")
+    return text
+
+
+@contextlib.contextmanager
+def scheduler_client(address: str, timeout: float = 30.0):
+    """A Dask client of the scheduler at ``address``; one that cannot be reached is a
+    one-line error (exit 1)."""
+    from distributed import Client
+
+    try:
+        client = Client(address, timeout=timeout)
+    except (OSError, ValueError, TimeoutError) as exc:
+        raise RunError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+    with client:
+        yield client
 
 
 def add_json(parser: argparse.ArgumentParser, what: str = "the report") -> None:

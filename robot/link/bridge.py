@@ -53,6 +53,11 @@ FAILURES_TO_END = 250
 end it: the fault is not passing, and ``robocue bridge`` exits on it."""
 
 
+def _zero_unknown(values: list[float]) -> list[float]:
+    """An axis not reported yet (NaN) as 0; every value the controller sent is finite."""
+    return [v if v == v else 0.0 for v in values]
+
+
 def _udp_server(address: str, port: int) -> socket.socket:
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -334,11 +339,10 @@ class EgmBridge(LinkService):
     def _publish_state(self, message: ControllerMessage) -> None:
         state = self._stampers["state"].stamp(JointState())
         state.controller_time = 0.0 if message.time is None else message.time
-        state.positions.extend(np.nan_to_num(self._feedback).tolist())
+        state.positions.extend(_zero_unknown(self._feedback.tolist()))
         if message.planned_joints is not None:
             track = self._feedback[0] if message.planned_track is None else message.planned_track
-            planned = np.concatenate(([track], message.planned_joints))
-            state.planned.extend(np.nan_to_num(planned).tolist())
+            state.planned.extend(_zero_unknown([float(track), *message.planned_joints.tolist()]))
         state.motors_on = message.motors_on
         state.mci_state = message.mci_state
         state.rapid_state = message.rapid_state

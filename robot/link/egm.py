@@ -71,10 +71,11 @@ class SensorMessage:
 
 
 def _finite(values, what: str) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    if not np.isfinite(array).all():
+    # Checked as plain floats: numpy's per-call cost dominates for six values, every cycle.
+    listed = [float(v) for v in values]
+    if not all(map(math.isfinite, listed)):
         raise MessageError(f"{what}: non-finite value")
-    return array
+    return np.array(listed)
 
 
 def decode_robot(data: bytes) -> egm_pb2.EgmRobot:

@@ -27,15 +27,18 @@ IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
 DIE_ONCE = "ROBOCUE_TEST_DIE_ONCE"
 
 
-@pytest.fixture(scope="module")
-def flight_csv(tmp_path_factory):
+def _write_flight(path, surge: float = 2.0):
     """Ten seconds of surge and pitch (a recording as a CSV: no flight model to fly)."""
-    model = MockFlightModel(MotionScript(lambda t: ((2.0 * math.sin(0.8 * t), 0.0, -9.80665),
+    model = MockFlightModel(MotionScript(lambda t: ((surge * math.sin(0.8 * t), 0.0, -9.80665),
                                                     (0.0, 0.1 * math.sin(1.3 * t), 0.0))))
     samples = [model.start(IC)] + [model.step(model.trim_controls()) for _ in range(600)]
-    path = tmp_path_factory.mktemp("evaluation") / "flight.csv"
     write_csv(samples, path)
     return path
+
+
+@pytest.fixture(scope="module")
+def flight_csv(tmp_path_factory):
+    return _write_flight(tmp_path_factory.mktemp("evaluation") / "flight.csv")
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +55,6 @@ def marker(tmp_path_factory):
 def client(marker):
     with local_client(2) as client:
         yield client
-        client.cluster.close()
 
 
 def dies_once(cell, flown=None):
@@ -100,3 +102,18 @@ def test_a_worker_that_dies_has_its_cell_run_again(flight_csv, client, marker):
     assert marker.exists()  # a worker died
     assert results[0].error is None and results[0].measures["total_sensed_error"] > 0
     assert _fidelity(results) == _fidelity(run_sequential(cells))
+
+
+def test_a_file_changed_between_evaluations_on_one_cluster_is_read_again(client, tmp_path):
+    """A cluster outlives an evaluation: the second evaluation of a rewritten recording and
+    configuration measures the new ones."""
+    flight, cueing = _write_flight(tmp_path / "f.csv"), tmp_path / "cueing.toml"
+    cueing.write_text("")
+    cells = [EvaluationCell(FlightSource("recording", str(flight)), "optimal", str(cueing))]
+    first = run_on_dask(cells, client)[0].measures["total_sensed_error"]
+    _write_flight(flight, surge=4.0)
+    second = run_on_dask(cells, client)[0].measures["total_sensed_error"]
+    assert second != first
+    assert second == run_sequential(cells)[0].measures["total_sensed_error"]
+    cueing.write_text("[vestibular]\n")  # a configuration rewritten: read again (its stamp)
+    assert run_on_dask(cells, client)[0].error is None
