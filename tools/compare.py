@@ -24,10 +24,9 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from aircraft.flight import fly  # noqa: E402
-from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
-from aircraft.scenario import load_scenario, shipped_scenarios  # noqa: E402
+from aircraft.scenario import shipped_scenarios  # noqa: E402
 from pipeline.chain.comparison import COMPARED, compare  # noqa: E402
+from pipeline.chain.evaluation import FlightSource, fly_flight  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
@@ -49,8 +48,9 @@ def main() -> int:
         filters = load_tuned_filters(Path(args.filter))
     rows = []
     for name in args.scenarios.split(","):
-        runs = compare(_flown(name), tuple(args.algos.split(",")), config, model, filters,
-                       load_scenario(name).judged_on)
+        samples, judged = fly_flight(FlightSource("scenario", name))
+        runs = compare(list(samples), tuple(args.algos.split(",")), config, model, filters,
+                       judged)
         scenario_rows = [{"scenario": name, **r.to_json()} for r in runs]
         rows += scenario_rows
         if not args.json:
@@ -58,12 +58,6 @@ def main() -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
     return 0
-
-
-def _flown(name: str) -> list:
-    samples = []
-    fly(load_scenario(name), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
-    return samples
 
 
 def _print(rows: list[dict]) -> None:

@@ -27,12 +27,10 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from aircraft.flight import fly
-from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.motion_axes import MOTION_AXES
-from aircraft.scenario import load_scenario
 from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.delivered import commanded_motion, delivered_motion, sensed_motion
+from pipeline.chain.evaluation import FlightSource, fly_flight
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.omct_run import run_omct
 from pipeline.cueing.config import load_config
@@ -95,9 +93,8 @@ def _scenario_figures(samples, algo: str, config, model: RobotModel, filters=Non
 
 
 def _flown(name: str) -> list:
-    samples = []
-    fly(load_scenario(name), JSBSimFlightModel, on_frame=lambda s, _p: samples.append(s))
-    return samples
+    """The samples of a shipped scenario, flown with JSBSim."""
+    return list(fly_flight(FlightSource("scenario", name))[0])
 
 
 def measure(point: str, algo: str, flights: dict, model: RobotModel, folder: Path,

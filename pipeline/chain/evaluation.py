@@ -20,7 +20,7 @@ import os
 import uuid
 from collections.abc import Callable, Iterable
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -69,7 +69,6 @@ class CellResult:
     cell: EvaluationCell
     measures: dict | None = None
     error: str | None = None
-    extra: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
         return {"flight": self.cell.flight.label, "kind": self.cell.flight.kind,
@@ -92,17 +91,18 @@ def matrix(flights: Iterable[FlightSource], algorithms: Iterable[str],
 
 # -- one cell, in whichever process runs it --------------------------------------------------
 
-def _flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
-    """(samples, judged channels) of a flight, flown or read."""
+def fly_flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
+    """(samples, judged channels) of a flight, flown (JSBSim) or read; on a cluster a task
+    of its own, so that each flight is flown once whichever workers run its cells."""
     if source.kind == "scenario":
         from aircraft.flight import fly
         from aircraft.jsbsim_model import JSBSimFlightModel
         from aircraft.scenario import load_scenario
 
+        scenario = load_scenario(source.name)
         samples: list = []
-        fly(load_scenario(source.name), JSBSimFlightModel,
-            on_frame=lambda s, _phase: samples.append(s))
-        return tuple(samples), tuple(load_scenario(source.name).judged_on)
+        fly(scenario, JSBSimFlightModel, on_frame=lambda s, _phase: samples.append(s))
+        return tuple(samples), tuple(scenario.judged_on)
     path = Path(source.name)
     if path.suffix.lower() == ".csv":
         from aircraft.csv_layout import read_csv
@@ -147,24 +147,18 @@ def _filters_of(stamp: tuple):
     return load_tuned_filters(Path(stamp[0]))
 
 
-def fly_flight(source: FlightSource) -> tuple[tuple, tuple[str, ...]]:
-    """(samples, judged channels) of a flight: a task of its own on a cluster, so that each
-    flight is flown once whichever workers run its cells."""
-    return _flight(source)
-
-
 def evaluate_cell(cell: EvaluationCell, flown: tuple | None = None) -> CellResult:
     """The cell through the chain, measured on the delivered motion (``flown``: its flight's
     samples and judged channels, flown here when None); an error of the cell itself (a bad
     file, a fault of the chain) is its result, not raised."""
     try:
-        samples, judged = _flight(cell.flight) if flown is None else flown
+        samples, judged = fly_flight(cell.flight) if flown is None else flown
         run = compare_one(list(samples), cell.algorithm, _config_of(_stamp(cell.cueing)),
                           _model_of(_stamp(cell.cell_file)),
                           _filters_of(_stamp(cell.filter_file)), judged)
     except Exception as exc:  # reported in the table; the other cells go on
         return CellResult(cell, error=f"{type(exc).__name__}: {exc}")
-    return CellResult(cell, run.to_json(), extra={"pid": os.getpid()})
+    return CellResult(cell, run.to_json())
 
 
 # -- the executors -----------------------------------------------------------------------------
@@ -177,7 +171,7 @@ def run_sequential(cells: list[EvaluationCell], progress: Callable[[int], None] 
     for k, cell in enumerate(cells):
         if cell.flight not in flown:
             try:
-                flown[cell.flight] = _flight(cell.flight)
+                flown[cell.flight] = fly_flight(cell.flight)
             except Exception as exc:  # its cells report it
                 flown[cell.flight] = exc
         flight = flown[cell.flight]
@@ -198,10 +192,10 @@ def run_on_dask(cells: list[EvaluationCell], client,
 
     batch = uuid.uuid4().hex  # keys unique on a cluster other runs share
     flights = sorted({c.flight for c in cells}, key=lambda f: -_length(f))
-    flown = {f: client.submit(fly_flight, f, pure=False, priority=len(flights) - k,
+    rank = {f: len(flights) - k for k, f in enumerate(flights)}  # the longest first
+    flown = {f: client.submit(fly_flight, f, pure=False, priority=rank[f],
                               key=f"robocue-flight-{batch}-{k}")
              for k, f in enumerate(flights)}
-    rank = {f: len(flights) - k for k, f in enumerate(flights)}
     futures = [client.submit(task, cell, flown[cell.flight], pure=False,
                              priority=rank[cell.flight], key=f"robocue-cell-{batch}-{k}")
                for k, cell in enumerate(cells)]

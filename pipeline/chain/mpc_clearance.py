@@ -69,7 +69,8 @@ class MpcClearance:
         self.required = math.sqrt(3.0) * grown + RESERVE
         self.rows = 0
         """Clearance rows of the last frame (step ends and stop points)."""
-        self._at: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._at: tuple[np.ndarray, np.ndarray] | None = None
+        """The configuration of the last :meth:`rows_for` and its distances."""
 
     def rows_for(self, q: np.ndarray, v: np.ndarray, ends_t: np.ndarray,
                  ends_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +80,7 @@ class MpcClearance:
         nz = ends_q.shape[2]
         self.rows = 0
         distances, gradient = self.collision.separation_gradients(q, self.required + ACTIVE)
-        self._at = (q.copy(), distances, gradient)
+        self._at = (q.copy(), distances)
         near = np.flatnonzero((distances < self.required + ACTIVE)
                               & (np.linalg.norm(gradient, axis=1) > _MOVES))
         if not len(near):
@@ -127,7 +128,7 @@ class MpcClearance:
             # moves further than the chain levers allow; a linear estimate would miss a
             # part swinging in behind the closest): the FCL query at the stop point only
             # for the pairs that may be near there.
-            q, d_q, _ = self._at
+            q, d_q = self._at
             maybe = d_q - self._levers @ np.abs(first - q) < self.required + STOP_ACTIVE
             if not maybe.any():
                 return none

@@ -111,6 +111,7 @@ class CollisionFilter:
         self._carriers[id(self._exact.cabin_shape)] = wrist
         self._carriers[id(self._exact.pilot_shape)] = wrist
         self._nearest = fcl.DistanceRequest(enable_nearest_points=True)
+        self._plain = fcl.DistanceRequest()
         self._grown = {c: MovingSet(*args, self.margin + c) for c in (0.0, *clearances)}
         self._pose_q: np.ndarray | None = None  # pragma: no mutate (cache)
         self._pose: tuple | None = None  # pragma: no mutate (cache)
@@ -199,19 +200,32 @@ class CollisionFilter:
         the cabin's to each robot link of :attr:`SELF_CARRIERS` [m]: one smooth distance per
         pair of things that can meet (FCL: -1 in contact), where :meth:`pair_distances`
         gives the scene's closest only."""
+        return np.array([r.min_distance for r in self._pair_results(q, self._plain)])
+
+    def _pair_results(self, q: np.ndarray, request, pairs: np.ndarray | None = None) -> list:
+        """FCL's distance result for each pair of :meth:`separations` at configuration q,
+        under ``request`` (None for a pair the boolean mask ``pairs`` leaves out)."""
         self._place(q, self._exact)
-        out = []
-        for obstacle in self._scene.getObjects():
-            data = fcl.DistanceData()
-            self._exact.manager.distance(obstacle, data, fcl.defaultDistanceCallback)
-            out.append(data.result.min_distance)
+        # (manager, object) per obstacle, then the base's; then the cabin to each link.
+        queries = [(self._exact.manager, obstacle) for obstacle in self._scene.getObjects()]
         if len(self._queries) > 1:
-            data = fcl.DistanceData()
-            self._base_scene.distance(self._exact.base, data, fcl.defaultDistanceCallback)
-            out.append(data.result.min_distance)
-        for link in self._exact.links[:-1]:
-            out.append(fcl.distance(self._exact.cabin, link))
-        return np.array(out)
+            queries.append((self._base_scene, self._exact.base))
+        results = []
+        for k, (manager, obj) in enumerate(queries):
+            if pairs is not None and not pairs[k]:
+                results.append(None)
+                continue
+            data = fcl.DistanceData(request)
+            manager.distance(obj, data, fcl.defaultDistanceCallback)
+            results.append(data.result)
+        for k, link in enumerate(self._exact.links[:-1], start=len(queries)):
+            if pairs is not None and not pairs[k]:
+                results.append(None)
+                continue
+            result = fcl.DistanceResult()
+            fcl.distance(self._exact.cabin, link, request, result)
+            results.append(result)
+        return results
 
     def separation_gradients(self, q: np.ndarray, within: float = math.inf,
                              pairs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -223,27 +237,8 @@ class CollisionFilter:
         differences of the distances. ``pairs`` (a boolean mask): only those are measured,
         the others' distances infinite."""
         q = np.asarray(q, dtype=float)
-        self._place(q, self._exact)
         m, d = self.model.model, self.model.data
-        # (manager, object) per obstacle, then the base's.
-        queries = [(self._exact.manager, obstacle) for obstacle in self._scene.getObjects()]
-        if len(self._queries) > 1:
-            queries.append((self._base_scene, self._exact.base))
-        results = []
-        for k, (manager, obj) in enumerate(queries):
-            if pairs is not None and not pairs[k]:
-                results.append(None)
-                continue
-            data = fcl.DistanceData(self._nearest)
-            manager.distance(obj, data, fcl.defaultDistanceCallback)
-            results.append(data.result)
-        for k, link in enumerate(self._exact.links[:-1], start=len(queries)):
-            if pairs is not None and not pairs[k]:
-                results.append(None)
-                continue
-            result = fcl.DistanceResult()
-            fcl.distance(self._exact.cabin, link, self._nearest, result)
-            results.append(result)
+        results = self._pair_results(q, self._nearest, pairs)
         distances = np.array([math.inf if r is None else r.min_distance for r in results])
         gradient = np.zeros((len(results), 7))
         if not np.any(distances < within):
