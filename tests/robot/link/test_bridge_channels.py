@@ -61,7 +61,7 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
                                                            port=bridge.config.egm.track_port)))
                 feedback[0] = track_replies[-1].track
                 time.sleep(0.004)
-            published = states.wait_for(300)
+            published = states.wait_for(300, timeout=10.0)
     finally:
         bridge.close()
     assert all(r.track is None and r.joints is not None for r in robot_replies)

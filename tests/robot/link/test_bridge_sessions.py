@@ -157,9 +157,12 @@ def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge)
     with Listener(bridge, bridge.keys.joint_state) as listener:
         time.sleep(0.2)
         with controller() as sock:
-            for data in messages:
+            for n, data in enumerate(messages, start=1):
                 assert exchange(sock, bridge, data) is not None
-        states = [decode(JointState, s) for s in listener.wait_for(5)]
+                # one at a time: the state is published best effort (dropped under
+                # congestion), and this test is about its content, not its delivery
+                listener.wait_for(n, timeout=10.0)
+        states = [decode(JointState, s) for s in listener.wait_for(5, timeout=10.0)]
     assert len(states) == 5
     assert list(states[1].positions) == pytest.approx(a.tolist(), abs=1e-9)
     assert list(states[3].positions) == pytest.approx(b.tolist(), abs=1e-9)
