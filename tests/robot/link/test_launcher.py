@@ -9,8 +9,10 @@ import pytest
 
 from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.udp_impairment import Impairment
+from tests.soak import soak_seconds
 
 pytestmark = pytest.mark.hil
+SOAK_SECONDS = soak_seconds(10.0)
 
 
 def _shm():
@@ -28,16 +30,20 @@ def _no_fault(cell):
     return cell.controller_status is not None and cell.controller_status.faults == 0
 
 
-def test_thirty_seconds_of_following(tmp_path, no_leftovers):
+def test_following_a_stream(tmp_path, no_leftovers):
+    """SOAK_SECONDS of following (10 s bounded, ROBOCUE_SOAK_SECONDS longer)."""
     with LinkProcesses(tmp_path) as cell:
         cell.start_publisher()
-        time.sleep(30)
-        cell.wait_for(lambda c: c.controller_status.cycles > 6000, 5, "controller status")
+        time.sleep(SOAK_SECONDS)
+        cell.wait_for(lambda c: c.controller_status.cycles > 200 * SOAK_SECONDS, 5,
+                      "controller status")
         bridge, controller = cell.bridge_status, cell.controller_status
     assert controller.faults == 0 and controller.motors_on, controller
     # A host stall longer than the 50 ms lead stops the robot and joins the stream again:
     # safe, and counted, but not the point here.
-    assert bridge.state in ("following", "resuming") and bridge.commands > 1700, bridge
+    # The publisher's 60 Hz, less about three seconds of starting.
+    assert bridge.state in ("following", "resuming"), bridge
+    assert bridge.commands > 60 * (SOAK_SECONDS - 3), bridge
     # A cycle without a reply needs the host to stall a whole cycle (tools/soak_egm.py
     # measures how often: about 0.1 % here, more on a shared host: 5.2 % once under another
     # tenant's load); a bridge that fails to answer would miss them all.
