@@ -9,7 +9,7 @@ import pytest
 from aircraft.mock_model import MockFlightModel, MotionScript
 from pipeline.cueing.cue_file import COLUMNS
 from tests.pipeline.cli.conftest import IC
-from tests.pipeline.cli.test_flight import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import assert_one_line_error, robocue
 
 
 @pytest.mark.parametrize("algo", ["classical", "optimal", "mpc"])

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from tests.pipeline.cli.test_flight import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import assert_one_line_error, robocue
 
 
 def test_evaluate_writes_the_table(tmp_path, flight_csv):

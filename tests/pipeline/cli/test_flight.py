@@ -1,7 +1,6 @@
 """The robocue command behaves like a good Unix tool: help everywhere, one-line errors."""
 
 import json
-import os
 import shutil
 import subprocess
 import sys
@@ -12,24 +11,9 @@ import pytest
 
 from aircraft.recording import read_run
 from aircraft.scenario import shipped_scenarios
+from tests.pipeline.cli.runner import assert_one_line_error, robocue, robocue_process
 
 SUBCOMMANDS = ("scenarios", "aircraft", "fly", "export")
-
-
-def robocue(*args, cwd=None):
-    """Runs the CLI in a fresh interpreter: real exit codes, real stderr."""
-    return subprocess.run([sys.executable, "-m", "pipeline.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=300,
-                          env={**os.environ, "PYTHONPATH": str(Path(__file__).parents[3])})
-
-
-def assert_one_line_error(proc, code, pattern):
-    assert proc.returncode == code, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert "Traceback" not in proc.stderr
-    assert lines[0].startswith("robocue: error: ")
-    assert pattern in lines[0]
 
 
 def test_console_script_is_installed():
@@ -53,6 +37,18 @@ def test_scenarios_lists_every_shipped_scenario():
     assert names == list(shipped_scenarios())
     rows = json.loads(robocue("scenarios", "--json").stdout)
     assert {r["name"] for r in rows} == set(shipped_scenarios())
+
+
+@pytest.mark.parametrize("argv, code, message", [
+    (("fly", "lrop-99x"), 2, "unknown scenario 'lrop-99x'"),
+    (("fly", "cruise-1c", "--aircraft", "c999"), 2, "unknown aircraft 'c999'"),
+    (("robot", "ik", "9000", "0", "2500", "0", "0", "0"), 1, "pose not reachable"),
+    (("evaluate", "--sequential", "--algos", "fancy"), 2, "unknown algorithm 'fancy'"),
+])
+def test_one_line_errors_in_a_fresh_interpreter(argv, code, message):
+    """The other tests run the command in this interpreter; here the whole process's stderr
+    (what JSBSim, Pinocchio or Dask might print on their own) is one line too."""
+    assert_one_line_error(robocue_process(*argv), code, message)
 
 
 def test_unknown_scenario():

@@ -2,7 +2,7 @@
 
 import json
 
-from tests.pipeline.cli.test_flight import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import assert_one_line_error, robocue
 
 
 def test_fk_at_zero():

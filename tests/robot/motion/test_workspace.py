@@ -16,7 +16,7 @@ from robot.motion.workspace import (
     largest_rectangle,
     recommend_neutral,
 )
-from tests.pipeline.cli.test_flight import robocue
+from tests.pipeline.cli.runner import robocue
 
 BUDGET = np.array([0.5, 0.4, 0.3, math.radians(15), math.radians(15), math.radians(20)])
 
