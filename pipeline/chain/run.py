@@ -5,7 +5,8 @@ bridge → the mock controller (each its own process, on loopback, with embedded
 Offline (the default) the bridge and the mock controller run in lockstep, on simulated time:
 the controller asks for its next cycle when the last was answered and the bridge answers
 when the commands cover it, so an offline run is as fast as the loop allows and its result
-does not depend on the host's load. ``realtime`` paces the flight at 60 Hz and the controller
+does not depend on the host's load; the two link processes share one CPU, the flight runs
+on the others (:mod:`robot.link.realtime`). ``realtime`` paces the flight at 60 Hz and the controller
 on its own 4 ms clock, as on the real cell.
 
 Everything goes into the run database as it happens (aircraft samples and events, cues,
@@ -45,6 +46,7 @@ from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
+from robot.link.realtime import lockstep_split, pin
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
@@ -220,7 +222,10 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     if known_future:
         future = []
         fly(scenario, JSBSimFlightModel, on_frame=lambda sample, _phase: future.append(sample))
-    settings = LaunchSettings(link=link_file, lockstep=not realtime)
+    # Offline the link's two processes take turns on one CPU, the flight on the others.
+    split = None if realtime else lockstep_split()
+    settings = LaunchSettings(link=link_file, lockstep=not realtime,
+                              link_cpu=None if split is None else split[0])
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
             LinkProcesses(Path(directory), settings) as link, RunRecorder(out) as recorder:
         # Offline, no command may be lost (the controller waits for them); live, a late one
@@ -235,9 +240,17 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                                         future=future),
                             RobotMotionStage(model), publisher.put)
         loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress)
+        before = None
+        if split is not None:
+            try:
+                before = pin(split[1])
+            except OSError:  # a CPU set that forbids it: the system's placement, as before
+                pass
         try:
             _fly(scenario, loop, link, recorder, realtime)
         finally:
+            if before is not None:
+                pin(before)
             # However the run ended: no more feedback, then everything taken is written.
             try:
                 link.unwatch(listening)

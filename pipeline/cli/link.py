@@ -30,6 +30,19 @@ from pipeline.cli.options import (
 from robot.motion.neutral_check import load_checked_cell
 
 
+def _pin(args: argparse.Namespace) -> None:
+    """``--cpu``: this process (every thread it starts) on that CPU."""
+    if args.cpu is None:
+        return
+    from robot.errors import LinkConfigError
+    from robot.link.realtime import pin
+
+    try:
+        pin({args.cpu})
+    except (OSError, ValueError) as exc:
+        raise LinkConfigError(f"--cpu {args.cpu}: cannot run on that CPU ({exc})") from None
+
+
 def _realtime_process() -> None:
     """Settings for a process that must answer within a cycle: the GIL handed over within
     0.2 ms rather than 5 (a Zenoh callback thread must not hold the EGM thread up), and
@@ -67,6 +80,7 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     from robot.link.bridge import EgmBridge
 
     config, cell = link_config(args), load_checked_cell(args.cell)
+    _pin(args)
     stop = stop_on_signals()
     bridge = EgmBridge(config, cell)
     _realtime_process()
@@ -82,6 +96,7 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
     from robot.link.mock.controller import MockController
 
     config, cell = link_config(args), load_checked_cell(args.cell)
+    _pin(args)
     stop = stop_on_signals()
     mock = MockController(config, cell)
     _realtime_process()
@@ -130,11 +145,17 @@ def register(sub) -> None:
         add_link(p, former="--config")
         add_cell(p)
 
+    def cpu(p) -> None:
+        p.add_argument("--cpu", type=int, metavar="N",
+                       help="run on CPU N only (robocue run gives the bridge and the mock "
+                       "controller of an offline run one CPU to share)")
+
     p = sub.add_parser("bridge", help="serve the robot controller over EGM from Zenoh joint commands",
                        description="The EGM bridge: subscribes to joint commands on Zenoh and "
                        "answers the controller's EGM messages over UDP, with a watchdog, its own "
                        "limit check and status on Zenoh. Runs until interrupted.")
     common(p)
+    cpu(p)
     p.set_defaults(func=cmd_bridge)
 
     p = sub.add_parser("mock-robot", help="a mock IRC5 controller speaking EGM",
@@ -142,6 +163,7 @@ def register(sub) -> None:
                        "cycle, follow the references with a servo model, supervise them like the "
                        "controller, publish statistics on Zenoh. Runs until interrupted.")
     common(p)
+    cpu(p)
     p.set_defaults(func=cmd_mock_robot)
 
     p = sub.add_parser("motion", help="cueing and robot motion as a process of its own",

@@ -46,7 +46,8 @@ class LaunchSettings:
     """What the launcher sets up: the link file the processes start from (None: the shipped
     one) and, where not None, what to use instead of its track channel set-up, cycle [s]
     (the mock's and the bridge's), watchdog [s] and lockstep; the impairment between
-    controller and bridge (None: direct)."""
+    controller and bridge (None: direct); the CPU the bridge and the mock controller share
+    (None: wherever the system puts them)."""
 
     link: Path | None = None
     track: str | None = None
@@ -54,6 +55,7 @@ class LaunchSettings:
     watchdog: float | None = None
     impairment: Impairment | None = None
     lockstep: bool | None = None
+    link_cpu: int | None = None
     cell_name: str = field(default_factory=lambda: f"hil{os.getpid()}")
 
 
@@ -171,8 +173,8 @@ class LinkProcesses:
 
     def start(self) -> "LinkProcesses":
         try:
-            self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config)],
-                                   self._lifeline)
+            self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config),
+                                              *self._cpu_args()], self._lifeline)
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
@@ -188,9 +190,14 @@ class LinkProcesses:
             raise
         return self
 
+    def _cpu_args(self) -> list[str]:
+        cpu = self.settings.link_cpu
+        return [] if cpu is None else ["--cpu", str(cpu)]
+
     def start_controller(self) -> None:
         self.controller = _Process("mock-robot", ["mock-robot", "--link",
-                                                  str(self.controller_config)], self._lifeline)
+                                                  str(self.controller_config),
+                                                  *self._cpu_args()], self._lifeline)
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:

@@ -1,9 +1,17 @@
-"""Real-time scheduling for the threads that must answer within a controller cycle.
+"""Scheduling for the link's processes: real time for the threads that must answer within a
+controller cycle, and the CPUs of a lockstep run.
 
 On Linux a thread may ask for SCHED_FIFO at a priority (1..99; needs root or
 CAP_SYS_NICE): the kernel then runs it before every ordinary thread (Zenoh's, the flight
 model's, the garbage collector's victims), which is what keeps a 4 ms cycle on a loaded host.
 Where that is not allowed the thread keeps the ordinary policy and says so once.
+
+In lockstep (offline, on simulated time) the bridge and the mock controller take turns, a
+hand-over each way every controller cycle, while the flight runs ahead in the launching
+process. On separate CPUs every hand-over wakes a sleeping CPU (on a virtual machine a
+halted virtual CPU, which costs about as much as the cycle's work); so the two link
+processes share one CPU, where a hand-over is a context switch, and the flight keeps the
+others (measured with ``tools/bench_main_job.py``; figures in the README).
 """
 
 from __future__ import annotations
@@ -29,3 +37,25 @@ def request_realtime(priority: int, name: str) -> bool:
 def release_realtime() -> None:
     """Back to the ordinary policy for the calling thread."""
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def lockstep_split() -> tuple[int, set[int]] | None:
+    """(the CPU the link's processes of a lockstep run share, the CPUs left to the flight):
+    the last CPU this process may run on, and the rest; None with fewer than two."""
+    if not hasattr(os, "sched_getaffinity"):
+        return None
+    allowed = os.sched_getaffinity(0)
+    if len(allowed) < 2:
+        return None
+    link = max(allowed)
+    return link, allowed - {link}
+
+
+def pin(cpus: set[int]) -> set[int] | None:
+    """Pins the calling thread (and the threads it starts from now on) to ``cpus``; returns
+    the CPUs it could run on before (None where affinity cannot be set)."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cpus)
+    return before

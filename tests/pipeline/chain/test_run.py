@@ -254,3 +254,23 @@ def test_a_fault_of_the_chain_itself_is_recorded_as_the_runs_end(tmp_path, monke
     events = db.execute("SELECT kind, message FROM events").fetchall()
     db.close()
     assert ("run", "RobotError: Ruckig failed at t=0.483 s: deliberately") in events
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one CPU: nothing to share out")
+def test_an_offline_run_gives_the_link_one_cpu_and_the_flight_the_others(tmp_path):
+    """The bridge and the mock controller take turns on the last CPU; the flight runs on
+    the others while it flies, and has them all again afterwards."""
+    allowed = os.sched_getaffinity(0)
+    seen = {}
+
+    def started(link):
+        seen["bridge"] = os.sched_getaffinity(link.bridge.popen.pid)
+        seen["controller"] = os.sched_getaffinity(link.controller.popen.pid)
+
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    run(str(scenario), load_config(), load_cell(), tmp_path / "short.db", on_started=started,
+        progress=lambda t: seen.setdefault("flight", os.sched_getaffinity(0)))
+    assert seen["bridge"] == seen["controller"] == {max(allowed)}
+    assert seen["flight"] == allowed - {max(allowed)}
+    assert os.sched_getaffinity(0) == allowed

@@ -5,6 +5,7 @@ import threading
 
 from pipeline.cli.link import _serve_until_stopped
 from robot.link.messages import BridgeStatus
+from tests.pipeline.cli.runner import assert_one_line_error, robocue
 
 
 class _Service:
@@ -38,3 +39,8 @@ def test_a_signal_stops_a_serving_service_with_exit_0(capsys):
     service = _Service(lives=1000)
     assert _serve_until_stopped(service, stop) == 0
     assert service.closed and capsys.readouterr().err == ""
+
+
+def test_a_cpu_the_process_cannot_run_on_is_a_one_line_error():
+    for command in ("bridge", "mock-robot"):
+        assert_one_line_error(robocue(command, "--cpu", "4096"), 2, "--cpu 4096: cannot run")
