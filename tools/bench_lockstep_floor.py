@@ -71,9 +71,11 @@ def _measure(cycles: int, egm: bool, wait_select: bool) -> np.ndarray:
         + (["--egm"] if egm else []) + (["--select"] if wait_select else []),
         stdout=subprocess.PIPE, text=True)
     try:
-        partner.stdout.readline()  # ready
+        if partner.stdout.readline().strip() != "ready":
+            raise SystemExit("the answering process did not start")
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind(("127.0.0.1", 0))
+        sock.settimeout(10.0)  # a partner gone (or a port taken) ends the run, not hangs it
         target = ("127.0.0.1", port)
         feedback = np.zeros(7)
         _, parse_sensor, robot_bytes, _, _ = _codec()

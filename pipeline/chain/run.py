@@ -5,8 +5,8 @@ bridge → the mock controller (each its own process, on loopback, with embedded
 Offline (the default) the bridge and the mock controller run in lockstep, on simulated time:
 the controller asks for its next cycle when the last was answered and the bridge answers
 when the commands cover it, so an offline run is as fast as the loop allows and its result
-does not depend on the host's load; the two link processes share one CPU, the flight runs
-on the others (:mod:`robot.link.realtime`). ``realtime`` paces the flight at 60 Hz and the controller
+does not depend on the host's load; the two link processes share one CPU, the flight's thread
+runs on the others (:mod:`robot.link.realtime`). ``realtime`` paces the flight at 60 Hz and the controller
 on its own 4 ms clock, as on the real cell.
 
 Everything goes into the run database as it happens (aircraft samples and events, cues,
@@ -250,7 +250,10 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             _fly(scenario, loop, link, recorder, realtime)
         finally:
             if before is not None:
-                pin(before)
+                try:
+                    pin(before)
+                except OSError:  # the CPU set changed meanwhile: the system's placement
+                    pass
             # However the run ended: no more feedback, then everything taken is written.
             try:
                 link.unwatch(listening)

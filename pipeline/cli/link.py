@@ -30,6 +30,20 @@ from pipeline.cli.options import (
 from robot.motion.neutral_check import load_checked_cell
 
 
+def _cpu_number(text: str) -> int:
+    """``--cpu``'s value: a CPU of this machine (0 to its count less one)."""
+    import os
+
+    try:
+        number = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a CPU number: {text!r}") from None
+    count = os.cpu_count() or 1
+    if not 0 <= number < count:
+        raise argparse.ArgumentTypeError(f"{number}: this machine's CPUs are 0 to {count - 1}")
+    return number
+
+
 def _pin(args: argparse.Namespace) -> None:
     """``--cpu``: this process (every thread it starts) on that CPU."""
     if args.cpu is None:
@@ -146,7 +160,7 @@ def register(sub) -> None:
         add_cell(p)
 
     def cpu(p) -> None:
-        p.add_argument("--cpu", type=int, metavar="N",
+        p.add_argument("--cpu", type=_cpu_number, metavar="N",
                        help="run on CPU N only (robocue run gives the bridge and the mock "
                        "controller of an offline run one CPU to share)")
 

@@ -10,8 +10,9 @@ In lockstep (offline, on simulated time) the bridge and the mock controller take
 hand-over each way every controller cycle, while the flight runs ahead in the launching
 process. On separate CPUs every hand-over wakes a sleeping CPU (on a virtual machine a
 halted virtual CPU, which costs about as much as the cycle's work); so the two link
-processes share one CPU, where a hand-over is a context switch, and the flight keeps the
-others (measured with ``tools/bench_main_job.py``; figures in the README).
+processes share one CPU, where a hand-over is a context switch, and the flight's thread
+keeps the others (threads the launching process started before, Zenoh's among them, stay
+where they were). Measured with ``tools/bench_main_job.py``; figures in the README.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 Zenoh, through the bridge and the mock controller: no fault, pause and resume honoured. (How
 many frames come late is the host's as much as the code's: tools/bench_live.py measures it.)"""
 
+import math
 import tempfile
 import threading
 from pathlib import Path
@@ -41,8 +42,10 @@ def test_a_live_flight_with_a_scripted_pilot():
         finally:
             for pilot in pilots:
                 pilot.stop()  # its Zenoh session closed before the test ends
-    assert outcome.frames == round(seconds * 60)
+    assert outcome.frames == math.ceil(seconds * 60 - 1e-9)
     # Late frames are wall-clock time on a shared machine: tools/bench_live.py measures them.
     assert outcome.controller_faults == 0 and outcome.controls_refused == 0
-    assert outcome.pauses == 1 and 0.83 * paused <= sum(paused_frames) <= 1.11 * paused
+    # The pause's edges move with delivery delays and host stalls: at least 40 frames of slack.
+    slack = max(0.17 * paused, 40)
+    assert outcome.pauses == 1 and paused - slack <= sum(paused_frames) <= paused + slack
     assert outcome.controls_received > 33 * seconds  # the pilot's 50 Hz, most of it

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from tests.pipeline.cli.runner import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import assert_one_line_error, robocue, robocue_process
 
 
 def test_evaluate_writes_the_table(tmp_path, flight_csv):
@@ -28,7 +28,8 @@ def test_evaluate_on_the_default_local_cluster(tmp_path, flight_csv):
     out, plain = tmp_path / "cluster.json", tmp_path / "plain.json"
     common = ("evaluate", "--scenarios", "none", "--recordings", str(flight_csv), "--algos",
               "classical,optimal")
-    assert robocue(*common, "--workers", "2", "--json", str(out)).returncode == 0
+    # A fresh interpreter: Dask's logging keeps the stream it first found.
+    assert robocue_process(*common, "--workers", "2", "--json", str(out)).returncode == 0
     assert robocue(*common, "--sequential", "--json", str(plain)).returncode == 0
     strip = [{k: v for k, v in r.items() if k not in ("frame_ms", "mpc")}
              for r in json.loads(out.read_text())]

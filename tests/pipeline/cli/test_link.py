@@ -3,9 +3,11 @@ its own instead."""
 
 import threading
 
+import pytest
+
 from pipeline.cli.link import _serve_until_stopped
 from robot.link.messages import BridgeStatus
-from tests.pipeline.cli.runner import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import robocue
 
 
 class _Service:
@@ -41,6 +43,14 @@ def test_a_signal_stops_a_serving_service_with_exit_0(capsys):
     assert service.closed and capsys.readouterr().err == ""
 
 
-def test_a_cpu_the_process_cannot_run_on_is_a_one_line_error():
+@pytest.mark.parametrize("value, message", [("4096", "this machine's CPUs are 0 to"),
+                                            ("-1", "this machine's CPUs are 0 to"),
+                                            ("2147483648", "this machine's CPUs are 0 to"),
+                                            ("one", "not a CPU number: 'one'")])
+def test_a_cpu_that_is_not_one_of_the_machines_is_a_usage_error(value, message):
     for command in ("bridge", "mock-robot"):
-        assert_one_line_error(robocue(command, "--cpu", "4096"), 2, "--cpu 4096: cannot run")
+        proc = robocue(command, "--cpu", value)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert lines[0].startswith(f"robocue {command}: error: argument --cpu: ")
+        assert message in lines[0]

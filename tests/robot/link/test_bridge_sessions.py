@@ -161,7 +161,7 @@ def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge)
                 assert exchange(sock, bridge, data) is not None
                 # one at a time: the state is published best effort (dropped under
                 # congestion), and this test is about its content, not its delivery
-                listener.wait_for(n, timeout=10.0)
+                assert len(listener.wait_for(n, timeout=10.0)) >= n, n
         states = [decode(JointState, s) for s in listener.wait_for(5, timeout=10.0)]
     assert len(states) == 5
     assert list(states[1].positions) == pytest.approx(a.tolist(), abs=1e-9)
