@@ -104,6 +104,16 @@ def test_impossible_initial_condition(tmp_path):
     assert not (tmp_path / "slow.db").exists()
 
 
+def test_jsbsims_errors_are_one_line_in_a_fresh_interpreter(tmp_path):
+    """A trim that fails and a flight that diverges, JSBSim running: nothing of its own on
+    the process's stderr."""
+    assert_one_line_error(robocue_process("fly", _short(tmp_path, "slow", speed=8),
+                                          cwd=tmp_path), 2, "cannot be trimmed")
+    path = _short(tmp_path, "dive", height=300, duration=60, extra="elevator = 1.0\nthrottle = 1.0")
+    assert_one_line_error(robocue_process("fly", path, "--out", str(tmp_path / "dive.db")), 1,
+                          "flight diverged at t=")
+
+
 def test_diverging_flight_exits_1_and_keeps_the_recording(tmp_path):
     path = _short(tmp_path, "dive", height=300, duration=60, extra="elevator = 1.0\nthrottle = 1.0")
     proc = robocue("fly", path, "--out", str(tmp_path / "dive.db"))
