@@ -5,9 +5,9 @@ bridge → the mock controller (each its own process, on loopback, with embedded
 Offline (the default) the bridge and the mock controller run in lockstep, on simulated time:
 the controller asks for its next cycle when the last was answered and the bridge answers
 when the commands cover it, so an offline run is as fast as the loop allows and its result
-does not depend on the host's load; the two link processes share one CPU, the flight's thread
-runs on the others (:mod:`robot.link.realtime`). ``realtime`` paces the flight at 60 Hz and the controller
-on its own 4 ms clock, as on the real cell.
+does not depend on the host's load. ``realtime`` paces the flight at 60 Hz and the controller
+on its own 4 ms clock, as on the real cell. Both ways the two link processes share one CPU
+and the flight's thread runs on the others (:mod:`robot.link.realtime`).
 
 Everything goes into the run database as it happens (aircraft samples and events, cues,
 joint commands, controller feedback, stage costs: a batch a second, so a killed run loses at
@@ -46,7 +46,7 @@ from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.realtime import lockstep_split, pin
+from robot.link.realtime import link_split, pin
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
@@ -179,9 +179,8 @@ def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: Ru
         # The controller plays the last commands, then the bridge brings it to rest.
         try:
             link.wait_for(lambda c: c.check_alive() is None
-                          and c.bridge_status.state == "holding"
-                          and c.bridge_status.commands >= len(loop.frames), DRAIN_TIMEOUT,
-                          "the controller to play the last commands")
+                          and drained(c.bridge_status, len(loop.frames), realtime),
+                          DRAIN_TIMEOUT, "the controller to play the last commands")
         except LinkTimeout:
             recorder.finish("failed", "the controller did not play the last commands")
             raise RunError("the controller did not play the last commands within "
@@ -192,12 +191,34 @@ def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: Ru
             raise RunError(f"{exc} while the controller played the last commands (the "
                            "recording is kept)") from None
         time.sleep(0.3)  # the last statuses and feedback
+        missing = len(loop.frames) - link.bridge_status.commands
+        if missing > 0:  # real time only: its commands are sent best effort
+            recorder.event(loop.t, "run", f"{missing} of {len(loop.frames)} joint commands "
+                           "never reached the bridge")
     except KeyboardInterrupt as exc:
         # Also while the controller plays the last commands, after the flight recorded
         # itself completed.
         if recorder.run_id is not None:
             recorder.finish("interrupted", str(exc) or "stopped by the user")
         raise
+
+
+QUIET_AFTER = 1.0
+"""How long [s] a bridge at rest must have had no command for a real-time run's last
+commands to count as played although some never arrived."""
+
+
+def drained(status, frames: int, realtime: bool) -> bool:
+    """Whether the bridge (its ``status``) has played the run's ``frames`` commands and
+    brought the robot to rest. Offline every command arrives (the publisher waits for the
+    bridge). In real time a command may be dropped on the way (a late one is worth less than
+    the next frame), so a bridge at rest with no command for :data:`QUIET_AFTER` has played
+    all that will come."""
+    if status is None or status.state != "holding":
+        return False
+    if status.commands >= frames:
+        return True
+    return realtime and status.command_age_ms > QUIET_AFTER * 1000
 
 
 def _record_unreadable(recorder: RunRecorder, feedback: ControllerFeedback, t: float) -> None:
@@ -222,8 +243,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     if known_future:
         future = []
         fly(scenario, JSBSimFlightModel, on_frame=lambda sample, _phase: future.append(sample))
-    # Offline the link's two processes take turns on one CPU, the flight on the others.
-    split = None if realtime else lockstep_split()
+    # The link's two processes take turns on one CPU, the flight's thread on the others.
+    split = link_split()
     settings = LaunchSettings(link=link_file, lockstep=not realtime,
                               link_cpu=None if split is None else split[0])
     with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \

@@ -1,5 +1,5 @@
 """Scheduling for the link's processes: real time for the threads that must answer within a
-controller cycle, and the CPUs of a lockstep run.
+controller cycle, and the CPUs of a run.
 
 On Linux a thread may ask for SCHED_FIFO at a priority (1..99; needs root or
 CAP_SYS_NICE): the kernel then runs it before every ordinary thread (Zenoh's, the flight
@@ -12,7 +12,9 @@ process. On separate CPUs every hand-over wakes a sleeping CPU (on a virtual mac
 halted virtual CPU, which costs about as much as the cycle's work); so the two link
 processes share one CPU, where a hand-over is a context switch, and the flight's thread
 keeps the others (threads the launching process started before, Zenoh's among them, stay
-where they were). Measured with ``tools/bench_main_job.py``; figures in the README.
+where they were). In real time the same split keeps the link's SCHED_FIFO threads off the
+flight's CPU. Measured with ``tools/bench_main_job.py`` and ``tools/bench_run_realtime.py``;
+figures in the README.
 """
 
 from __future__ import annotations
@@ -40,8 +42,8 @@ def release_realtime() -> None:
     os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
 
 
-def lockstep_split() -> tuple[int, set[int]] | None:
-    """(the CPU the link's processes of a lockstep run share, the CPUs left to the flight):
+def link_split() -> tuple[int, set[int]] | None:
+    """(the CPU the link's processes of a run share, the CPUs left to the flight's thread):
     the last CPU this process may run on, and the rest; None with fewer than two."""
     if not hasattr(os, "sched_getaffinity"):
         return None

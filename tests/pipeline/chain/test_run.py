@@ -274,3 +274,22 @@ def test_an_offline_run_gives_the_link_one_cpu_and_the_flight_the_others(tmp_pat
     assert seen["bridge"] == seen["controller"] == {max(allowed)}
     assert seen["flight"] == allowed - {max(allowed)}
     assert os.sched_getaffinity(0) == allowed
+
+
+def test_a_real_time_run_is_played_out_when_its_bridge_rests_without_commands():
+    """Offline every command must arrive; in real time (commands best effort) a bridge at
+    rest that has had none for QUIET_AFTER has played all that will come; never one that
+    still moves."""
+    from pipeline.chain.run import QUIET_AFTER, drained
+    from robot.link.messages import BridgeStatus
+
+    def status(state, commands, age_s):
+        return BridgeStatus(state=state, commands=commands, command_age_ms=age_s * 1000)
+
+    assert drained(status("holding", 100, 0.0), 100, realtime=False)
+    assert not drained(status("holding", 99, 60.0), 100, realtime=False)
+    assert not drained(status("holding", 99, QUIET_AFTER / 2), 100, realtime=True)
+    assert drained(status("holding", 99, QUIET_AFTER * 1.5), 100, realtime=True)
+    assert not drained(status("following", 99, QUIET_AFTER * 1.5), 100, realtime=True)
+    assert not drained(status("following", 100, 0.0), 100, realtime=False)
+    assert not drained(None, 100, realtime=True)
