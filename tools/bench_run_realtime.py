@@ -6,7 +6,7 @@ cueing, robot, publish) and end to end (the chain: flight frame to command publi
 median and p99 [us], the whole frame's (with the recording and the link's check) and the
 controller's cycles without a reply.
 
-    .venv/bin/python tools/bench_run_realtime.py [SCENARIO] [--repeats N]
+    .venv/bin/python tools/bench_run_realtime.py [SCENARIO] [--repeats N] [--algo A]
 """
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.realtime import link_split, pin
+from robot.link.realtime import link_split, pinned
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
 
@@ -261,20 +261,10 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                                         future=future),
                             RobotMotionStage(model), publisher.put)
         loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress)
-        before = None
-        if split is not None:
-            try:
-                before = pin(split[1])
-            except OSError:  # a CPU set that forbids it: the system's placement, as before
-                pass
         try:
-            _fly(scenario, loop, link, recorder, realtime)
+            with pinned(None if split is None else split[1]):
+                _fly(scenario, loop, link, recorder, realtime)
         finally:
-            if before is not None:
-                try:
-                    pin(before)
-                except OSError:  # the CPU set changed meanwhile: the system's placement
-                    pass
             # However the run ended: no more feedback, then everything taken is written.
             try:
                 link.unwatch(listening)

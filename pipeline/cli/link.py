@@ -53,7 +53,7 @@ def _pin(args: argparse.Namespace) -> None:
 
     try:
         pin({args.cpu})
-    except (OSError, ValueError) as exc:
+    except OSError as exc:
         raise LinkConfigError(f"--cpu {args.cpu}: cannot run on that CPU ({exc})") from None
 
 
@@ -162,7 +162,7 @@ def register(sub) -> None:
     def cpu(p) -> None:
         p.add_argument("--cpu", type=_cpu_number, metavar="N",
                        help="run on CPU N only (robocue run gives the bridge and the mock "
-                       "controller of an offline run one CPU to share)")
+                       "controller one CPU to share)")
 
     p = sub.add_parser("bridge", help="serve the robot controller over EGM from Zenoh joint commands",
                        description="The EGM bridge: subscribes to joint commands on Zenoh and "

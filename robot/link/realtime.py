@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 
 def request_realtime(priority: int, name: str) -> bool:
@@ -62,3 +64,23 @@ def pin(cpus: set[int]) -> set[int] | None:
     before = os.sched_getaffinity(0)
     os.sched_setaffinity(0, cpus)
     return before
+
+
+@contextmanager
+def pinned(cpus: set[int] | None) -> Iterator[None]:
+    """The calling thread on ``cpus`` for the block and back on its CPUs afterwards, however
+    the block ends; left as it is for None, or where the system forbids either change."""
+    before = None
+    if cpus is not None:
+        try:
+            before = pin(cpus)
+        except OSError:
+            pass
+    try:
+        yield
+    finally:
+        if before is not None:
+            try:
+                pin(before)
+            except OSError:  # the CPU set changed meanwhile: the system's placement
+                pass
