@@ -9,14 +9,14 @@ from pathlib import Path
 
 from aircraft.catalog import aircraft_profile, supported_aircraft
 from aircraft.csv_layout import write_csv
-from aircraft.errors import AircraftError
+from aircraft.errors import AircraftError, OutputError
 from aircraft.flight import fly
 from aircraft.flight_model import FRAME_RATE
 from aircraft.output_path import check_outputs
 from aircraft.recording import RunRecorder, check_run_database, read_run
 from aircraft.scenario import load_scenario, shipped_scenarios
 from aircraft.summary import summarise
-from pipeline.cli.options import add_link, default_database, positive_seconds
+from pipeline.cli.options import add_flightgear, add_link, default_database, positive_seconds
 from pipeline.cli.progress import ProgressBar
 
 
@@ -57,6 +57,8 @@ def _jsbsim_factory(name: str):
 
 
 def _cmd_fly(args: argparse.Namespace) -> int:
+    if args.flightgear and not args.realtime:
+        raise OutputError("--flightgear needs --realtime (the visuals follow the wall clock)")
     scenario = load_scenario(args.scenario)
     if args.aircraft is not None:
         scenario = scenario.with_aircraft(args.aircraft)
@@ -67,12 +69,22 @@ def _cmd_fly(args: argparse.Namespace) -> int:
     expected = min(scenario.nominal_duration, args.duration or math.inf)
     progress = ProgressBar(expected, scenario.name,
                            enabled=False if args.realtime or args.json else None)
-    on_frame, publishing = (lambda s, phase: progress.update(s.t, phase)), None
+    sinks, publishing, visuals = [lambda s, phase: progress.update(s.t, phase)], None, None
+    if args.flightgear:
+        from aircraft.flightgear import FlightGearOutput
+
+        visuals = FlightGearOutput(args.flightgear, aircraft_profile(scenario.aircraft).engines)
+        sinks.append(lambda s, _phase: visuals.send(s))
     if args.publish:
         from pipeline.chain.aircraft_publisher import AircraftPublisher
 
         publishing = AircraftPublisher(Path(args.link) if args.link else None)
-        on_frame = publishing.frame
+        sinks[0] = publishing.frame
+
+    def on_frame(s, phase) -> None:
+        for sink in sinks:
+            sink(s, phase)
+
     with RunRecorder(out) as recorder:
         try:
             result = fly(scenario, _jsbsim_factory, recorder=recorder, realtime=args.realtime,
@@ -88,6 +100,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
             progress.close()
             if publishing is not None:
                 publishing.close()
+            if visuals is not None:
+                visuals.close()
     summary = summarise(result.samples, scenario.runway)
     pacing = result.pacing
     if args.json:
@@ -101,6 +115,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
                 "on_runway": scenario.runway.contains(td.x, td.y)},
             "late_frames": pacing.late, "worst_late_s": pacing.worst_late,
             "wall_s": pacing.wall,
+            "flightgear_datagrams": None if visuals is None else visuals.sent,
         }, indent=2))
         return 0
     print(f"{scenario.name}: {scenario.aircraft}, recorded as run {result.run_id} in {out}")
@@ -110,6 +125,10 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         mean = pacing.wall / max(pacing.frames - 1, 1)
         print(f"  real time        mean frame {mean * 1000:.3f} ms, {pacing.late} late frames"
               + (f" (worst late by {pacing.worst_late * 1000:.1f} ms)" if pacing.late else ""))
+        if visuals is not None:
+            host, port = args.flightgear
+            print(f"  flightgear       {visuals.sent} datagrams to {host}:{port}"
+                  + (f", {visuals.failed} not sent" if visuals.failed else ""))
     else:
         speed = summary.duration / pacing.wall if pacing.wall > 0 else math.inf
         print(f"  wall time        {pacing.wall:.2f} s ({speed:.0f}x real time)")
@@ -147,6 +166,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--publish", action="store_true",
                    help="publish every frame's aircraft state on Zenoh (for robocue motion)")
+    add_flightgear(p)
     add_link(p)
     p.set_defaults(func=_cmd_fly)
     p = sub.add_parser("export", help="export a recorded run as CSV",

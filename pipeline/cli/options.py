@@ -76,6 +76,24 @@ def add_algorithm(parser: argparse.ArgumentParser) -> None:
                         help="the filter file of --algo ga (written by robocue tune)")
 
 
+def _flightgear_address(text: str) -> tuple[str, int]:
+    from aircraft.errors import OutputError
+    from aircraft.flightgear import parse_address
+
+    try:
+        return parse_address(text)
+    except OutputError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix(f"--flightgear {text!r}: ")) from None
+
+
+def add_flightgear(parser: argparse.ArgumentParser) -> None:
+    """``--flightgear HOST:PORT``: the aircraft's state to FlightGear every frame."""
+    parser.add_argument("--flightgear", type=_flightgear_address, metavar="HOST:PORT",
+                        help="send the aircraft's state every frame to FlightGear's native "
+                        "FDM input there (fgfs --fdm=external "
+                        "--native-fdm=socket,in,60,,PORT,udp)")
+
+
 def add_known_future(parser: argparse.ArgumentParser) -> None:
     """``--known-future``: the MPC sees the whole scripted flight ahead (a bound, not causal)."""
     parser.add_argument("--known-future", action="store_true",

@@ -243,3 +243,45 @@ def test_an_empty_aircraft_name_is_an_error(tmp_path):
     assert_one_line_error(robocue("fly", "cruise-1c", "--aircraft", "", cwd=tmp_path), 2,
                           "unknown aircraft ''")
     assert _files(tmp_path) == []
+
+
+@pytest.mark.jsbsim
+def test_fly_realtime_slaves_flightgear(tmp_path):
+    """``fly --realtime --flightgear``: a datagram a frame, each of FlightGear's version and
+    size, carrying the recorded samples' positions."""
+    import socket
+    import struct
+
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    receiver.bind(("127.0.0.1", 0))
+    receiver.settimeout(0.0)
+    port = receiver.getsockname()[1]
+    try:
+        proc = robocue("fly", "takeoff-rotation", "--realtime", "--duration", "0.5", "--json",
+                       "--out", tmp_path / "fg.db", "--flightgear", f"127.0.0.1:{port}")
+        datagrams = []
+        while True:
+            try:
+                datagrams.append(receiver.recv(2048))
+            except BlockingIOError:
+                break
+    finally:
+        receiver.close()
+    assert proc.returncode == 0, proc.stderr
+    _, samples = read_run(tmp_path / "fg.db")
+    assert json.loads(proc.stdout)["flightgear_datagrams"] == len(samples) == len(datagrams)
+    for s, data in zip(samples, datagrams, strict=True):
+        version, _, lon, lat, alt = struct.unpack_from(">II3d", data)
+        assert (len(data), version) == (408, 24) and (lon, lat, alt) == (s.lon, s.lat, s.alt_msl)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--flightgear", "127.0.0.1:5550"], "--flightgear needs --realtime"),
+    (["--realtime", "--flightgear", "5550"], "expected HOST:PORT"),
+    (["--realtime", "--flightgear", "no-such-host.invalid:5550"], "no-such-host.invalid"),
+])
+def test_flightgear_address_errors(tmp_path, argv, message):
+    proc = robocue("fly", "takeoff-rotation", "--out", tmp_path / "x.db", *argv)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and message in lines[0], proc.stderr
+    assert not (tmp_path / "x.db").exists()
