@@ -17,6 +17,7 @@ from importlib import metadata
 from pathlib import Path
 
 from aircraft.errors import RecordingError
+from aircraft.flight_model import Controls
 from aircraft.sample import SAMPLE_FIELDS, AircraftSample, FlightPhase
 
 SCHEMA_VERSION = 2
@@ -46,6 +47,14 @@ CREATE TABLE IF NOT EXISTS samples (
     run_id INTEGER NOT NULL REFERENCES runs(id),
     frame INTEGER NOT NULL,
     {columns},
+    PRIMARY KEY (run_id, frame)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS controls (
+    run_id INTEGER NOT NULL REFERENCES runs(id),
+    frame INTEGER NOT NULL,
+    elevator REAL NOT NULL, aileron REAL NOT NULL, rudder REAL NOT NULL, steer REAL NOT NULL,
+    throttle1 REAL, throttle2 REAL, throttle3 REAL, throttle4 REAL,
+    flaps REAL NOT NULL, gear_down INTEGER NOT NULL, brakes REAL NOT NULL,
     PRIMARY KEY (run_id, frame)
 ) WITHOUT ROWID;
 CREATE TABLE IF NOT EXISTS events (
@@ -148,6 +157,7 @@ class RunRecorder:
         except sqlite3.Error as exc:
             raise RecordingError(f"{self.path}: not a robocue run database: {exc}") from None
         self._pending: list[tuple] = []
+        self._controls: list[tuple] = []
         self._run_id: int | None = None
         self._frames = 0
         self._last_t = 0.0
@@ -182,6 +192,14 @@ class RunRecorder:
         if len(self._pending) >= self._batch:
             self.flush()
 
+    def controls(self, c: Controls) -> None:
+        """The controls the flight model flies into the next frame appended with (table
+        ``controls``, keyed by that frame; the first frame has none). Throttles of up to four
+        engines, NULL past the aircraft's."""
+        throttle = (list(c.throttle) + [None] * 4)[:4]
+        self._controls.append((self._run_id, self._frames, c.elevator, c.aileron, c.rudder,
+                               c.steer, *throttle, c.flaps, int(c.gear_down), c.brakes))
+
     def event(self, t: float, kind: str, message: str) -> None:
         """Records an event at sim time ``t`` [s] (phase change, failure, late frame...)."""
         self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)", (self._run_id, t, kind, message))
@@ -193,13 +211,18 @@ class RunRecorder:
             with self._db:
                 if self._pending:
                     self._db.executemany(self._insert, self._pending)
+                if self._controls:
+                    self._db.executemany(f"INSERT INTO controls VALUES ({', '.join('?' * 13)})",
+                                         self._controls)
                 self._db.execute("UPDATE runs SET frames = ?, duration_s = ? WHERE id = ?",
                                  (self._frames, self._last_t, self._run_id))
         except BaseException:
             if self._committed():
                 self._pending.clear()
+                self._controls.clear()
             raise
         self._pending.clear()
+        self._controls.clear()
 
     def _committed(self) -> bool:
         """Whether the pending samples are in the database already: an interrupt can arrive
@@ -336,3 +359,20 @@ def read_events(path: Path, run_id: int) -> list[tuple[float, str, str]]:
                           (run_id,)).fetchall()
     finally:
         db.close()
+
+
+def read_controls(path: Path, run_id: int) -> list[tuple[int, Controls]]:
+    """(frame, the controls flown into it) of the run's controls, in frame order."""
+    db = _open_existing(path)
+    try:
+        rows = db.execute("SELECT frame, elevator, aileron, rudder, steer, throttle1, throttle2,"
+                          " throttle3, throttle4, flaps, gear_down, brakes FROM controls"
+                          " WHERE run_id = ? ORDER BY frame", (run_id,)).fetchall()
+    except sqlite3.OperationalError:  # written before robocue recorded controls
+        rows = []
+    finally:
+        db.close()
+    return [(frame, Controls(elevator=e, aileron=a, rudder=r, steer=st,
+                             throttle=tuple(v for v in throttle if v is not None),
+                             flaps=fl, gear_down=bool(gear), brakes=b))
+            for frame, e, a, r, st, *throttle, fl, gear, b in rows]

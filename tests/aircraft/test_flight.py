@@ -8,7 +8,7 @@ import pytest
 from aircraft.errors import FlightDiverged
 from aircraft.flight import ScenarioTimeout, fly
 from aircraft.mock_model import MockFlightModel, MotionScript
-from aircraft.recording import RunRecorder, read_events, read_run
+from aircraft.recording import RunRecorder, read_controls, read_events, read_run
 from aircraft.scenario import load_scenario
 
 TEXT = """\
@@ -45,6 +45,21 @@ def test_flight_records_every_frame(tmp_path):
     assert info.status == "completed"
     assert len(samples) == len(result.samples) == 5 * 60 + 1
     assert read_events(tmp_path / "run.db", info.id)[0][1:] == ("phase", "hold")
+
+
+def test_flight_records_the_controls_each_frame_was_flown_with(tmp_path):
+    flown = []
+
+    class Logged(MockFlightModel):
+        def step(self, controls):
+            flown.append(controls)
+            return super().step(controls)
+
+    with RunRecorder(tmp_path / "run.db") as rec:
+        fly(_scenario(tmp_path), lambda name: Logged(MotionScript.level()), recorder=rec)
+    info, samples = read_run(tmp_path / "run.db")
+    assert read_controls(tmp_path / "run.db", info.id) == list(enumerate(flown, start=1))
+    assert len(flown) == len(samples) - 1
 
 
 def test_nan_mid_flight_stops_with_a_valid_partial_recording(tmp_path):

@@ -10,7 +10,15 @@ import pytest
 from aircraft.errors import RecordingError
 from aircraft.flight_model import InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
-from aircraft.recording import RunRecorder, check_run_database, list_runs, read_events, read_run
+from aircraft.flight_model import Controls
+from aircraft.recording import (
+    RunRecorder,
+    check_run_database,
+    list_runs,
+    read_controls,
+    read_events,
+    read_run,
+)
 
 IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
                       alt_agl=300.0, airspeed=50.0, ground=False)
@@ -38,6 +46,22 @@ def test_round_trip(tmp_path):
     assert info.software_version
     assert back == samples
     assert read_events(tmp_path / "run.db", run_id) == [(1.0, "phase", "climb")]
+
+
+def test_controls_round_trip(tmp_path):
+    """The controls recorded before a frame read back under that frame, one to four engines."""
+    samples = _samples(130)
+    flown = [Controls(elevator=-0.1 * (k % 3), aileron=0.007 * k, rudder=-0.5, steer=0.2,
+                      throttle=(0.5,) * (1 + k % 4), flaps=0.25, gear_down=k % 2 == 0,
+                      brakes=0.0 if k else 1.0) for k in range(len(samples) - 1)]
+    with RunRecorder(tmp_path / "run.db") as rec:
+        run_id = rec.begin("test", "mock", 60, 120, False)
+        rec.append(samples[0])
+        for s, c in zip(samples[1:], flown, strict=True):
+            rec.controls(c)
+            rec.append(s)
+        rec.finish("completed")
+    assert read_controls(tmp_path / "run.db", run_id) == list(enumerate(flown, start=1))
 
 
 def test_wal_mode_and_batched_commits(tmp_path):
