@@ -1,9 +1,9 @@
 """``robocue live``: a pilot-in-the-loop flight in real time through the whole chain.
 
-JSBSim at 60 Hz of wall time, the pilot's controls from the Zenoh key ``pilot/controls``
-(any cockpit hardware can publish them), from a joystick (SDL2 through pygame) or the
-keyboard; cueing and robot motion in this process; the bridge and the mock controller as
-their own processes (the real controller's 4 ms clock). Commands in the controls message:
+JSBSim at 60 Hz of wall time, the pilot's controls from a source of
+:mod:`pipeline.chain.control_sources`; cueing and robot motion in this process; the bridge
+and the mock controller as their own processes (the real controller's 4 ms clock). Commands
+in the controls message:
 
 - ``pause``: the aircraft freezes; the head is brought back to neutral by the robot stage
   (IK, collision filter, Ruckig: a smooth, limited motion);
@@ -13,12 +13,21 @@ their own processes (the real controller's 4 ms clock). Commands in the controls
 
 Controls that do not decode or arrive out of range are refused (counted, the last good
 ones stay); without any, the aircraft sits on the runway at idle with the brakes on.
+
+Frame 0 is the aircraft at the threshold as the flight model starts it; a flight of S
+seconds has ``S × 60 + 1`` frames. Each frame's sample carries the live flight's clock
+(``frame / 60`` [s] from the start, pauses and resets included) as its time, so that
+everything recorded or shown of a live flight runs on one clock; the aircraft's own state
+stands still while paused. Each frame goes to ``on_frame`` as a :class:`LiveFrame` (the 3-D
+view and the recording take it there) before the next is flown.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,12 +37,12 @@ from aircraft.flight_model import FRAME_DT, Controls, InitialCondition
 from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
-from pipeline.chain.motion_chain import MotionChain
-from pipeline.errors import ControlsError
-from robot.errors import MessageError
+from aircraft.sample import AircraftSample
+from pipeline.chain.control_sources import ZenohControls
+from pipeline.chain.motion_chain import ChainFrame, MotionChain
+from pipeline.cueing.head_cue import HeadCue
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.messages import PilotControls, decode
 from robot.link.realtime import release_realtime, request_realtime
 
 LIVE_PRIORITY = 40
@@ -53,163 +62,134 @@ class LiveOutcome:
     bridge_state: str
 
 
-class ZenohControls:
-    """The newest pilot controls from ``pilot/controls``; commands queued in order."""
+@dataclass(frozen=True, slots=True)
+class LiveFrame:
+    """One frame of a live flight: its index and time on the flight's clock [s], whether
+    it was paused, the controls it was flown with (None for frame 0 and paused frames:
+    the aircraft was not flown), and the frame through the chain (while paused, the
+    neutral head cue the robot stage was given, nothing sensed of the simulator)."""
 
-    def __init__(self, engines: int):
-        self.engines = engines
-        self.controls = Controls(throttle=(0.0,) * engines, brakes=1.0)
-        self.commands: list[str] = []
-        self.received = 0
-        self.refused = 0
-        self._lock = threading.Lock()
+    index: int
+    t: float
+    paused: bool
+    controls: Controls | None
+    chain: ChainFrame
 
-    def on_sample(self, sample) -> None:
-        try:
-            message = decode(PilotControls, sample.payload.to_bytes())
-            throttle = tuple(message.throttle) or (0.0,)
-            if len(throttle) == 1 and self.engines > 1:
-                throttle = throttle * self.engines
-            controls = Controls(elevator=message.elevator, aileron=message.aileron,
-                                rudder=message.rudder, steer=message.steer,
-                                throttle=throttle[: self.engines], flaps=message.flaps,
-                                gear_down=message.gear_down, brakes=message.brakes)
-        except (MessageError, ValueError, TypeError):
-            with self._lock:
-                self.refused += 1
-            return
-        with self._lock:
-            self.received += 1
-            self.controls = controls
-            if message.command in ("pause", "resume", "reset"):
-                self.commands.append(message.command)
 
-    def take(self) -> tuple[Controls, list[str]]:
-        with self._lock:
-            commands, self.commands = self.commands, []
-            return self.controls, commands
+_ZERO = np.zeros(3)
+_UNSENSED = np.full(6, np.nan)
+
+
+def held_cue(t: float) -> HeadCue:
+    """The cue of a paused frame: the neutral head, no motion, the frozen aircraft sensing
+    nothing; what the simulator's pilot senses on the way back is not modelled (NaN)."""
+    return HeadCue(t, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO,
+                   _ZERO, _ZERO, _ZERO, _ZERO, np.zeros(6), _UNSENSED, True)
+
+
+class _Aircraft:
+    """The flight model of a live flight, reset to the threshold on demand."""
+
+    def __init__(self, aircraft: str, initial: InitialCondition):
+        self.name, self.initial = aircraft, initial
+        self.model = JSBSimFlightModel(aircraft)
+        self.sample = self.model.start(initial)
+
+    def reset(self) -> None:
+        # A fresh flight model at the threshold (JSBSim does not trim again in place).
+        self.model.close()
+        self.model = JSBSimFlightModel(self.name)
+        self.sample = self.model.start(self.initial)
+
+    def step(self, controls: Controls) -> float:
+        """Flies one frame; returns what it cost [s]."""
+        started = time.perf_counter()
+        self.sample = self.model.step(controls)
+        return time.perf_counter() - started
 
 
 def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | None,
          directory: Path, stop: threading.Event, controls_source=None,
-         on_frame=None, on_started=None, link_file: Path | None = None) -> LiveOutcome:
+         on_frame: Callable[[LiveFrame], None] | None = None, on_started=None,
+         link_file: Path | None = None, recording=None) -> LiveOutcome:
     """Flies live until ``stop`` is set or ``seconds`` have passed. ``on_started(link)``
     is called once the bridge and the controller serve (a scripted pilot starts there); they
-    start from the link file ``link_file`` (None: the shipped one)."""
+    start from the link file ``link_file`` (None: the shipped one). ``recording``
+    (a :class:`pipeline.chain.live_recording.LiveRecording`) records the flight."""
     rw = runway(runway_ident)
     lat, lon = rw.to_geodetic(0.0, 0.0)
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME_DT, realtime=True)
-    model = JSBSimFlightModel(aircraft)
+    flight = _Aircraft(aircraft, initial)
+    last = None if seconds is None else int(np.ceil(seconds / FRAME_DT - 1e-9))
     with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
-        sample = model.start(initial)
-        source = controls_source or ZenohControls(model.engines)
+        source = controls_source or ZenohControls(flight.model.engines)
         link.watch(link.keys.pilot_controls, source.on_sample)
+        if recording is not None:
+            recording.begin(f"live {runway_ident}", aircraft, link)
         publisher = JointCommandPublisher(link.session, link.keys, "live")
         paused, pauses, resets, frames = False, 0, 0, 0
-        chain.reset(sample)
+        chain.reset(flight.sample)
         if on_started is not None:
             on_started(link)
         # The frame loop before every ordinary thread (below the EGM threads, at 50).
         prioritised = request_realtime(LIVE_PRIORITY, "live")
         try:
-            while not stop.is_set() and (seconds is None or frames * FRAME_DT < seconds):
+            while not stop.is_set() and (last is None or frames <= last):
                 clock.wait()
-                controls, commands = source.take()
-                for command in commands:
-                    if command == "pause" and not paused:
-                        paused, pauses = True, pauses + 1
-                    elif command == "resume" and paused:
-                        paused = False
-                        chain.resume(sample)
-                    elif command == "reset":
-                        # A fresh flight model at the threshold (JSBSim does not trim again
-                        # in place); paused until resumed.
-                        model.close()
-                        model = JSBSimFlightModel(aircraft)
-                        sample, paused, resets = model.start(initial), True, resets + 1
-                started = time.perf_counter()
-                if not paused:
-                    sample = model.step(controls)
-                t = frames * FRAME_DT
-                flight = time.perf_counter() - started
+                t, flown, cost = frames * FRAME_DT, None, 0.0
+                if frames:
+                    controls, commands = source.take()
+                    for command in commands:
+                        if command == "pause" and not paused:
+                            paused, pauses = True, pauses + 1
+                        elif command == "resume" and paused:
+                            paused = False
+                            chain.resume(dataclasses.replace(flight.sample, t=t))
+                        elif command == "reset":
+                            flight.reset()
+                            paused, resets = True, resets + 1
+                        else:
+                            continue
+                        if recording is not None:
+                            recording.event(t, "pilot", command)
+                    if not paused:
+                        cost, flown = flight.step(controls), controls
+                sample: AircraftSample = dataclasses.replace(flight.sample, t=t)
                 if paused:
                     # Frozen: the head goes back to neutral through the robot stage.
-                    motion = chain.robot.step(t, np.zeros(3), np.eye(3))
+                    started = time.perf_counter()
+                    motion = chain.robot.step(t, _ZERO, np.eye(3))
+                    moved = time.perf_counter()
+                    publisher.put(motion.command)
+                    frame = ChainFrame(sample, held_cue(t), motion,
+                                       (0.0, 0.0, moved - started, time.perf_counter() - moved))
                 else:
-                    motion = chain.step(sample, flight).motion
-                publisher.put(motion.command)
+                    frame = chain.step(sample, cost)
+                    publisher.put(frame.motion.command)
+                live_frame = LiveFrame(frames, t, paused, flown, frame)
+                if recording is not None:
+                    recording.frame(live_frame)
                 if on_frame is not None:
-                    on_frame(frames, paused)
+                    on_frame(live_frame)
                 frames += 1
                 link.check_alive()
+        except BaseException as exc:
+            if recording is not None:
+                recording.fail(frames * FRAME_DT, exc)
+            raise
         finally:
             if prioritised:
                 release_realtime()
             publisher.undeclare()
-            model.close()
+            flight.model.close()
         time.sleep(0.3)
         report = clock.report()
         controller = link.controller_status
-        return LiveOutcome(frames, report.late, report.worst_late, source.received,
-                           source.refused, pauses, resets,
-                           controller.faults if controller else -1,
-                           link.bridge_status.state if link.bridge_status else "?")
-
-
-
-
-class PygameControls:
-    """Pilot controls from a joystick (SDL2 through pygame) or, without one, the keyboard
-    (arrows: elevator and aileron; A/D: rudder; W/S: throttle up/down; B: brakes held;
-    F: flaps step; P: pause, R: resume, X: reset). Polled once a frame."""
-
-    def __init__(self, engines: int):
-        try:
-            import pygame
-        except ImportError:
-            raise ControlsError("--controls joystick/keyboard needs pygame "
-                               "(pip install pygame)") from None
-        self._pygame = pygame
-        pygame.init()
-        pygame.joystick.init()
-        self.engines = engines
-        self._stick = pygame.joystick.Joystick(0) if pygame.joystick.get_count() else None
-        if self._stick is None:
-            pygame.display.set_mode((320, 80))
-            pygame.display.set_caption("robocue live: keyboard controls")
-        self._throttle, self._flaps = 0.0, 0.0
-        self.received, self.refused = 0, 0
-
-    def on_sample(self, _sample) -> None:
-        """Controls come from the device; Zenoh controls are ignored."""
-
-    def take(self) -> tuple[Controls, list[str]]:
-        pygame = self._pygame
-        commands = []
-        for event in pygame.event.get():
-            if event.type == pygame.KEYDOWN:
-                key = {pygame.K_p: "pause", pygame.K_r: "resume", pygame.K_x: "reset"}.get(event.key)
-                if key:
-                    commands.append(key)
-                if event.key == pygame.K_f:
-                    self._flaps = 0.0 if self._flaps >= 1.0 else min(1.0, self._flaps + 0.25)
-        if self._stick is not None:
-            axis = self._stick.get_axis
-            elevator, aileron = axis(1), axis(0)
-            rudder = -axis(3) if self._stick.get_numaxes() > 3 else 0.0
-            self._throttle = (1.0 - axis(2)) / 2 if self._stick.get_numaxes() > 2 else self._throttle
-            brakes = 1.0 if self._stick.get_numbuttons() and self._stick.get_button(0) else 0.0
-        else:
-            keys = pygame.key.get_pressed()
-            elevator = (keys[pygame.K_UP] - keys[pygame.K_DOWN]) * 0.5
-            aileron = (keys[pygame.K_RIGHT] - keys[pygame.K_LEFT]) * 0.5
-            rudder = (keys[pygame.K_a] - keys[pygame.K_d]) * 0.5
-            self._throttle = min(1.0, max(0.0, self._throttle
-                                          + (keys[pygame.K_w] - keys[pygame.K_s]) * 0.01))
-            brakes = 1.0 if keys[pygame.K_b] else 0.0
-        self.received += 1
-        clip = lambda v: max(-1.0, min(1.0, float(v)))  # noqa: E731 - one line, used four times
-        return Controls(elevator=clip(elevator), aileron=clip(aileron), rudder=clip(rudder),
-                        throttle=(self._throttle,) * self.engines, flaps=self._flaps,
-                        brakes=brakes), commands
+        outcome = LiveOutcome(frames, report.late, report.worst_late, source.received,
+                              source.refused, pauses, resets,
+                              controller.faults if controller else -1,
+                              link.bridge_status.state if link.bridge_status else "?")
+        if recording is not None:
+            recording.finish(outcome, chain.robot.events)
+        return outcome

@@ -16,6 +16,7 @@ from pipeline.cli.options import (
     add_algorithm,
     add_cell,
     add_cueing,
+    add_flightgear,
     add_known_future,
     add_link,
     cueing_config,
@@ -103,12 +104,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_live(args: argparse.Namespace) -> int:
+    import contextlib
     import tempfile
-    from pathlib import Path
 
     from aircraft.catalog import aircraft_profile
     from pipeline.chain.algorithms import make_cueing
-    from pipeline.chain.live import PygameControls, live
+    from pipeline.chain.live import live
     from pipeline.chain.motion_chain import MotionChain
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
@@ -117,20 +118,49 @@ def _cmd_live(args: argparse.Namespace) -> int:
     link = link_file(args)
     cell = load_checked_cell(args.cell)
     profile = aircraft_profile(args.aircraft)
+    out = Path(args.out) if args.out else None
+    check_outputs([args.cueing, args.filter, args.cell, args.link],
+                  files=[out] if out is not None else [])
+    if out is not None:
+        check_run_database(out)
     model = RobotModel(cell)
     chain = MotionChain(make_cueing(args.algo, cueing_config(args), model, filters=filters,
                                     realtime=True),
                         RobotMotionStage(model))
-    source = None
-    if args.controls != "zenoh":
-        source = PygameControls(profile.engines)
-    stop = stop_on_signals()
-    print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from {args.controls}; "
-          "pause, resume and reset from the controls", flush=True)
-    with tempfile.TemporaryDirectory(prefix="robocue-live-") as directory:
+    with contextlib.ExitStack() as stack:
+        sinks = []
+        if args.flightgear:
+            from aircraft.flightgear import FlightGearOutput
+
+            visuals = stack.enter_context(FlightGearOutput(args.flightgear, profile.engines))
+            sinks.append(lambda frame: visuals.send(frame.chain.sample, frame.controls))
+        recording = None
+        if out is not None:
+            from pipeline.chain.live_recording import LiveRecording
+
+            recording = stack.enter_context(LiveRecording(out))
+        source = None
+        if args.controls != "zenoh":
+            from pipeline.chain.control_sources import PygameControls
+
+            source = PygameControls(profile.engines)
+        stop = stop_on_signals()
+        print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from "
+              f"{args.controls}; pause, resume and reset from the controls"
+              + (f"; recording into {out}" if out is not None else ""), flush=True)
+
+        def on_frame(frame) -> None:
+            for sink in sinks:
+                sink(frame)
+
+        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="robocue-live-"))
         outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
-                       Path(directory), stop, source, link_file=link)
-    print(json.dumps(outcome.__dict__), flush=True)
+                       Path(directory), stop, source, on_frame=on_frame if sinks else None,
+                       link_file=link, recording=recording)
+    result = dict(outcome.__dict__)
+    if recording is not None:
+        result |= {"database": str(out), "run_id": recording.run_id}
+    print(json.dumps(result), flush=True)
     return 0 if outcome.controller_faults == 0 else 1
 
 
@@ -166,6 +196,9 @@ def register(sub) -> None:
     p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
     add_algorithm(p)
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
+    p.add_argument("--out", metavar="RUN.db", help="record the flight into this run database "
+                   "(the tables robocue run writes; an existing one gets a new run)")
+    add_flightgear(p)
     add_cueing(p)
     add_cell(p)
     add_link(p, loopback=True)

@@ -8,9 +8,8 @@ import sys
 import pytest
 
 from aircraft.errors import RecordingError
-from aircraft.flight_model import InitialCondition
+from aircraft.flight_model import Controls, InitialCondition
 from aircraft.mock_model import MockFlightModel, MotionScript
-from aircraft.flight_model import Controls
 from aircraft.recording import (
     RunRecorder,
     check_run_database,

@@ -1,15 +1,20 @@
 """robocue live in real time (20 s; ROBOCUE_SOAK_SECONDS longer) with a scripted pilot over
-Zenoh, through the bridge and the mock controller: no fault, pause and resume honoured. (How
-many frames come late is the host's as much as the code's: tools/bench_live.py measures it.)"""
+Zenoh, through the bridge and the mock controller, recorded: no fault, pause and resume
+honoured, every frame in the run database. (How many frames come late is the host's as much
+as the code's: tools/bench_live.py measures it.)"""
 
 import math
+import sqlite3
 import tempfile
 import threading
 from pathlib import Path
 
 import pytest
 
+from aircraft.flight_model import FRAME_DT
+from aircraft.recording import read_controls, read_events, read_run
 from pipeline.chain.live import live
+from pipeline.chain.live_recording import LiveRecording
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.scripted_pilot import ScriptedPilot
 from pipeline.cueing.config import load_config
@@ -24,7 +29,7 @@ SOAK_SECONDS = soak_seconds(20.0)
 pytestmark = [pytest.mark.jsbsim, pytest.mark.hil]
 
 
-def test_a_live_flight_with_a_scripted_pilot():
+def test_a_live_flight_with_a_scripted_pilot(tmp_path):
     """SOAK_SECONDS live (20 s bounded, ROBOCUE_SOAK_SECONDS=60 the full minute): a take-off
     with a pause of a tenth of the flight from half-way."""
     seconds = SOAK_SECONDS
@@ -32,20 +37,50 @@ def test_a_live_flight_with_a_scripted_pilot():
     paused = seconds / 10 * 60  # frames
     chain = MotionChain(make_stage("optimal", load_config()),
                         RobotMotionStage(RobotModel(load_cell())))
-    pilots, paused_frames = [], []
-    with tempfile.TemporaryDirectory() as directory:
+    pilots, frames = [], []
+    database = tmp_path / "live.db"
+    with tempfile.TemporaryDirectory() as directory, LiveRecording(database) as recording:
         try:
             outcome = live(chain, "c172p", "LROP/08R", seconds, Path(directory), threading.Event(),
                            on_started=lambda link: pilots.append(
                                ScriptedPilot(link, commands=pause).start()),
-                           on_frame=lambda k, paused: paused_frames.append(paused))
+                           on_frame=frames.append, recording=recording)
         finally:
             for pilot in pilots:
                 pilot.stop()  # its Zenoh session closed before the test ends
-    assert outcome.frames == math.ceil(seconds * 60 - 1e-9)
+    paused_frames = [f.paused for f in frames]
+    assert outcome.frames == len(frames) == math.ceil(seconds * 60 - 1e-9) + 1
+    assert [f.index for f in frames] == list(range(len(frames)))
+    assert [f.chain.sample.t for f in frames] == [k * FRAME_DT for k in range(len(frames))]
     # Late frames are wall-clock time on a shared machine: tools/bench_live.py measures them.
     assert outcome.controller_faults == 0 and outcome.controls_refused == 0
     # The pause's edges move with delivery delays and host stalls: at least 40 frames of slack.
     slack = max(0.17 * paused, 40)
     assert outcome.pauses == 1 and paused - slack <= sum(paused_frames) <= paused + slack
     assert outcome.controls_received > 33 * seconds  # the pilot's 50 Hz, most of it
+
+    # The recording: every frame, on the flight's clock, with what the loop handed on.
+    info, samples = read_run(database)
+    assert info.status == "completed" and info.frames == outcome.frames
+    assert info.realtime and info.scenario == "live LROP/08R"
+    assert samples == [f.chain.sample for f in frames]
+    flown = [(f.index, f.controls) for f in frames if f.controls is not None]
+    assert read_controls(database, info.id) == flown
+    assert len(flown) == outcome.frames - 1 - sum(paused_frames)
+    events = [(kind, message) for _, kind, message in read_events(database, info.id)]
+    assert ("pilot", "pause") in events and ("pilot", "resume") in events
+    db = sqlite3.connect(database)
+    try:
+        cues = db.execute("SELECT frame, x, roll, sim_x FROM cues ORDER BY frame").fetchall()
+        commands = db.execute("SELECT COUNT(*) FROM joint_commands").fetchone()[0]
+        feedback = db.execute("SELECT COUNT(*), MAX(t) - MIN(t) FROM controller_feedback").fetchone()
+        costs = db.execute("SELECT COUNT(*) FROM stage_costs").fetchone()[0]
+    finally:
+        db.close()
+    assert [c[0] for c in cues] == list(range(outcome.frames)) and costs == outcome.frames
+    for (_, x, roll, sim_x), f in zip(cues, frames, strict=True):
+        assert (x, roll) == (f.chain.cue.position[0], f.chain.cue.attitude[0])
+        assert (sim_x is None) == f.paused  # nothing modelled of the pilot's senses in a pause
+    assert commands == sum(len(f.chain.motion.command) for f in frames)
+    # The controller's 4 ms states over most of the flight (best effort: some may drop).
+    assert feedback[0] > 0.8 * seconds * 250 and feedback[1] > 0.9 * seconds

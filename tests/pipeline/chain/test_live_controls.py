@@ -8,7 +8,7 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 import pygame  # noqa: E402
 
-from pipeline.chain.live import PygameControls  # noqa: E402
+from pipeline.chain.control_sources import PygameControls  # noqa: E402
 
 
 def test_keys_become_commands_and_controls():

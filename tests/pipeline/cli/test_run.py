@@ -1,0 +1,50 @@
+"""``robocue live`` as a command: recorded with --out, slaving FlightGear; bad outputs refused
+before anything flies."""
+
+import json
+import socket
+import struct
+
+import pytest
+
+from aircraft.recording import read_run
+from tests.pipeline.cli.runner import assert_one_line_error, robocue
+
+
+@pytest.mark.jsbsim
+@pytest.mark.hil
+def test_live_records_and_slaves_flightgear(tmp_path):
+    """Two seconds live without a pilot: 121 frames recorded, a FlightGear datagram each,
+    at the recorded positions."""
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    receiver.bind(("127.0.0.1", 0))
+    receiver.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    receiver.settimeout(0.0)
+    try:
+        proc = robocue("live", "--seconds", "2", "--out", tmp_path / "live.db",
+                       "--flightgear", f"127.0.0.1:{receiver.getsockname()[1]}")
+        datagrams = []
+        while True:
+            try:
+                datagrams.append(receiver.recv(2048))
+            except BlockingIOError:
+                break
+    finally:
+        receiver.close()
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.splitlines()[-1])
+    assert result["frames"] == 121 and result["database"] == str(tmp_path / "live.db")
+    info, samples = read_run(tmp_path / "live.db")
+    assert info.id == result["run_id"] and info.status == "completed" and len(samples) == 121
+    assert len(datagrams) == 121
+    for s, data in zip(samples, datagrams, strict=True):
+        lon, lat, alt = struct.unpack_from(">3d", data, 8)
+        assert (lon, lat, alt) == (s.lon, s.lat, s.alt_msl)
+
+
+def test_live_refuses_an_output_that_is_not_a_run_database(tmp_path):
+    other = tmp_path / "notes.db"
+    other.write_text("not a database")
+    assert_one_line_error(robocue("live", "--seconds", "1", "--out", other), 2,
+                          "not a run database")
+    assert other.read_text() == "not a database"
