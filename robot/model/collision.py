@@ -287,6 +287,26 @@ class CollisionFilter:
     PROBE = 1e-4
     """The step [m or rad] of the differences where a pair has no nearest points."""
 
+    def closest_points(self, q: np.ndarray) -> tuple[Clearance, np.ndarray, np.ndarray]:
+        """The closest pair of :meth:`separations` at q and its nearest points [m] in the cell
+        frame, the first on the first object named (equal points for a pair in contact)."""
+        best = min(self._pair_results(q, self._nearest), key=lambda r: r.min_distance)
+        p1, p2 = (np.asarray(p, dtype=float).copy() for p in best.nearest_points)
+        pair = (self._names[id(best.o1)], self._names[id(best.o2)])
+        return Clearance(best.min_distance, pair), p1, p2
+
+    def moving_shapes(self, q: np.ndarray) -> list[tuple[str, object, np.ndarray]]:
+        """(name, FCL shape at its true size, 4×4 pose in the cell frame) of each moving
+        object at q: the robot's links (capsules along their z axes), the cabin, the pilot."""
+        links, cabin, pilot = self._transforms(np.asarray(q, dtype=float))
+        shapes = [*self._exact.link_shapes, self._exact.cabin_shape, self._exact.pilot_shape]
+        out = []
+        for shape, tf in pairs(shapes, [*links, cabin, pilot]):
+            pose = np.eye(4)
+            pose[:3, :3], pose[:3, 3] = tf.getRotation(), tf.getTranslation()
+            out.append((self._names[id(shape)], shape, pose))
+        return out
+
     def clearance(self, q: np.ndarray) -> Clearance:
         """The closest pair at configuration q (distance queries)."""
         scene, own = self.distances(q)

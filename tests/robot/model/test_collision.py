@@ -343,3 +343,30 @@ def test_separation_gradients_of_chosen_pairs_only(setup):
     assert np.allclose(near, distances)
     far = distances >= np.median(distances)
     assert not near_gradient[far].any() and np.allclose(near_gradient[~far], gradient[~far])
+
+
+def test_the_moving_shapes_are_those_the_filter_describes(setup):
+    """What the 3-D view draws: each capsule between its joint origins, the cabin box and
+    the pilot sphere where the model's frames put them, at their true sizes."""
+    cell, model, filt = setup
+    for q in _configurations(cell, 10, seed=5):
+        capsules, (rotation, centre, half), (head, radius) = _shapes(model, q)
+        shapes = filt.moving_shapes(q)
+        assert [name for name, _, _ in shapes] == [*_NAMES, "cabin", "pilot"]
+        for (name, a, b, r), (_, shape, pose) in zip(capsules, shapes[:5], strict=True):
+            assert shape.radius == r and shape.lz == pytest.approx(np.linalg.norm(b - a))
+            assert pose[:3, 3] == pytest.approx((a + b) / 2, abs=1e-9)
+            assert pose[:3, 2] == pytest.approx((b - a) / np.linalg.norm(b - a), abs=1e-9)
+        _, box, box_pose = shapes[5]
+        assert np.array(box.side) == pytest.approx(2 * half)
+        assert box_pose[:3, :3] == pytest.approx(rotation) and box_pose[:3, 3] == pytest.approx(centre)
+        _, sphere, sphere_pose = shapes[6]
+        assert sphere.radius == radius and sphere_pose[:3, 3] == pytest.approx(head)
+
+
+def test_the_closest_points_are_the_closest_pairs(setup):
+    cell, _, filt = setup
+    for q in _configurations(cell, 10, seed=6, filt=filt):
+        clearance, p1, p2 = filt.closest_points(q)
+        assert clearance.distance == pytest.approx(filt.separations(q).min(), abs=1e-9)
+        assert np.linalg.norm(p1 - p2) == pytest.approx(clearance.distance, abs=1e-6)
