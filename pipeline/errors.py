@@ -40,3 +40,7 @@ class WashoutOverflow(RunError):
 
 class ControlsError(PipelineError):
     """The pilot's controls cannot be read (a joystick or keyboard without pygame)."""
+
+
+class ViewError(PipelineError):
+    """The 3-D view cannot be served (its port taken or not allowed)."""

@@ -122,9 +122,9 @@ class _FrameLoop:
     less the pacing."""
 
     def __init__(self, chain: MotionChain, motion: MotionRecorder, link: LinkProcesses,
-                 pacing: _PacedClock, progress=None):
+                 pacing: _PacedClock, progress=None, on_frame=None):
         self.chain, self._motion, self._link = chain, motion, link
-        self.pacing, self._progress = pacing, progress
+        self.pacing, self._progress, self._on_frame = pacing, progress, on_frame
         self.frames: list = []
         self.frame_costs: list[float] = []
         self._models: list[_TimedModel] = []
@@ -139,6 +139,8 @@ class _FrameLoop:
         frame = self.chain.step(sample, self._models[-1].last_step if self._models else 0.0)
         self.frames.append(frame)
         self._motion.frame(frame)
+        if self._on_frame is not None:
+            self._on_frame(frame)
         if self._progress is not None:
             self._progress(sample.t)
         try:
@@ -230,13 +232,14 @@ def _record_unreadable(recorder: RunRecorder, feedback: ControllerFeedback, t: f
 def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: str = "optimal",
         filters: FilterSet | None = None, realtime: bool = False, progress=None,
         on_started=None, link_file: Path | None = None,
-        known_future: bool = False) -> RunOutcome:
+        known_future: bool = False, on_frame=None) -> RunOutcome:
     """Flies ``scenario_name`` through the whole chain into the run database ``out``; the
     bridge and the mock controller start from the link file ``link_file`` (None: the shipped
     one). ``progress(t)`` is called every frame with its simulated time [s];
     ``on_started(link)`` once the processes serve (tests inject faults with it);
     ``known_future`` (``--algo mpc`` only) flies the scenario once beforehand and gives the
-    MPC its samples as the known future."""
+    MPC its samples as the known future; ``on_frame(frame)`` takes each
+    :class:`~pipeline.chain.motion_chain.ChainFrame` once recorded (the 3-D view)."""
     scenario = load_scenario(scenario_name)
     model = RobotModel(cell)
     future = None
@@ -260,7 +263,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         chain = MotionChain(make_cueing(algo, config, model, filters=filters, realtime=realtime,
                                         future=future),
                             RobotMotionStage(model), publisher.put)
-        loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress)
+        loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress, on_frame)
         try:
             with pinned(None if split is None else split[1]):
                 _fly(scenario, loop, link, recorder, realtime)

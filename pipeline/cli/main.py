@@ -8,11 +8,11 @@ import signal
 import sys
 import threading
 
-from pipeline.cli import cueing, evaluate, fidelity, flight, link, robot, run
+from pipeline.cli import cueing, evaluate, fidelity, flight, link, robot, run, view
 from pipeline.cli.exits import Terminated, exit_status
 from pipeline.cli.options import Parser
 
-FAMILIES = (flight, cueing, fidelity, evaluate, run, robot, link)
+FAMILIES = (flight, cueing, fidelity, evaluate, run, view, robot, link)
 """The command families, in the order ``robocue --help`` lists their commands."""
 
 

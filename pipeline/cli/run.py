@@ -4,6 +4,7 @@ and ``robocue live`` (flown live, pilot in the loop)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from pipeline.cli.options import (
     tuned_filters,
 )
 from pipeline.cli.progress import ProgressBar
+from pipeline.cli.view import add_view, follower, open_page
 from robot.motion.neutral_check import load_checked_cell
 
 
@@ -45,13 +47,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     check_outputs([args.scenario, args.cueing, args.filter, args.cell, args.link],
                   files=[out, report_path])
     check_run_database(out)
-    bar = ProgressBar(scenario.nominal_duration, "run")
-    try:
+    future = known_future(args)
+    with contextlib.ExitStack() as stack:
+        on_frame = None
+        if args.view:
+            page = stack.enter_context(open_page(args, cell, f"run: {scenario.name}"))
+            on_frame = follower(page, f"run: {scenario.name}")
+        bar = stack.enter_context(contextlib.closing(
+            ProgressBar(scenario.nominal_duration, "run")))
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
                       lambda t: bar.update(t, f"t = {t:.0f} s"), link_file=link,
-                      known_future=known_future(args))
-    finally:
-        bar.close()
+                      known_future=future, on_frame=on_frame)
     comparison = None
     if args.compare:
         from pipeline.chain.comparison import COMPARED, compare
@@ -104,7 +110,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_live(args: argparse.Namespace) -> int:
-    import contextlib
     import tempfile
 
     from aircraft.catalog import aircraft_profile
@@ -129,6 +134,9 @@ def _cmd_live(args: argparse.Namespace) -> int:
                         RobotMotionStage(model))
     with contextlib.ExitStack() as stack:
         sinks = []
+        if args.view:
+            title = f"live: {args.aircraft} on {args.airport}/{args.runway}"
+            sinks.append(follower(stack.enter_context(open_page(args, cell, title)), title))
         if args.flightgear:
             from aircraft.flightgear import FlightGearOutput
 
@@ -182,6 +190,7 @@ def register(sub) -> None:
                    "process, and put the table in the report")
     p.add_argument("--out", metavar="RUN.db", help="run database (default: SCENARIO.db here)")
     p.add_argument("--report", metavar="REPORT.html", help="report file (default: beside the database)")
+    add_view(p)
     add_cueing(p, former="--config")
     add_cell(p)
     add_link(p, loopback=True)
@@ -199,6 +208,7 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="RUN.db", help="record the flight into this run database "
                    "(the tables robocue run writes; an existing one gets a new run)")
     add_flightgear(p)
+    add_view(p)
     add_cueing(p)
     add_cell(p)
     add_link(p, loopback=True)

@@ -353,8 +353,8 @@ def test_the_moving_shapes_are_those_the_filter_describes(setup):
         capsules, (rotation, centre, half), (head, radius) = _shapes(model, q)
         shapes = filt.moving_shapes(q)
         assert [name for name, _, _ in shapes] == [*_NAMES, "cabin", "pilot"]
-        for (name, a, b, r), (_, shape, pose) in zip(capsules, shapes[:5], strict=True):
-            assert shape.radius == r and shape.lz == pytest.approx(np.linalg.norm(b - a))
+        for (name, a, b, r), (drawn, shape, pose) in zip(capsules, shapes[:5], strict=True):
+            assert drawn == name and shape.radius == r and shape.lz == pytest.approx(np.linalg.norm(b - a))
             assert pose[:3, 3] == pytest.approx((a + b) / 2, abs=1e-9)
             assert pose[:3, 2] == pytest.approx((b - a) / np.linalg.norm(b - a), abs=1e-9)
         _, box, box_pose = shapes[5]
