@@ -1,48 +1,93 @@
 """Benchmark: a live flight in real time, 60 s (by default) with a scripted pilot over Zenoh
-through the bridge and the mock controller; prints the late frames (target fewer than
-0.5 %), the worst lateness and the controller's faults.
+through the bridge and the mock controller, recorded (``--out``); flown without the 3-D
+view, then with it (``--view``, its own process: no browser, then headless Chromium
+watching), one after
+the other on this machine. Prints per flight the frames recorded against S × 60 + 1, the
+late frames (target below 0.5 %; with the view no more than without), the worst lateness,
+the robot poses the view drew and the controller's faults.
 
-    .venv/bin/python tools/bench_live.py [--seconds S]
+    .venv/bin/python tools/bench_live.py [--seconds S] [--modes plain,view,browser,idle-browser]
+
+``idle-browser``: the page served and watched, but not fed (the browser's load on this
+machine without the view's work), to tell the two apart.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 import tempfile
 import threading
 from pathlib import Path
 
-from pipeline.chain.live import live
-from pipeline.chain.motion_chain import MotionChain
-from pipeline.chain.scripted_pilot import ScriptedPilot
-from pipeline.cueing.config import load_config
-from pipeline.cueing.washouts.registry import make_stage
-from robot.cell import load_cell
-from robot.model.kinematics import RobotModel
-from robot.motion.stage import RobotMotionStage
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from aircraft.recording import read_run  # noqa: E402
+from pipeline.chain.live import live  # noqa: E402
+from pipeline.chain.live_recording import LiveRecording  # noqa: E402
+from pipeline.chain.motion_chain import MotionChain  # noqa: E402
+from pipeline.chain.scripted_pilot import ScriptedPilot  # noqa: E402
+from pipeline.cli.view import follower  # noqa: E402
+from pipeline.cueing.config import load_config  # noqa: E402
+from pipeline.cueing.washouts.registry import make_stage  # noqa: E402
+from robot.cell import load_cell  # noqa: E402
+from robot.link.launcher import free_port  # noqa: E402
+from robot.model.kinematics import RobotModel  # noqa: E402
+from robot.motion.stage import RobotMotionStage  # noqa: E402
+
+
+def fly(seconds: float, mode: str, directory: Path) -> dict:
+    cell = load_cell()
+    chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(cell)))
+    database = directory / f"live-{mode}.db"
+    pilots, on_frame = [], None
+    with contextlib.ExitStack() as stack:
+        if mode != "plain":
+            from pipeline.view.live_feed import LiveView
+
+            view = stack.enter_context(LiveView(cell, "127.0.0.1", free_port(), "live"))
+            on_frame = None if mode == "idle-browser" else follower(view)
+            if mode in ("browser", "idle-browser"):
+                from tests.pipeline.view.browser import chromium_page, settled
+
+                settled(stack.enter_context(chromium_page(view.url)), 1.0, 20.0)
+        recording = stack.enter_context(LiveRecording(database))
+        run_dir = stack.enter_context(tempfile.TemporaryDirectory())
+        try:
+            outcome = live(chain, "c172p", "LROP/08R", seconds, Path(run_dir), threading.Event(),
+                           on_frame=on_frame, recording=recording,
+                           on_started=lambda link: pilots.append(ScriptedPilot(link).start()))
+        finally:
+            for pilot in pilots:
+                pilot.stop()
+    info, samples = read_run(database)
+    return {"mode": mode, "frames": outcome.frames, "recorded": len(samples),
+            "late": outcome.late_frames, "worst_ms": outcome.worst_late_s * 1000,
+            "faults": outcome.controller_faults, "status": info.status}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--modes", default="plain,view,browser,idle-browser")
     args = parser.parse_args()
-    chain = MotionChain(make_stage("optimal", load_config()),
-                        RobotMotionStage(RobotModel(load_cell())))
-    pilots = []
+    expected = int(round(args.seconds * 60)) + 1
     with tempfile.TemporaryDirectory() as directory:
-        try:
-            outcome = live(chain, "c172p", "LROP/08R", args.seconds, Path(directory),
-                           threading.Event(),
-                           on_started=lambda link: pilots.append(ScriptedPilot(link).start()))
-        finally:
-            for pilot in pilots:
-                pilot.stop()
-    late = outcome.late_frames / max(outcome.frames, 1)
-    print(f"frames              {outcome.frames} at 60 Hz ({args.seconds:.0f} s), controls "
-          f"received {outcome.controls_received}, pauses {outcome.pauses}")
-    print(f"late frames         {outcome.late_frames} ({late:.2%}; target below 0.5 %), worst "
-          f"{outcome.worst_late_s * 1000:.1f} ms late")
-    print(f"controller          {outcome.controller_faults} faults")
+        results = [fly(args.seconds, mode, Path(directory)) for mode in args.modes.split(",")]
+    print(f"live flight of {args.seconds:.0f} s, scripted pilot, recorded; expected "
+          f"{expected} frames")
+    print(f"{'mode':12} {'frames':>7} {'recorded':>9} {'late':>6} {'late %':>7} "
+          f"{'worst ms':>9} {'faults':>6}  status")
+    for r in results:
+        print(f"{r['mode']:12} {r['frames']:7d} {r['recorded']:9d} {r['late']:6d} "
+              f"{r['late'] / max(r['frames'], 1):7.2%} {r['worst_ms']:9.1f} "
+              f"{r['faults']:6d}  {r['status']}")
+    plain = next((r for r in results if r["mode"] == "plain"), None)
+    for r in results:
+        if plain is not None and r is not plain:
+            print(f"{r['mode']}: late frames {r['late']} against {plain['late']} without the "
+                  f"view ({'no more' if r['late'] <= plain['late'] else 'MORE'})")
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ from pipeline.cli.options import (
     tuned_filters,
 )
 from pipeline.cli.progress import ProgressBar
-from pipeline.cli.view import add_view, follower, open_page
+from pipeline.cli.view import add_view, follower, open_live
 from robot.motion.neutral_check import load_checked_cell
 
 
@@ -51,8 +51,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         on_frame = None
         if args.view:
-            page = stack.enter_context(open_page(args, cell, f"run: {scenario.name}"))
-            on_frame = follower(page, f"run: {scenario.name}")
+            on_frame = follower(stack.enter_context(open_live(args, cell,
+                                                              f"run: {scenario.name}")))
         bar = stack.enter_context(contextlib.closing(
             ProgressBar(scenario.nominal_duration, "run")))
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
@@ -136,7 +136,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
         sinks = []
         if args.view:
             title = f"live: {args.aircraft} on {args.airport}/{args.runway}"
-            sinks.append(follower(stack.enter_context(open_page(args, cell, title)), title))
+            sinks.append(follower(stack.enter_context(open_live(args, cell, title))))
         if args.flightgear:
             from aircraft.flightgear import FlightGearOutput
 

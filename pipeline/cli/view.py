@@ -39,8 +39,9 @@ def add_serving(parser: argparse.ArgumentParser) -> None:
 def add_view(parser: argparse.ArgumentParser) -> None:
     """``--view`` and the page's options, for the commands that fly."""
     parser.add_argument("--view", action="store_true",
-                        help="follow the flight in the 3-D view in the browser (the robot "
-                        "redrawn 20 times a second, the plots 4; --port, --host, --no-browser)")
+                        help="follow the flight in the 3-D view in the browser, served by a "
+                        "process of its own (the robot redrawn 20 times a second, the plots 4; "
+                        "--port, --host, --no-browser)")
     add_serving(parser)
 
 
@@ -68,18 +69,30 @@ def in_force(t: float, commands) -> np.ndarray:
     return best
 
 
-def follower(page, title: str):
-    """The ``on_frame`` of a live flight or a run that feeds ``page``: the frame's time,
-    the setpoint in force then (as a replay takes it, :func:`in_force`) and the sensed
-    signals, appended (the page draws from its own thread)."""
-    timeline = page.follow(title)
+def open_live(args: argparse.Namespace, cell, title: str):
+    """The view of a flight (:class:`pipeline.view.live_feed.LiveView`: served by a process
+    of its own) as ``args`` say, its address printed and, unless ``--no-browser``, opened."""
+    from pipeline.view.live_feed import LiveView
+
+    view = LiveView(cell, args.host, args.port, title)
+    print(f"view: {view.url}", flush=True)
+    if not args.no_browser:
+        webbrowser.open(view.url)
+    return view
+
+
+def follower(view):
+    """The ``on_frame`` of a live flight or a run that feeds ``view`` (a
+    :class:`~pipeline.view.live_feed.LiveView`, or anything with its ``append``): the
+    frame's time, the setpoint in force then (as a replay takes it, :func:`in_force`) and
+    the sensed signals."""
     previous = []
 
     def on_frame(frame) -> None:
         chain = getattr(frame, "chain", frame)  # a live frame, or a run's chain frame
         cue, command = chain.cue, chain.motion.command
-        timeline.append(chain.sample.t, in_force(chain.sample.t, [*previous, command]),
-                        cue.sensed_aircraft, cue.sensed_simulator)
+        view.append(chain.sample.t, in_force(chain.sample.t, [*previous, command]),
+                    cue.sensed_aircraft, cue.sensed_simulator)
         previous[:] = [command]
 
     return on_frame

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import socket
 import threading
 import time
 
@@ -37,6 +38,18 @@ CLEARANCE_STEP = 1 / 10
 closest approach)."""
 
 
+def _check_host(host: str) -> None:
+    """:class:`ViewError` unless this machine can serve on ``host`` (viser, given an address
+    it cannot bind, tries port after port and never returns)."""
+    try:
+        info = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)[0]
+        with socket.socket(info[0], socket.SOCK_STREAM) as probe:
+            probe.bind(info[4])
+    except OSError as exc:
+        raise ViewError(f"cannot serve the view on {host}: "
+                        f"{exc.strerror or exc}") from None
+
+
 class ViewPage:
     """The page for ``cell`` served on ``host``:``port``. It has a robot model of its own:
     the kinematics' working data is not shared with a chain running beside it."""
@@ -45,12 +58,9 @@ class ViewPage:
                  title: str = "robocue"):
         import viser
 
-        try:
-            with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: robocue prints
-                self.server = viser.ViserServer(host=host, port=port, label=title,
-                                                verbose=False)
-        except OSError as exc:
-            raise ViewError(f"cannot serve the view on {host}:{port}: {exc.strerror}") from None
+        _check_host(host)
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: robocue prints
+            self.server = viser.ViserServer(host=host, port=port, label=title, verbose=False)
         camera = self.server.initial_camera
         camera.position, camera.look_at = CAMERA
         self.url = f"http://{host}:{self.server.get_port()}"
@@ -193,7 +203,8 @@ class ViewPage:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=5)
-        self.server.stop()
+        with contextlib.redirect_stdout(io.StringIO()):  # viser's "server stopped"
+            self.server.stop()
 
     def __enter__(self) -> "ViewPage":
         return self

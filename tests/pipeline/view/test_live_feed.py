@@ -1,0 +1,106 @@
+"""A flight followed in the view from a process of its own: every frame written reaches
+the page in order, the page in headless Chromium moves with a scripted live flight, and
+the view's process ends with the view."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from pipeline.errors import ViewError
+from pipeline.view.live_feed import LiveView, _Ring
+from robot.cell import load_cell
+from robot.link.launcher import free_port
+from tests.pipeline.view.browser import changed, chromium_page, drawn, pixels, settled
+
+
+def test_the_ring_wraps_and_a_slow_reader_skips_ahead():
+    """The ring's rows as the writer leaves them: the newest ``capacity`` frames."""
+    from multiprocessing import shared_memory
+
+    view = LiveView.__new__(LiveView)  # the writer's side alone, no process
+    view._capacity = 5
+    shm = shared_memory.SharedMemory(create=True, size=16 + 8 * 20 * 5)
+    try:
+        view._ring, view._written = _Ring(shm, 5), 0
+        view._ring.header[:] = 0
+        for k in range(12):
+            view.append(k / 60, np.full(7, k), np.full(6, -k), np.full(6, 2 * k))
+        ring = view._ring
+        assert ring.header[0] == 12
+        assert sorted(ring.rows[:, 0] * 60) == pytest.approx([7, 8, 9, 10, 11])
+        row = ring.rows[11 % 5]
+        assert row[0] * 60 == pytest.approx(11) and (row[1:8] == 11).all()
+        assert (row[8:14] == -11).all() and (row[14:20] == 22).all()
+        ring.release()
+    finally:
+        shm.close()
+        shm.unlink()
+
+
+def test_an_address_the_view_cannot_serve_is_a_view_error():
+    with pytest.raises(ViewError, match="cannot serve the view on no-such-host.invalid"):
+        LiveView(load_cell(), "no-such-host.invalid", free_port(), "live")
+
+
+@pytest.mark.jsbsim
+@pytest.mark.hil
+@pytest.mark.browser
+def test_the_live_page_follows_a_scripted_flight(tmp_path):
+    """A 12 s live flight with a scripted pilot feeding the view's process: once the page
+    has loaded, the robot drawn in the browser moves while the flight runs."""
+    from pipeline.chain.live import live
+    from pipeline.chain.motion_chain import MotionChain
+    from pipeline.chain.scripted_pilot import ScriptedPilot
+    from pipeline.cli.view import follower
+    from pipeline.cueing.config import load_config
+    from pipeline.cueing.washouts.registry import make_stage
+    from robot.model.kinematics import RobotModel
+    from robot.motion.stage import RobotMotionStage
+
+    cell = load_cell()
+    chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(cell)))
+    pilots, outcomes, failures, flown = [], [], [], []
+    with LiveView(cell, "127.0.0.1", free_port(), "live") as view:
+        feed = follower(view)
+
+        def on_frame(frame) -> None:
+            feed(frame)
+            flown.append(frame.t)
+
+        def fly() -> None:
+            try:
+                outcomes.append(live(chain, "c172p", "LROP/08R", 12.0, tmp_path,
+                                     threading.Event(), on_frame=on_frame,
+                                     on_started=lambda link: pilots.append(
+                                         ScriptedPilot(link, commands=()).start())))
+            except Exception as exc:  # reported by the test's thread
+                failures.append(exc)
+            finally:
+                for pilot in pilots:
+                    pilot.stop()
+
+        flight = threading.Thread(target=fly, name="live-flight")
+        try:
+            with chromium_page(view.url) as browser:
+
+                def at(t: float):
+                    while (not flown or flown[-1] < t) and flight.is_alive():
+                        browser.wait_for_timeout(100)
+                    return pixels(browser)
+
+                # Loaded and drawn at neutral before the flight starts (a software
+                # renderer's first frames take a while).
+                assert drawn(settled(browser, seconds=1.0, timeout=20.0)) > 200
+                flight.start()
+                early, late = at(4.0), at(9.0)
+                assert changed(early, late) > 2000
+                assert browser.errors == []
+        finally:
+            if flight.ident is not None:
+                flight.join(timeout=60)
+        process = view._process
+    assert not process.is_alive()
+    assert not failures and outcomes and outcomes[0].controller_faults == 0
