@@ -7,6 +7,7 @@ late frames (target below 0.5 %; with the view no more than without), the worst 
 the robot poses the view drew and the controller's faults.
 
     .venv/bin/python tools/bench_live.py [--seconds S] [--modes plain,view,browser,idle-browser]
+        [--repeats N]
 
 ``idle-browser``: the page served and watched, but not fed (the browser's load on this
 machine without the view's work), to tell the two apart.
@@ -71,10 +72,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--modes", default="plain,view,browser,idle-browser")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="rounds of the modes, alternating (the host's noise is large)")
     args = parser.parse_args()
     expected = int(round(args.seconds * 60)) + 1
+    modes = args.modes.split(",")
     with tempfile.TemporaryDirectory() as directory:
-        results = [fly(args.seconds, mode, Path(directory)) for mode in args.modes.split(",")]
+        results = [fly(args.seconds, mode, Path(directory))
+                   for _ in range(args.repeats) for mode in modes]
     print(f"live flight of {args.seconds:.0f} s, scripted pilot, recorded; expected "
           f"{expected} frames")
     print(f"{'mode':12} {'frames':>7} {'recorded':>9} {'late':>6} {'late %':>7} "
@@ -83,11 +88,14 @@ def main() -> None:
         print(f"{r['mode']:12} {r['frames']:7d} {r['recorded']:9d} {r['late']:6d} "
               f"{r['late'] / max(r['frames'], 1):7.2%} {r['worst_ms']:9.1f} "
               f"{r['faults']:6d}  {r['status']}")
-    plain = next((r for r in results if r["mode"] == "plain"), None)
-    for r in results:
-        if plain is not None and r is not plain:
-            print(f"{r['mode']}: late frames {r['late']} against {plain['late']} without the "
-                  f"view ({'no more' if r['late'] <= plain['late'] else 'MORE'})")
+    late = {mode: sorted(r["late"] for r in results if r["mode"] == mode) for mode in modes}
+    median = {mode: values[len(values) // 2] for mode, values in late.items()}
+    for mode in modes:
+        line = f"{mode}: late frames {late[mode]} (median {median[mode]})"
+        if "plain" in median and mode != "plain":
+            line += (f" against {median['plain']} without the view "
+                     f"({'no more' if median[mode] <= median['plain'] else 'MORE'})")
+        print(line)
 
 
 if __name__ == "__main__":

@@ -30,7 +30,7 @@ PLOT_RATE = 4.0
 """How often [Hz] the plots follow a live flight or a playing replay."""
 PLAY_RATE = 30.0
 """Frames [Hz] a playing replay draws (real speed: each the newest frame by the wall clock)."""
-CAMERA = ((7.5, 6.5, 4.5), (1.5, 0.0, 1.2))
+CAMERA = ((5.6, 4.6, 3.3), (1.6, 0.0, 1.5))
 """Where the camera starts and what it looks at [m, cell frame]: beside the track, on the
 side away from the wall."""
 CLEARANCE_STEP = 1 / 10
@@ -68,6 +68,7 @@ class ViewPage:
         self.collision = CollisionFilter(model)
         gui = self.server.gui
         gui.configure_theme(control_width="large", dark_mode=False)
+        self.title = title
         self.status = gui.add_markdown(f"**{title}**")
         self.scene = CellScene(self.server, self.collision)
         self.timeline = Timeline()
@@ -86,8 +87,8 @@ class ViewPage:
             self.scene.place(q)
         self.drawn += 1
         c = self.scene.closest
-        self.status.content = (f"t = {t:.2f} s · closest: {c.distance:.3f} m "
-                               f"({' and '.join(c.pair)})")
+        self.status.content = (f"**{self.title}** · t = {t:.2f} s · closest: "
+                               f"{c.distance:.3f} m ({' and '.join(c.pair)})")
 
     # -- replay ------------------------------------------------------------------------
 
@@ -123,6 +124,7 @@ class ViewPage:
                 self.slider.value = self.plots.closest[0]
                 self.show(self.plots.closest[0])
 
+        self.title = title
         self.status.content = f"**{title}**"
         self.show(start)
         self._thread = threading.Thread(target=self._player, name="view-player", daemon=True)
@@ -178,7 +180,8 @@ class ViewPage:
 
     def follow(self, title: str) -> Timeline:
         """Starts following a live flight; returns the timeline its frames go into."""
-        self.status.content = f"**{title}** (live)"
+        self.title = f"{title} (live)"
+        self.status.content = f"**{self.title}**"
         self._thread = threading.Thread(target=self._follower, name="view-live", daemon=True)
         self._thread.start()
         return self.timeline

@@ -2,7 +2,10 @@
 sensed signals of the aircraft's pilot against the simulator's, each axis against its
 working limits, and the clearance to the closest object against the cell's margin, with the
 run's closest approach marked. Each shows a window of the run around the time shown, at
-most :data:`POINTS` points a series; the time shown is a dot on each curve."""
+most :data:`POINTS` points a series; the time shown is a red line rising from the plot's
+foot (the closest approach a black one). uPlot draws NaN as a value, not as a gap: what a
+frame did not record (the simulator's sensed signals in a live flight's pauses) plots as
+zero."""
 
 from __future__ import annotations
 
@@ -24,9 +27,17 @@ SENSED = (("otolith x", "m/s²"), ("otolith y", "m/s²"), ("otolith z", "m/s²")
 AXES = ("track [m]", *(f"joint {k} [°]" for k in range(1, 7)))
 
 _X = uplot.Series(label="t [s]")
-_DOT = uplot.Series(label="now", stroke="#d62728", width=0,
-                    points=uplot.Series_Points(show=True, size=9, fill="#d62728"))
-_SCALES = {"x": uplot.Scale(time=False, auto=True)}
+_SCALES = {"x": uplot.Scale(time=False, auto=True), "mark": uplot.Scale(auto=False, range=(0.02, 1))}
+
+
+def _mark(label: str, stroke: str) -> uplot.Series:
+    """A series on the ``mark`` scale: zero, just below the plot's foot (out of sight), but
+    for one point, a spike to the top there."""
+    return uplot.Series(label=label, stroke=stroke, width=1.5, scale="mark",
+                        points=uplot.Series_Points(show=False))
+
+
+_DOT = _mark("now", "#d62728")
 
 
 def _line(label: str, stroke: str, dash: tuple[float, ...] = ()) -> uplot.Series:
@@ -64,10 +75,7 @@ class Plots:
             self.clearance = gui.add_uplot((np.zeros(1),) * 5,
                                            (_X, _line("closest object", "#8172b2"),
                                             _line("margin", "#c44e52", (6, 4)), _DOT,
-                                            uplot.Series(label="closest approach",
-                                                         stroke="#000", width=0,
-                                                         points=uplot.Series_Points(
-                                                             show=True, size=12, fill="#000"))),
+                                            _mark("closest approach", "#000")),
                                            title="distance to the closest object [m]",
                                            scales=_SCALES, aspect=2.0)
             self.closest_text = gui.add_markdown("")
@@ -87,19 +95,13 @@ class Plots:
         k_now = int(np.clip(np.searchsorted(t, now), 0, len(t) - 1))
         picked = np.unique(np.r_[np.arange(0, len(t), stride), k_now])
         x = t[picked]
-        dot = np.full(len(picked), np.nan)
-        at = int(np.searchsorted(picked, k_now))
-        rows = rows[picked]
+        marker = np.zeros(len(picked))
+        marker[int(np.searchsorted(picked, k_now))] = 1.0
+        rows = np.nan_to_num(rows[picked], nan=0.0)
         for k, handle in enumerate(self.sensed):
-            simulator = rows[:, 13 + k]
-            marker = dot.copy()
-            marker[at] = simulator[at] if np.isfinite(simulator[at]) else rows[at, 7 + k]
-            handle.data = (x, rows[:, 7 + k], simulator, marker)
+            handle.data = (x, rows[:, 7 + k], rows[:, 13 + k], marker)
         for k, handle in enumerate(self.axes):
-            value = rows[:, k] * self._axis_scale[k]
-            marker = dot.copy()
-            marker[at] = value[at]
-            handle.data = (x, value, np.full(len(x), self._lower[k]),
+            handle.data = (x, rows[:, k] * self._axis_scale[k], np.full(len(x), self._lower[k]),
                            np.full(len(x), self._upper[k]), marker)
         self._show_clearance(clearance, now)
 
@@ -107,12 +109,11 @@ class Plots:
         if not len(clearance):
             return
         x, d = clearance[:, 0], clearance[:, 1]
-        marker = np.full(len(x), np.nan)
-        k = int(np.clip(np.searchsorted(x, now), 0, len(x) - 1))
-        marker[k] = d[k]
-        closest = np.full(len(x), np.nan)
+        marker = np.zeros(len(x))
+        marker[int(np.clip(np.searchsorted(x, now), 0, len(x) - 1))] = 1.0
+        closest = np.zeros(len(x))
         if self.closest is not None:
             j = int(np.argmin(np.abs(x - self.closest[0])))
             if abs(x[j] - self.closest[0]) < 1.0:
-                closest[j] = self.closest[1]
+                closest[j] = 1.0
         self.clearance.data = (x, d, np.full(len(x), self._margin), marker, closest)

@@ -8,21 +8,24 @@ import struct
 import pytest
 
 from aircraft.recording import read_run
+from robot.link.launcher import free_port
 from tests.pipeline.cli.runner import assert_one_line_error, robocue
 
 
 @pytest.mark.jsbsim
 @pytest.mark.hil
-def test_live_records_and_slaves_flightgear(tmp_path):
+def test_live_records_slaves_flightgear_and_serves_the_view(tmp_path):
     """Two seconds live without a pilot: 121 frames recorded, a FlightGear datagram each,
-    at the recorded positions."""
+    at the recorded positions; the view served where it says, and gone afterwards."""
     receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     receiver.bind(("127.0.0.1", 0))
     receiver.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
     receiver.settimeout(0.0)
     try:
+        port = free_port()
         proc = robocue("live", "--seconds", "2", "--out", tmp_path / "live.db",
-                       "--flightgear", f"127.0.0.1:{receiver.getsockname()[1]}")
+                       "--flightgear", f"127.0.0.1:{receiver.getsockname()[1]}",
+                       "--view", "--no-browser", "--port", port)
         datagrams = []
         while True:
             try:
@@ -32,6 +35,9 @@ def test_live_records_and_slaves_flightgear(tmp_path):
     finally:
         receiver.close()
     assert proc.returncode == 0, proc.stderr
+    assert f"view: http://127.0.0.1:{port}" in proc.stdout.splitlines()
+    with pytest.raises(OSError):  # the view's process ended with the flight
+        socket.create_connection(("127.0.0.1", port), timeout=2).close()
     result = json.loads(proc.stdout.splitlines()[-1])
     assert result["frames"] == 121 and result["database"] == str(tmp_path / "live.db")
     info, samples = read_run(tmp_path / "live.db")

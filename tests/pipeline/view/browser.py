@@ -73,3 +73,11 @@ def drawn(image: np.ndarray) -> int:
     """Distinct colours in the scene: a blank canvas has one."""
     scene = image[SCENE].reshape(-1, 3)
     return len(np.unique(scene[:, 0] * 65536 + scene[:, 1] * 256 + scene[:, 2]))
+
+
+def coloured(image: np.ndarray, box: dict, rgb: tuple[int, int, int], within: int = 40) -> int:
+    """Pixels inside ``box`` (a Playwright bounding box) within ``within`` of colour ``rgb``
+    in every channel."""
+    x0, y0 = int(box["x"]), int(box["y"])
+    region = image[y0:y0 + int(box["height"]), x0:x0 + int(box["width"])]
+    return int(np.count_nonzero(np.all(np.abs(region - np.array(rgb)) <= within, axis=-1)))

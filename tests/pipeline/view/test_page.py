@@ -10,7 +10,7 @@ from pipeline.view.page import ViewPage
 from pipeline.view.timeline import Timeline
 from robot.cell import load_cell
 from robot.link.launcher import free_port
-from tests.pipeline.view.browser import changed, chromium_page, drawn, pixels, settled
+from tests.pipeline.view.browser import changed, chromium_page, coloured, drawn, settled
 from tests.pipeline.view.recorded import record
 
 pytestmark = [pytest.mark.jsbsim, pytest.mark.browser]
@@ -44,10 +44,13 @@ def test_the_replay_draws_and_follows_the_slider(recording):
             last = settled(browser)
             # The robot moved: the cabin pitched by about 11 degrees over the take-off roll.
             assert changed(first, last) > 2000
-            # The plots: six sensed channels in the open tab, each drawn.
+            # The plots: the sensed channels in the open tab, the first two on screen, each
+            # with its aircraft and simulator curves and the red line at the time shown.
             plots = browser.locator(".uplot canvas")
             assert plots.count() >= 6
-            for k in range(6):
+            for k in range(2):
                 box = plots.nth(k).bounding_box()
                 assert box and box["width"] > 100 and box["height"] > 50
+                for colour in ((76, 114, 176), (221, 132, 82), (214, 39, 40)):
+                    assert coloured(last, box, colour, within=30) > 30, (k, colour)
             assert browser.errors == []
