@@ -96,9 +96,9 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
                     raise ScenarioTimeout(
                         f"scenario '{scenario.name}' did not finish within {scenario.max_duration:g} s "
                         f"(still in phase '{phase.name if phase else '?'}')")
-                if recorder is not None:
-                    recorder.controls(controls)
                 sample = guard.check(model.step(controls))
+                if recorder is not None:  # with the sample they flew to, appended next
+                    recorder.controls(controls)
         except FlightDiverged as exc:
             if recorder is not None:
                 recorder.event(exc.t, "diverged", str(exc))

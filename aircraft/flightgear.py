@@ -12,8 +12,9 @@ airspeed [kt], climb rate [ft/s], the velocity over the ground north, east, down
 (north and east from the change of position since the previous sample, down from the climb
 rate) and the same velocity in body axes [ft/s], the specific force at the pilot's eye
 [ft/s²], weight on wheels on all three wheels, and, when given, the pilot's controls as
-surface positions. Angle of attack, sideslip, engine and fuel data are not in a sample:
-sent as zero (FlightGear draws the aircraft and the world from position and attitude).
+surface positions (FlightGear's rudder is + for the nose right, the negative of robocue's
+and JSBSim's). Angle of attack, sideslip, engine and fuel data are not in a sample: sent as
+zero (FlightGear draws the aircraft and the world from position and attitude).
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ FT = 0.3048
 KNOT = 1852.0 / 3600.0
 """Metres per second per knot."""
 _WGS84_A, _WGS84_E2 = 6378137.0, 6.69437999014e-3
+JUMP = 50.0
+"""Speed [m/s] beyond twice the ground speed that a change of position must imply to count
+as a jump rather than as flight."""
 
 
 def _ground_radii(lat: float) -> tuple[float, float]:
@@ -85,7 +89,7 @@ def encode(s: AircraftSample, velocity_ned: tuple[float, float, float],
         MAX_WHEELS, *(wow,) * MAX_WHEELS,
         *(1.0 if c.gear_down else 0.0,) * MAX_WHEELS, c.steer, 0.0, 0.0, *(0.0,) * MAX_WHEELS,
         int(time.time()) if unix_time is None else unix_time, 0, visibility,
-        c.elevator, 0.0, c.flaps, c.flaps, c.aileron, -c.aileron, c.rudder, c.steer, 0.0, 0.0)
+        c.elevator, 0.0, c.flaps, c.flaps, c.aileron, -c.aileron, -c.rudder, c.steer, 0.0, 0.0)
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -107,9 +111,10 @@ class FlightGearOutput:
         host, port = address
         try:
             info = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM)[0]
-        except socket.gaierror as exc:
-            raise OutputError(f"--flightgear {host}:{port}: {exc.strerror}") from None
-        self._socket = socket.socket(info[0], socket.SOCK_DGRAM)
+            self._socket = socket.socket(info[0], socket.SOCK_DGRAM)
+        except (OSError, UnicodeError) as exc:  # an unknown host; a malformed name
+            raise OutputError(f"--flightgear {host}:{port}: "
+                              f"{getattr(exc, 'strerror', None) or exc}") from None
         self._socket.setblocking(False)
         self._target = info[4]
         self.engines = engines
@@ -119,14 +124,19 @@ class FlightGearOutput:
 
     def velocity(self, s: AircraftSample) -> tuple[float, float, float]:
         """North, east, down over the ground [m/s]: north and east from the position change
-        since the last sample sent (zero for the first, or for a repeated time), down from
-        the climb rate."""
-        last, north, east = self._last, 0.0, 0.0
-        if last is not None and s.t > last.t:
-            meridian, normal = _ground_radii(s.lat)
-            dt = s.t - last.t
-            north = (s.lat - last.lat) * (meridian + s.alt_msl) / dt
-            east = (s.lon - last.lon) * (normal + s.alt_msl) * math.cos(s.lat) / dt
+        since the last sample sent, down from the climb rate. Without a last sample, at a
+        repeated time, or across a jump of position (a reset to the threshold, the date
+        line) no faster than the ground speed allows: the ground speed along the heading."""
+        last = self._last
+        along = (s.groundspeed * math.cos(s.psi), s.groundspeed * math.sin(s.psi))
+        if last is None or s.t <= last.t:
+            return (*along, -s.climb_rate) if last is not None else (0.0, 0.0, -s.climb_rate)
+        meridian, normal = _ground_radii(s.lat)
+        dt = s.t - last.t
+        north = (s.lat - last.lat) * (meridian + s.alt_msl) / dt
+        east = (s.lon - last.lon) * (normal + s.alt_msl) * math.cos(s.lat) / dt
+        if math.hypot(north, east) > 2 * s.groundspeed + JUMP:
+            north, east = along
         return north, east, -s.climb_rate
 
     def send(self, s: AircraftSample, controls: Controls | None = None) -> None:

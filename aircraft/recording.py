@@ -225,12 +225,18 @@ class RunRecorder:
         self._controls.clear()
 
     def _committed(self) -> bool:
-        """Whether the pending samples are in the database already: an interrupt can arrive
-        just after the commit, before the flush has taken note (its first frame tells)."""
-        if not self._pending:
+        """Whether the pending samples (or, without any, controls) are in the database
+        already: an interrupt can arrive just after the commit, before the flush has taken
+        note (its first frame tells)."""
+        if self._pending:
+            run, frame = self._pending[0][:2]
+            table = "samples"
+        elif self._controls:
+            run, frame = self._controls[0][:2]
+            table = "controls"
+        else:
             return False
-        run, frame = self._pending[0][:2]
-        return self._db.execute("SELECT 1 FROM samples WHERE run_id = ? AND frame = ?",
+        return self._db.execute(f"SELECT 1 FROM {table} WHERE run_id = ? AND frame = ?",
                                 (run, frame)).fetchone() is not None
 
     def finish(self, status: str, message: str = "", late_frames: int = 0) -> None:

@@ -11,6 +11,10 @@ in the controls message:
   frozen aircraft (no jump);
 - ``reset``: back to the runway threshold, the head to neutral, paused until ``resume``.
 
+A sample the input guard refuses (NaN or an absurd value from the flight model) is never
+flown on: the aircraft is held at its last good sample, paused, the event recorded, and
+only ``reset`` (a fresh flight model) lets the flight go on.
+
 Controls that do not decode or arrive out of range are refused (counted, the last good
 ones stay); without any, the aircraft sits on the runway at idle with the brakes on.
 
@@ -33,8 +37,10 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.errors import FlightDiverged
 from aircraft.flight_model import FRAME_DT, Controls, InitialCondition
 from aircraft.frame_clock import FrameClock
+from aircraft.guard import SampleGuard
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
 from aircraft.sample import AircraftSample
@@ -60,6 +66,7 @@ class LiveOutcome:
     resets: int
     controller_faults: int
     bridge_state: str
+    divergences: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,75 +95,115 @@ def held_cue(t: float) -> HeadCue:
 
 
 class _Aircraft:
-    """The flight model of a live flight, reset to the threshold on demand."""
+    """The flight model of a live flight, reset to the threshold on demand; every sample
+    through the input guard (:class:`aircraft.guard.SampleGuard`)."""
 
-    def __init__(self, aircraft: str, initial: InitialCondition):
-        self.name, self.initial = aircraft, initial
-        self.model = JSBSimFlightModel(aircraft)
-        self.sample = self.model.start(initial)
+    def __init__(self, aircraft: str, initial: InitialCondition, factory):
+        self.name, self.initial, self._factory = aircraft, initial, factory
+        self.guard = SampleGuard()
+        self.model = factory(aircraft)
+        try:
+            self.sample = self.guard.check(self.model.start(initial))
+        except BaseException:
+            self.model.close()
+            raise
 
     def reset(self) -> None:
         # A fresh flight model at the threshold (JSBSim does not trim again in place).
         self.model.close()
-        self.model = JSBSimFlightModel(self.name)
-        self.sample = self.model.start(self.initial)
+        self.model = self._factory(self.name)
+        self.sample = self.guard.check(self.model.start(self.initial))
 
     def step(self, controls: Controls) -> float:
-        """Flies one frame; returns what it cost [s]."""
+        """Flies one frame; returns what it cost [s]. A sample the guard refuses raises
+        :class:`FlightDiverged` and leaves the last good one as the sample."""
         started = time.perf_counter()
-        self.sample = self.model.step(controls)
-        return time.perf_counter() - started
+        sample = self.model.step(controls)
+        cost = time.perf_counter() - started
+        self.sample = self.guard.check(sample)
+        return cost
+
+
+@dataclass
+class _State:
+    """What the pilot's commands and the guard have made of the flight so far."""
+
+    paused: bool = False
+    diverged: bool = False
+    pauses: int = 0
+    resets: int = 0
+    divergences: int = 0
+
+
+def _command(command: str, state: _State, flight: _Aircraft, chain: MotionChain, t: float,
+             recording) -> None:
+    """One of the pilot's commands at ``t`` [s]; those that apply recorded as events."""
+    if command == "pause" and not state.paused:
+        state.paused, state.pauses = True, state.pauses + 1
+    elif command == "resume" and state.paused and state.diverged:
+        command = "resume refused: the flight model diverged; reset to fly on"
+    elif command == "resume" and state.paused:
+        state.paused = False
+        chain.resume(dataclasses.replace(flight.sample, t=t))
+    elif command == "reset":
+        flight.reset()
+        state.paused, state.diverged, state.resets = True, False, state.resets + 1
+    else:
+        return
+    if recording is not None:
+        recording.event(t, "pilot", command)
 
 
 def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | None,
          directory: Path, stop: threading.Event, controls_source=None,
          on_frame: Callable[[LiveFrame], None] | None = None, on_started=None,
-         link_file: Path | None = None, recording=None) -> LiveOutcome:
+         link_file: Path | None = None, recording=None,
+         model_factory=JSBSimFlightModel) -> LiveOutcome:
     """Flies live until ``stop`` is set or ``seconds`` have passed. ``on_started(link)``
     is called once the bridge and the controller serve (a scripted pilot starts there); they
     start from the link file ``link_file`` (None: the shipped one). ``recording``
-    (a :class:`pipeline.chain.live_recording.LiveRecording`) records the flight."""
+    (a :class:`pipeline.chain.live_recording.LiveRecording`) records the flight, ended as
+    failed with the reason whatever goes wrong once it has begun. ``model_factory`` makes
+    the flight model for an aircraft name (JSBSim; tests give a mock)."""
     rw = runway(runway_ident)
     lat, lon = rw.to_geodetic(0.0, 0.0)
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME_DT, realtime=True)
-    flight = _Aircraft(aircraft, initial)
     last = None if seconds is None else int(np.ceil(seconds / FRAME_DT - 1e-9))
     with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
-        source = controls_source or ZenohControls(flight.model.engines)
-        link.watch(link.keys.pilot_controls, source.on_sample)
-        if recording is not None:
-            recording.begin(f"live {runway_ident}", aircraft, link)
-        publisher = JointCommandPublisher(link.session, link.keys, "live")
-        paused, pauses, resets, frames = False, 0, 0, 0
-        chain.reset(flight.sample)
-        if on_started is not None:
-            on_started(link)
-        # The frame loop before every ordinary thread (below the EGM threads, at 50).
-        prioritised = request_realtime(LIVE_PRIORITY, "live")
+        flight = _Aircraft(aircraft, initial, model_factory)
+        state, frames, publisher, prioritised = _State(), 0, None, False
+        publishing = chain.publish
         try:
+            source = controls_source or ZenohControls(flight.model.engines)
+            link.watch(link.keys.pilot_controls, source.on_sample)
+            if recording is not None:
+                recording.begin(f"live {runway_ident}", aircraft, link)
+            publisher = JointCommandPublisher(link.session, link.keys, "live")
+            chain.publish = publisher.put  # inside the chain: its cost is the frame's
+            chain.reset(flight.sample)
+            if on_started is not None:
+                on_started(link)
+            # The frame loop before every ordinary thread (below the EGM threads, at 50).
+            prioritised = request_realtime(LIVE_PRIORITY, "live")
             while not stop.is_set() and (last is None or frames <= last):
                 clock.wait()
                 t, flown, cost = frames * FRAME_DT, None, 0.0
                 if frames:
                     controls, commands = source.take()
                     for command in commands:
-                        if command == "pause" and not paused:
-                            paused, pauses = True, pauses + 1
-                        elif command == "resume" and paused:
-                            paused = False
-                            chain.resume(dataclasses.replace(flight.sample, t=t))
-                        elif command == "reset":
-                            flight.reset()
-                            paused, resets = True, resets + 1
-                        else:
-                            continue
-                        if recording is not None:
-                            recording.event(t, "pilot", command)
-                    if not paused:
-                        cost, flown = flight.step(controls), controls
+                        _command(command, state, flight, chain, t, recording)
+                    if not state.paused:
+                        try:
+                            cost, flown = flight.step(controls), controls
+                        except FlightDiverged as exc:
+                            state.paused, state.diverged = True, True
+                            state.divergences += 1
+                            if recording is not None:
+                                recording.event(t, "diverged", f"{exc}; held and paused "
+                                                "until reset")
                 sample: AircraftSample = dataclasses.replace(flight.sample, t=t)
-                if paused:
+                if state.paused:
                     # Frozen: the head goes back to neutral through the robot stage.
                     started = time.perf_counter()
                     motion = chain.robot.step(t, _ZERO, np.eye(3))
@@ -166,8 +213,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                                        (0.0, 0.0, moved - started, time.perf_counter() - moved))
                 else:
                     frame = chain.step(sample, cost)
-                    publisher.put(frame.motion.command)
-                live_frame = LiveFrame(frames, t, paused, flown, frame)
+                live_frame = LiveFrame(frames, t, state.paused, flown, frame)
                 if recording is not None:
                     recording.frame(live_frame)
                 if on_frame is not None:
@@ -181,15 +227,18 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
         finally:
             if prioritised:
                 release_realtime()
-            publisher.undeclare()
+            chain.publish = publishing
+            if publisher is not None:
+                publisher.undeclare()
             flight.model.close()
         time.sleep(0.3)
         report = clock.report()
         controller = link.controller_status
         outcome = LiveOutcome(frames, report.late, report.worst_late, source.received,
-                              source.refused, pauses, resets,
+                              source.refused, state.pauses, state.resets,
                               controller.faults if controller else -1,
-                              link.bridge_status.state if link.bridge_status else "?")
+                              link.bridge_status.state if link.bridge_status else "?",
+                              state.divergences)
         if recording is not None:
             recording.finish(outcome, chain.robot.events)
         return outcome

@@ -56,23 +56,27 @@ class LiveRecording:
         self.runs.event(t, kind, message)
 
     def _stop_feedback(self) -> None:
-        if self._listening is not None:
-            self._link.unwatch(self._listening)
-            self._listening = None
-        self.motion.flush()
+        try:
+            if self._listening is not None:
+                self._link.unwatch(self._listening)
+                self._listening = None
+        finally:
+            self.motion.flush()
 
     def fail(self, t: float, exc: BaseException) -> None:
         """The flight ended in ``exc`` at ``t`` [s]: recorded so, everything taken kept."""
         if self._finished or self.run_id is None:
             return
-        self._stop_feedback()
-        if isinstance(exc, KeyboardInterrupt):
-            self.runs.finish("interrupted", str(exc) or "stopped by the user")
-        else:
-            why = f"{type(exc).__name__}: {exc}"
-            self.runs.event(t, "live", why)
-            self.runs.finish("failed", why)
         self._finished = True
+        try:
+            self._stop_feedback()
+        finally:
+            if isinstance(exc, KeyboardInterrupt):
+                self.runs.finish("interrupted", str(exc) or "stopped by the user")
+            else:
+                why = f"{type(exc).__name__}: {exc}"
+                self.runs.event(t, "live", why)
+                self.runs.finish("failed", why)
 
     def finish(self, outcome, robot_events) -> None:
         """The flight ended as planned: its last events and its end recorded."""
@@ -100,8 +104,10 @@ class LiveRecording:
                 self._link.unwatch(self._listening)
                 self._listening = None
         finally:
-            self.motion.close()
-            self.runs.close()
+            try:
+                self.motion.close()
+            finally:
+                self.runs.close()
 
     def __enter__(self) -> "LiveRecording":
         return self

@@ -113,6 +113,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
     import tempfile
 
     from aircraft.catalog import aircraft_profile
+    from aircraft.runway import runway
     from pipeline.chain.algorithms import make_cueing
     from pipeline.chain.live import live
     from pipeline.chain.motion_chain import MotionChain
@@ -132,16 +133,23 @@ def _cmd_live(args: argparse.Namespace) -> int:
     chain = MotionChain(make_cueing(args.algo, cueing_config(args), model, filters=filters,
                                     realtime=True),
                         RobotMotionStage(model))
+    runway(f"{args.airport}/{args.runway}")  # an unknown one refused before anything starts
     with contextlib.ExitStack() as stack:
         sinks = []
-        if args.view:
-            title = f"live: {args.aircraft} on {args.airport}/{args.runway}"
-            sinks.append(follower(stack.enter_context(open_live(args, cell, title))))
         if args.flightgear:
             from aircraft.flightgear import FlightGearOutput
 
             visuals = stack.enter_context(FlightGearOutput(args.flightgear, profile.engines))
-            sinks.append(lambda frame: visuals.send(frame.chain.sample, frame.controls))
+            flown = [None]  # the last controls flown: paused frames keep the surfaces there
+
+            def to_flightgear(frame) -> None:
+                flown[0] = frame.controls or flown[0]
+                visuals.send(frame.chain.sample, flown[0])
+
+            sinks.append(to_flightgear)
+        if args.view:
+            title = f"live: {args.aircraft} on {args.airport}/{args.runway}"
+            sinks.append(follower(stack.enter_context(open_live(args, cell, title))))
         recording = None
         if out is not None:
             from pipeline.chain.live_recording import LiveRecording

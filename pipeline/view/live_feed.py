@@ -36,6 +36,15 @@ class _Ring:
         self.header = np.ndarray((2,), np.int64, shm.buf)
         self.rows = np.ndarray((capacity, ROW), np.float64, shm.buf, offset=16)
 
+    def take(self, read: int) -> tuple[np.ndarray, int]:
+        """The rows written since frame ``read`` (a reader more than the ring behind gets
+        the newest ``capacity`` less one; the slot being written next is never read), and
+        the frame to read from next time."""
+        written = int(self.header[0])
+        read = max(read, written - self.capacity + 1)
+        slots = np.arange(read, written) % self.capacity
+        return self.rows[slots].copy(), written
+
     def release(self) -> None:
         del self.header, self.rows  # the buffer's views, before it closes
         self.shm.close()
@@ -44,7 +53,12 @@ class _Ring:
 def _serve(cell: Cell, host: str, port: int, title: str, name: str, capacity: int,
            conn, parent: int) -> None:
     """The view's process: serves the page, follows the ring until told to stop or the
-    flight's process is gone."""
+    flight's process is gone. Ctrl-C and SIGTERM reach the whole process group: the flight
+    ends the view when it has wound down, not the signal."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from pipeline.view.page import ViewPage
 
     ring = _Ring(shared_memory.SharedMemory(name=name), capacity)
@@ -59,12 +73,9 @@ def _serve(cell: Cell, host: str, port: int, title: str, name: str, capacity: in
             conn.send(("url", page.url))
             read = 0
             while not ring.header[1] and os.getppid() == parent:
-                written = int(ring.header[0])
-                read = max(read, written - capacity + 1)
-                for k in range(read, written):
-                    row = ring.rows[k % capacity]
+                rows, read = ring.take(read)
+                for row in rows:
                     timeline.append(row[0], row[1:8], row[8:14], row[14:20])
-                read = written
                 time.sleep(0.05)
     finally:
         ring.release()
@@ -85,13 +96,14 @@ class LiveView:
         self._process = context.Process(
             target=_serve, name="robocue-view", daemon=True,
             args=(cell, host, port, title, shm.name, capacity, theirs, os.getpid()))
-        self._process.start()
-        theirs.close()
         try:
+            self._process.start()
+            theirs.close()
             if not ours.poll(START_TIMEOUT):
                 raise ViewError(f"the view's process did not serve within {START_TIMEOUT:.0f} s")
             kind, text = ours.recv()
         except EOFError:
+            self._process.join(timeout=5)
             kind, text = "error", f"the view's process ended (exit {self._process.exitcode})"
         except BaseException:
             self.close()
@@ -116,7 +128,8 @@ class LiveView:
         if self._ring is None:
             return
         self._ring.header[1] = 1
-        self._process.join(timeout=10)
+        if self._process.pid is not None:
+            self._process.join(timeout=10)
         if self._process.is_alive():
             self._process.kill()
             self._process.join(timeout=5)

@@ -45,9 +45,9 @@ def _check_host(host: str) -> None:
         info = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM)[0]
         with socket.socket(info[0], socket.SOCK_STREAM) as probe:
             probe.bind(info[4])
-    except OSError as exc:
+    except (OSError, UnicodeError) as exc:  # unknown, unbindable, malformed
         raise ViewError(f"cannot serve the view on {host}: "
-                        f"{exc.strerror or exc}") from None
+                        f"{getattr(exc, 'strerror', None) or exc}") from None
 
 
 class ViewPage:
@@ -63,19 +63,26 @@ class ViewPage:
             self.server = viser.ViserServer(host=host, port=port, label=title, verbose=False)
         camera = self.server.initial_camera
         camera.position, camera.look_at = CAMERA
-        self.url = f"http://{host}:{self.server.get_port()}"
-        model = RobotModel(cell)
-        self.collision = CollisionFilter(model)
-        gui = self.server.gui
-        gui.configure_theme(control_width="large", dark_mode=False)
-        self.title = title
-        self.status = gui.add_markdown(f"**{title}**")
-        self.scene = CellScene(self.server, self.collision)
-        self.timeline = Timeline()
-        self._controls = gui.add_folder("Time")
-        self.plots = Plots(gui, model.cell, self.collision.margin)
+        self.url = f"http://{f'[{host}]' if ':' in host else host}:{self.server.get_port()}"
+        try:
+            model = RobotModel(cell)
+            self.collision = CollisionFilter(model)
+            gui = self.server.gui
+            gui.configure_theme(control_width="large", dark_mode=False)
+            self.title = title
+            self.status = gui.add_markdown(f"**{title}**")
+            self.scene = CellScene(self.server, self.collision)
+            self.timeline = Timeline()
+            self._controls = gui.add_folder("Time")
+            self.plots = Plots(gui, model.cell, self.collision.margin)
+        except BaseException:
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.server.stop()
+            raise
         self._stop = threading.Event()
         self._drawing = threading.Lock()  # the GUI's callbacks and the page's thread
+        self._playing = threading.RLock()  # the player's state, against the buttons
+        self._clock = time.monotonic  # the player's wall clock [s]
         self._thread: threading.Thread | None = None
         self.drawn = 0  # robot poses sent
 
@@ -106,6 +113,8 @@ class ViewPage:
             closest = gui.add_button("Go to the closest approach")
         self.playing = False
         self._shown = None
+        self._played = start
+        self.anchor: tuple[float, float] | None = None  # (time shown, wall time) play began
 
         @self.slider.on_update
         def _(_event) -> None:
@@ -113,15 +122,17 @@ class ViewPage:
 
         @self.play.on_click
         def _(_event) -> None:
-            self.playing = not self.playing
-            self.play.label = "Pause" if self.playing else "Play"
+            with self._playing:
+                self.playing = not self.playing
+                self.play.label = "Pause" if self.playing else "Play"
 
         @closest.on_click
         def _(_event) -> None:
             if self.plots.closest is not None:
-                self.playing = False
-                self.play.label = "Play"
-                self.slider.value = self.plots.closest[0]
+                with self._playing:
+                    self.playing = False
+                    self.play.label = "Play"
+                    self.slider.value = self.plots.closest[0]
                 self.show(self.plots.closest[0])
 
         self.title = title
@@ -140,23 +151,31 @@ class ViewPage:
             self.plots.show(self.timeline, t)
 
     def _player(self) -> None:
+        """Plays at real speed: the time shown is where play started (or the slider was
+        last moved by hand) plus the wall time since, drawn :data:`PLAY_RATE` times a
+        second, whatever a drawing costs."""
         last_plot = 0.0
         while not self._stop.wait(1 / PLAY_RATE):
-            if not self.playing:
-                continue
-            start, end = self.timeline.span()
-            t = min(float(self.slider.value) + 1 / PLAY_RATE, end)
-            self.slider.value = t
+            with self._playing:  # a click between reading and moving the slider waits
+                if not self.playing:
+                    self.anchor = None
+                    continue
+                start, end = self.timeline.span()
+                now, value = self._clock(), float(self.slider.value)
+                if self.anchor is None or abs(value - self._played) > 1 / 60:  # or moved
+                    self.anchor = (start if value >= end else value, now)
+                t = min(self.anchor[0] + (now - self.anchor[1]), end)
+                self._played = self._shown = t
+                self.slider.value = t
             self._draw(t)
-            self._shown = t
-            now = time.monotonic()
             if now - last_plot > 1 / PLOT_RATE or t >= end:
                 with self._drawing:
                     self.plots.show(self.timeline, t)
                 last_plot = now
             if t >= end:
-                self.playing = False
-                self.play.label = "Play"
+                with self._playing:
+                    self.playing = False
+                    self.play.label = "Play"
 
     def _measure_clearance(self, timeline: Timeline, start: float, end: float) -> None:
         t, rows, _ = timeline.window(start, end)

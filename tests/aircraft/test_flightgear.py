@@ -97,7 +97,8 @@ def test_the_datagrams_decode_to_the_samples_sent(listener):
             [s.fx / 0.3048, s.fy / 0.3048, s.fz / 0.3048], rel=1e-6)
         assert f["num_wheels"] == 3 and f["wow"] == [0, 0, 0] and f["gear_pos"] == [1.0] * 3
         assert f["num_engines"] == 1
-        assert f["elevator"] == f32(-0.2) and f["rudder"] == f32(0.1)
+        # FlightGear's rudder is + nose right: robocue's (+ yaw left) with its sign turned.
+        assert f["elevator"] == f32(-0.2) and f["rudder"] == f32(-0.1)
         assert (f["left_aileron"], f["right_aileron"]) == (f32(0.3), f32(-0.3))
         assert (f["left_flap"], f["right_flap"]) == (0.5, 0.5)
         assert f["padding"] == 0 and f["warp"] == 0
@@ -111,6 +112,22 @@ def test_the_datagrams_decode_to_the_samples_sent(listener):
         speed = math.hypot(f["v_body_u"], f["v_body_v"], f["v_body_w"]) * 0.3048
         assert speed == pytest.approx(math.hypot(50.0, 2.5), abs=0.02)
         assert f["v_body_u"] * 0.3048 > 49.0
+
+
+def test_a_jump_of_position_is_no_velocity(listener):
+    """A reset to the threshold moves the aircraft kilometres in a frame: the velocity sent
+    is the ground speed along the heading, not the jump over a sixtieth of a second."""
+    lat0, lon0 = math.radians(44.564499), math.radians(26.076599)
+    far = sample(10.0, lat0 + 0.001, lon0 + 0.002, groundspeed=40.0, psi=0.5)
+    back = sample(10.0 + 1 / 60, lat0, lon0, groundspeed=0.0, psi=0.5)
+    moving = sample(10.0 + 2 / 60, lat0, lon0, groundspeed=5.0, psi=0.5)
+    with FlightGearOutput(listener.getsockname()) as out:
+        assert out.velocity(far)[:2] == (0.0, 0.0)  # nothing before
+        out.send(far)
+        assert out.velocity(back)[:2] == (0.0, 0.0)  # the jump: ground speed 0
+        out.send(back)
+        north, east, _ = out.velocity(moving)  # standing still at the same place
+        assert (north, east) == (0.0, 0.0)
 
 
 def test_euler_rates_follow_the_attitude():
@@ -133,6 +150,7 @@ def test_addresses():
     assert parse_address("[::1]:5550") == ("::1", 5550)
 
 
-def test_an_unknown_host_is_a_one_line_error():
-    with pytest.raises(OutputError, match="no-such-host.invalid"):
-        FlightGearOutput(("no-such-host.invalid", 5550))
+@pytest.mark.parametrize("host", ["no-such-host.invalid", "a..b", "x" * 70 + ".example"])
+def test_an_unknown_or_malformed_host_is_a_one_line_error(host):
+    with pytest.raises(OutputError, match="--flightgear"):
+        FlightGearOutput((host, 5550))

@@ -84,3 +84,58 @@ def test_a_live_flight_with_a_scripted_pilot(tmp_path):
     assert commands == sum(len(f.chain.motion.command) for f in frames)
     # The controller's 4 ms states over most of the flight (best effort: some may drop).
     assert feedback[0] > 0.8 * seconds * 250 and feedback[1] > 0.9 * seconds
+
+
+class _Commands:
+    """A pilot's commands at given frames, no controls (idle, brakes on)."""
+
+    def __init__(self, at: dict[int, str]):
+        from aircraft.flight_model import Controls
+
+        self.at, self.frame, self.received, self.refused = at, 0, 0, 0
+        self.controls = Controls(throttle=(0.0,), brakes=1.0)
+
+    def on_sample(self, _sample) -> None:
+        """Controls come from the script; Zenoh's are ignored."""
+
+    def take(self):
+        self.frame += 1
+        command = self.at.get(self.frame)
+        return self.controls, [command] if command else []
+
+
+def test_a_diverging_flight_model_is_held_until_reset(tmp_path):
+    """NaN from the flight model 0.5 s in: never flown on or recorded; the aircraft held at
+    its last good sample and paused, resume refused, reset to a fresh model flies on."""
+    import numpy as np
+
+    from aircraft.mock_model import MockFlightModel, MotionScript
+
+    def diverging(t):
+        return (((np.nan if t >= 0.5 else 0.0), 0.0, -9.80665), (0.0, 0.0, 0.0))
+
+    models = []
+
+    def factory(_name):
+        script = MotionScript(diverging) if not models else MotionScript.level()
+        models.append(MockFlightModel(script))
+        return models[-1]
+
+    chain = MotionChain(make_stage("optimal", load_config()),
+                        RobotMotionStage(RobotModel(load_cell())))
+    source = _Commands({60: "resume", 90: "reset", 120: "resume"})
+    frames = []
+    with LiveRecording(tmp_path / "live.db") as recording:
+        outcome = live(chain, "c172p", "LROP/08R", 3.0, tmp_path, threading.Event(), source,
+                       on_frame=frames.append, recording=recording, model_factory=factory)
+    assert outcome.divergences == 1 and outcome.resets == 1 and len(models) == 2
+    paused = [f.index for f in frames if f.paused]
+    assert paused[0] == 30 and paused[-1] == 120 - 1 and len(paused) == 90
+    assert all(math.isfinite(v) for f in frames for v in (f.chain.sample.fx, f.chain.sample.fz))
+    info, samples = read_run(tmp_path / "live.db")
+    assert info.status == "completed" and len(samples) == outcome.frames == 181
+    events = [(kind, message) for _, kind, message in read_events(tmp_path / "live.db", info.id)]
+    kinds = [kind for kind, _ in events]
+    assert "diverged" in kinds and "fx" in events[kinds.index("diverged")][1]
+    assert ("pilot", "resume refused: the flight model diverged; reset to fly on") in events
+    assert ("pilot", "reset") in events and ("pilot", "resume") in events

@@ -17,7 +17,8 @@ from tests.pipeline.view.browser import changed, chromium_page, drawn, pixels, s
 
 
 def test_the_ring_wraps_and_a_slow_reader_skips_ahead():
-    """The ring's rows as the writer leaves them: the newest ``capacity`` frames."""
+    """The writer's rows read back in order; a reader more than the ring behind gets the
+    newest frames, then everything new."""
     from multiprocessing import shared_memory
 
     view = LiveView.__new__(LiveView)  # the writer's side alone, no process
@@ -30,10 +31,16 @@ def test_the_ring_wraps_and_a_slow_reader_skips_ahead():
             view.append(k / 60, np.full(7, k), np.full(6, -k), np.full(6, 2 * k))
         ring = view._ring
         assert ring.header[0] == 12
-        assert sorted(ring.rows[:, 0] * 60) == pytest.approx([7, 8, 9, 10, 11])
-        row = ring.rows[11 % 5]
-        assert row[0] * 60 == pytest.approx(11) and (row[1:8] == 11).all()
-        assert (row[8:14] == -11).all() and (row[14:20] == 22).all()
+        rows, read = ring.take(0)  # twelve written, five slots: the newest four
+        assert read == 12 and (rows[:, 0] * 60).round().tolist() == [8, 9, 10, 11]
+        for row in rows:
+            k = round(row[0] * 60)
+            assert (row[1:8] == k).all() and (row[8:14] == -k).all() and (row[14:20] == 2 * k).all()
+        view.append(12 / 60, np.full(7, 12), np.full(6, -12), np.full(6, 24))
+        view.append(13 / 60, np.full(7, 13), np.full(6, -13), np.full(6, 26))
+        rows, read = ring.take(read)
+        assert read == 14 and (rows[:, 1]).tolist() == [12, 13]
+        assert ring.take(read)[0].shape == (0, 20)
         ring.release()
     finally:
         shm.close()

@@ -54,3 +54,40 @@ def test_the_replay_draws_and_follows_the_slider(recording):
                 for colour in ((76, 114, 176), (221, 132, 82), (214, 39, 40)):
                     assert coloured(last, box, colour, within=30) > 30, (k, colour)
             assert browser.errors == []
+
+
+def _wait(condition, seconds: float = 10.0) -> bool:
+    import time
+
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_play_runs_at_the_wall_clocks_speed(recording):
+    """Playing, the time shown is the wall time since play began (a clock the test sets),
+    from where the slider was put; at the end it stops."""
+    timeline = Timeline.of(recording.t, recording.axes, recording.sensed_aircraft,
+                           recording.sensed_simulator)
+    wall = [100.0]
+    with ViewPage(load_cell(), port=free_port()) as page:
+        page.replay(timeline, "takeoff-rotation")
+        page._clock = lambda: wall[0]
+        page.playing = True
+        assert _wait(lambda: page.anchor == (0.0, 100.0))
+        wall[0] = 102.5
+        assert _wait(lambda: page._played == pytest.approx(2.5))
+        assert float(page.slider.value) == pytest.approx(2.5, abs=1 / 60)
+        page.playing = False  # paused, moved by hand, played again: from there
+        assert _wait(lambda: page.anchor is None)
+        page.slider.value = 6.0
+        page.playing = True
+        assert _wait(lambda: page.anchor == (6.0, 102.5))
+        wall[0] = 103.5
+        assert _wait(lambda: page._played == pytest.approx(7.0))
+        wall[0] = 200.0
+        assert _wait(lambda: not page.playing)
+        assert page._played == pytest.approx(12.0)
