@@ -28,6 +28,7 @@ view and the recording take it there) before the next is flown.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import threading
 import time
@@ -49,10 +50,14 @@ from pipeline.chain.motion_chain import ChainFrame, MotionChain
 from pipeline.cueing.head_cue import HeadCue
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
-from robot.link.realtime import release_realtime, request_realtime
+from robot.link.realtime import favoured, release_realtime, request_realtime
 
 LIVE_PRIORITY = 40
 """SCHED_FIFO priority of the live frame loop where allowed (the EGM threads run at 50)."""
+LIVE_NICE = -10
+"""Nice value of the flight process's other threads during the loop, where allowed: with a
+browser drawing the 3-D view on the same two CPUs, 2 and 3 late frames in 60 s (worst
+2.5 ms) against 4 and 11 (worst 7.8 and 116.8 ms) without (``tools/bench_live.py``)."""
 
 
 @dataclass
@@ -173,6 +178,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
         flight = _Aircraft(aircraft, initial, model_factory)
         state, frames, publisher, prioritised = _State(), 0, None, False
+        stack = contextlib.ExitStack()
         publishing = chain.publish
         try:
             source = controls_source or ZenohControls(flight.model.engines)
@@ -186,6 +192,8 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                 on_started(link)
             # The frame loop before every ordinary thread (below the EGM threads, at 50).
             prioritised = request_realtime(LIVE_PRIORITY, "live")
+            # The threads that share the interpreter's lock with it, ahead of other programs.
+            stack.enter_context(favoured(LIVE_NICE))
             while not stop.is_set() and (last is None or frames <= last):
                 clock.wait()
                 t, flown, cost = frames * FRAME_DT, None, 0.0
@@ -225,6 +233,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                 recording.fail(frames * FRAME_DT, exc)
             raise
         finally:
+            stack.close()
             if prioritised:
                 release_realtime()
             chain.publish = publishing

@@ -1,7 +1,9 @@
-"""``python -m pipeline.cli``: the robocue command."""
+"""``python -m pipeline.cli``: the robocue command. Guarded: a process the command spawns
+(the 3-D view's) imports this module as its main one and must not run the command again."""
 
 import sys
 
 from pipeline.cli.main import main
 
-sys.exit(main())
+if __name__ == "__main__":
+    sys.exit(main())

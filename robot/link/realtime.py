@@ -84,3 +84,32 @@ def pinned(cpus: set[int] | None) -> Iterator[None]:
                 pin(before)
             except OSError:  # the CPU set changed meanwhile: the system's placement
                 pass
+
+
+@contextmanager
+def favoured(nice: int) -> Iterator[int]:
+    """Every thread of this process at least at ``nice`` for the block (where allowed:
+    root or CAP_SYS_NICE), each back at its own value afterwards; yields how many were
+    raised. For a process whose real-time thread shares the interpreter's lock with
+    ordinary ones (Zenoh's callbacks): preempted by any busy program while holding the
+    lock, they would hold the real-time thread up with it."""
+    task = "/proc/self/task"
+    changed: dict[int, int] = {}
+    if hasattr(os, "setpriority") and os.path.isdir(task):
+        for name in os.listdir(task):
+            try:
+                tid = int(name)
+                before = os.getpriority(os.PRIO_PROCESS, tid)
+                if before > nice:
+                    os.setpriority(os.PRIO_PROCESS, tid, nice)
+                    changed[tid] = before
+            except (OSError, ValueError):  # not allowed; the thread gone meanwhile
+                continue
+    try:
+        yield len(changed)
+    finally:
+        for tid, before in changed.items():
+            try:
+                os.setpriority(os.PRIO_PROCESS, tid, before)
+            except OSError:  # the thread ended in the block
+                pass

@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import socket
 import subprocess
 import sys
 import traceback
@@ -57,3 +58,26 @@ def assert_one_line_error(proc, code, pattern):
     assert "Traceback" not in proc.stderr
     assert lines[0].startswith("robocue: error: ")
     assert pattern in lines[0]
+
+
+@contextlib.contextmanager
+def datagram_listener():
+    """A UDP socket on a free loopback port with a large buffer, and a function that
+    returns every datagram waiting on it: ``with datagram_listener() as (port, waiting)``."""
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        receiver.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        receiver.bind(("127.0.0.1", 0))
+        receiver.settimeout(0.0)
+
+        def waiting() -> list[bytes]:
+            datagrams = []
+            while True:
+                try:
+                    datagrams.append(receiver.recv(2048))
+                except BlockingIOError:
+                    return datagrams
+
+        yield receiver.getsockname()[1], waiting
+    finally:
+        receiver.close()

@@ -11,7 +11,12 @@ import pytest
 
 from aircraft.recording import read_run
 from aircraft.scenario import shipped_scenarios
-from tests.pipeline.cli.runner import assert_one_line_error, robocue, robocue_process
+from tests.pipeline.cli.runner import (
+    assert_one_line_error,
+    datagram_listener,
+    robocue,
+    robocue_process,
+)
 
 SUBCOMMANDS = ("scenarios", "aircraft", "fly", "export")
 
@@ -249,24 +254,12 @@ def test_an_empty_aircraft_name_is_an_error(tmp_path):
 def test_fly_realtime_slaves_flightgear(tmp_path):
     """``fly --realtime --flightgear``: a datagram a frame, each of FlightGear's version and
     size, carrying the recorded samples' positions."""
-    import socket
     import struct
 
-    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    receiver.bind(("127.0.0.1", 0))
-    receiver.settimeout(0.0)
-    port = receiver.getsockname()[1]
-    try:
+    with datagram_listener() as (port, waiting):
         proc = robocue("fly", "takeoff-rotation", "--realtime", "--duration", "0.5", "--json",
                        "--out", tmp_path / "fg.db", "--flightgear", f"127.0.0.1:{port}")
-        datagrams = []
-        while True:
-            try:
-                datagrams.append(receiver.recv(2048))
-            except BlockingIOError:
-                break
-    finally:
-        receiver.close()
+        datagrams = waiting()
     assert proc.returncode == 0, proc.stderr
     _, samples = read_run(tmp_path / "fg.db")
     assert json.loads(proc.stdout)["flightgear_datagrams"] == len(samples) == len(datagrams)

@@ -9,7 +9,12 @@ import pytest
 
 from aircraft.recording import read_run
 from robot.link.launcher import free_port
-from tests.pipeline.cli.runner import assert_one_line_error, robocue
+from tests.pipeline.cli.runner import (
+    assert_one_line_error,
+    datagram_listener,
+    robocue,
+    robocue_process,
+)
 
 
 @pytest.mark.jsbsim
@@ -17,23 +22,12 @@ from tests.pipeline.cli.runner import assert_one_line_error, robocue
 def test_live_records_slaves_flightgear_and_serves_the_view(tmp_path):
     """Two seconds live without a pilot: 121 frames recorded, a FlightGear datagram each,
     at the recorded positions; the view served where it says, and gone afterwards."""
-    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    receiver.bind(("127.0.0.1", 0))
-    receiver.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-    receiver.settimeout(0.0)
-    try:
-        port = free_port()
+    port = free_port()
+    with datagram_listener() as (flightgear, waiting):
         proc = robocue("live", "--seconds", "2", "--out", tmp_path / "live.db",
-                       "--flightgear", f"127.0.0.1:{receiver.getsockname()[1]}",
+                       "--flightgear", f"127.0.0.1:{flightgear}",
                        "--view", "--no-browser", "--port", port)
-        datagrams = []
-        while True:
-            try:
-                datagrams.append(receiver.recv(2048))
-            except BlockingIOError:
-                break
-    finally:
-        receiver.close()
+        datagrams = waiting()
     assert proc.returncode == 0, proc.stderr
     assert f"view: http://127.0.0.1:{port}" in proc.stdout.splitlines()
     with pytest.raises(OSError):  # the view's process ended with the flight
@@ -54,3 +48,22 @@ def test_live_refuses_an_output_that_is_not_a_run_database(tmp_path):
     assert_one_line_error(robocue("live", "--seconds", "1", "--out", other), 2,
                           "not a run database")
     assert other.read_text() == "not a database"
+
+
+def test_live_refuses_an_unknown_runway_before_writing_anything(tmp_path):
+    proc = robocue("live", "--runway", "99X", "--out", tmp_path / "live.db", "--view",
+                   "--no-browser", "--port", free_port())
+    assert_one_line_error(proc, 2, "unknown runway 'LROP/99X'")
+    assert not (tmp_path / "live.db").exists() and "view:" not in proc.stdout
+
+
+@pytest.mark.jsbsim
+@pytest.mark.hil
+def test_live_view_from_a_fresh_interpreter(tmp_path):
+    """``python -m pipeline.cli live --view``: the view's process, spawned, imports the
+    command's main module without running the command again."""
+    port = free_port()
+    proc = robocue_process("live", "--seconds", "1", "--view", "--no-browser", "--port", port)
+    assert proc.returncode == 0, proc.stderr
+    assert f"view: http://127.0.0.1:{port}" in proc.stdout.splitlines()
+    assert json.loads(proc.stdout.splitlines()[-1])["frames"] == 61
