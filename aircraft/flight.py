@@ -70,13 +70,15 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
         if recorder is not None:
             run_id = recorder.begin(scenario.name, scenario.aircraft, FRAME_RATE,
                                     integration_rate, realtime)
-        logged = 0
+        logged, flown = 0, None
         try:
             guidance.start(sample, model.trim_controls())
             while True:
                 clock.wait()
                 samples.append(sample)
                 if recorder is not None:
+                    if flown is not None:  # the controls this sample was flown with
+                        recorder.controls(flown)
                     recorder.append(sample)
                     for t, name in guidance.log[logged:]:
                         recorder.event(t, "phase", name)
@@ -97,8 +99,7 @@ def fly(scenario: Scenario, model_factory: Callable[[str], FlightModel], *,
                         f"scenario '{scenario.name}' did not finish within {scenario.max_duration:g} s "
                         f"(still in phase '{phase.name if phase else '?'}')")
                 sample = guard.check(model.step(controls))
-                if recorder is not None:  # with the sample they flew to, appended next
-                    recorder.controls(controls)
+                flown = controls
         except FlightDiverged as exc:
             if recorder is not None:
                 recorder.event(exc.t, "diverged", str(exc))

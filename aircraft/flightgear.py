@@ -130,7 +130,7 @@ class FlightGearOutput:
         last = self._last
         along = (s.groundspeed * math.cos(s.psi), s.groundspeed * math.sin(s.psi))
         if last is None or s.t <= last.t:
-            return (*along, -s.climb_rate) if last is not None else (0.0, 0.0, -s.climb_rate)
+            return (*along, -s.climb_rate)
         meridian, normal = _ground_radii(s.lat)
         dt = s.t - last.t
         north = (s.lat - last.lat) * (meridian + s.alt_msl) / dt

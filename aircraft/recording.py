@@ -168,6 +168,11 @@ class RunRecorder:
     def run_id(self) -> int | None:
         return self._run_id
 
+    @property
+    def last_t(self) -> float:
+        """Time of the last sample appended [s] (0 before the first)."""
+        return self._last_t
+
     def begin(self, scenario: str, aircraft: str, frame_rate: float, integration_rate: float,
               realtime: bool) -> int:
         """Opens a run; returns its id. Rates in [Hz]."""
@@ -201,8 +206,12 @@ class RunRecorder:
                                c.steer, *throttle, c.flaps, int(c.gear_down), c.brakes))
 
     def event(self, t: float, kind: str, message: str) -> None:
-        """Records an event at sim time ``t`` [s] (phase change, failure, late frame...)."""
-        self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)", (self._run_id, t, kind, message))
+        """Records an event at sim time ``t`` [s] (phase change, failure, late frame...),
+        committed at once: an open write would lock out the motion tables' writer, which
+        shares the file (events are rare)."""
+        with self._db:
+            self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)",
+                             (self._run_id, t, kind, message))
 
     def flush(self) -> None:
         # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back and

@@ -72,6 +72,8 @@ class LiveOutcome:
     controller_faults: int
     bridge_state: str
     divergences: int = 0
+    diverged: bool = False
+    """Whether the flight ended held after a divergence (never reset)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -151,8 +153,13 @@ def _command(command: str, state: _State, flight: _Aircraft, chain: MotionChain,
         state.paused = False
         chain.resume(dataclasses.replace(flight.sample, t=t))
     elif command == "reset":
-        flight.reset()
-        state.paused, state.diverged, state.resets = True, False, state.resets + 1
+        state.paused, state.resets = True, state.resets + 1
+        try:
+            flight.reset()
+            state.diverged = False
+        except FlightDiverged as exc:  # the fresh model's first sample refused: still held
+            state.diverged, state.divergences = True, state.divergences + 1
+            command = f"reset, refused: {exc}"
     else:
         return
     if recording is not None:
@@ -247,7 +254,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                               source.refused, state.pauses, state.resets,
                               controller.faults if controller else -1,
                               link.bridge_status.state if link.bridge_status else "?",
-                              state.divergences)
+                              state.divergences, state.diverged)
         if recording is not None:
             recording.finish(outcome, chain.robot.events)
         return outcome

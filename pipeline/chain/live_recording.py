@@ -6,8 +6,8 @@ joint commands, the controller's feedback, the stage costs, and the events (the 
 pause, resume and reset; what the robot stage refused; controls refused; feedback that
 could not be read). Batches commit every second, so a killed flight loses at most that;
 a flight that fails is recorded up to its failure with the reason, one stopped by the pilot
-(Ctrl-C, SIGTERM, ``--seconds`` elapsed) as completed. The run's scenario reads
-``live AIRPORT/RUNWAY``.
+(Ctrl-C, SIGTERM, ``--seconds`` elapsed) as completed, or as diverged when it ended held
+after a divergence it was never reset from. The run's scenario reads ``live AIRPORT/RUNWAY``.
 """
 
 from __future__ import annotations
@@ -58,8 +58,10 @@ class LiveRecording:
     def _stop_feedback(self) -> None:
         try:
             if self._listening is not None:
-                self._link.unwatch(self._listening)
-                self._listening = None
+                listening, self._listening = self._listening, None
+                self._link.unwatch(listening)
+        except Exception:  # noqa: BLE001 - the link's session gone already: nothing to stop
+            pass
         finally:
             self.motion.flush()
 
@@ -95,10 +97,24 @@ class LiveRecording:
                             f"{self.feedback.first_fault}")
         if outcome.controller_faults > 0:
             self.runs.event(t, "controller", f"{outcome.controller_faults} controller faults")
-        self.runs.finish("completed", "", outcome.late_frames)
+        if outcome.diverged:
+            self.runs.finish("diverged", "the flight model diverged and the flight was not "
+                             "reset", outcome.late_frames)
+        else:
+            self.runs.finish("completed", "", outcome.late_frames)
         self._finished = True
 
     def close(self) -> None:
+        """Closes the database; a run begun and not ended (an error while stopping the
+        flight) is ended as failed, so that none is left 'running'."""
+        try:
+            if self.run_id is not None and not self._finished:
+                self.fail(self.runs.last_t, RuntimeError("the flight stopped without ending "
+                                                         "its recording"))
+        finally:
+            self._close()
+
+    def _close(self) -> None:
         try:
             if self._listening is not None:
                 self._link.unwatch(self._listening)

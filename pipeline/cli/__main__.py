@@ -1,5 +1,5 @@
-"""``python -m pipeline.cli``: the robocue command. Guarded: a process the command spawns
-(the 3-D view's) imports this module as its main one and must not run the command again."""
+"""``python -m pipeline.cli``: the robocue command (guarded, as a main module should be:
+the 3-D view's process is spawned by multiprocessing)."""
 
 import sys
 

@@ -134,6 +134,11 @@ def _cmd_live(args: argparse.Namespace) -> int:
                                     realtime=True),
                         RobotMotionStage(model))
     runway(f"{args.airport}/{args.runway}")  # an unknown one refused before anything starts
+    source = None
+    if args.controls != "zenoh":  # no pygame: refused before anything starts
+        from pipeline.chain.control_sources import PygameControls
+
+        source = PygameControls(profile.engines)
     with contextlib.ExitStack() as stack:
         sinks = []
         if args.flightgear:
@@ -155,11 +160,6 @@ def _cmd_live(args: argparse.Namespace) -> int:
             from pipeline.chain.live_recording import LiveRecording
 
             recording = stack.enter_context(LiveRecording(out))
-        source = None
-        if args.controls != "zenoh":
-            from pipeline.chain.control_sources import PygameControls
-
-            source = PygameControls(profile.engines)
         stop = stop_on_signals()
         print(f"live: {args.aircraft} on {args.airport}/{args.runway}, controls from "
               f"{args.controls}; pause, resume and reset from the controls"

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import webbrowser
 from pathlib import Path
 
@@ -69,16 +70,18 @@ def in_force(t: float, commands) -> np.ndarray:
     return best
 
 
+@contextlib.contextmanager
 def open_live(args: argparse.Namespace, cell, title: str):
     """The view of a flight (:class:`pipeline.view.live_feed.LiveView`: served by a process
-    of its own) as ``args`` say, its address printed and, unless ``--no-browser``, opened."""
+    of its own) as ``args`` say, closed however the block ends; its address printed and,
+    unless ``--no-browser``, opened."""
     from pipeline.view.live_feed import LiveView
 
-    view = LiveView(cell, args.host, args.port, title)
-    print(f"view: {view.url}", flush=True)
-    if not args.no_browser:
-        webbrowser.open(view.url)
-    return view
+    with LiveView(cell, args.host, args.port, title) as view:
+        print(f"view: {view.url}", flush=True)
+        if not args.no_browser:
+            webbrowser.open(view.url)
+        yield view
 
 
 def follower(view):

@@ -53,12 +53,12 @@ class _Ring:
 def _serve(cell: Cell, host: str, port: int, title: str, name: str, capacity: int,
            conn, parent: int) -> None:
     """The view's process: serves the page, follows the ring until told to stop or the
-    flight's process is gone. Ctrl-C and SIGTERM reach the whole process group: the flight
-    ends the view when it has wound down, not the signal."""
+    flight's process is gone. Ctrl-C reaches the whole process group: the flight ends the
+    view when it has wound down, not the key (SIGTERM still ends it: how multiprocessing
+    stops a process left running at exit)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     from pipeline.view.page import ViewPage
 
     ring = _Ring(shared_memory.SharedMemory(name=name), capacity)

@@ -102,9 +102,11 @@ def test_the_datagrams_decode_to_the_samples_sent(listener):
         assert (f["left_aileron"], f["right_aileron"]) == (f32(0.3), f32(-0.3))
         assert (f["left_flap"], f["right_flap"]) == (0.5, 0.5)
         assert f["padding"] == 0 and f["warp"] == 0
-    # The velocity over the ground from the change of position (the first sample has none).
+    # The velocity over the ground from the change of position (the first sample: its
+    # ground speed along the heading).
     first, later = decode(received[0]), [decode(d) for d in received[1:]]
-    assert (first["v_north"], first["v_east"]) == (0.0, 0.0)
+    assert first["v_north"] * 0.3048 == pytest.approx(47.0 * math.cos(math.radians(84.0)),
+                                                      rel=1e-6)
     for f in later:
         assert f["v_north"] * 0.3048 == pytest.approx(north_speed, abs=0.01)
         assert f["v_east"] * 0.3048 == pytest.approx(east_speed, abs=0.01)
@@ -114,20 +116,26 @@ def test_the_datagrams_decode_to_the_samples_sent(listener):
         assert f["v_body_u"] * 0.3048 > 49.0
 
 
-def test_a_jump_of_position_is_no_velocity(listener):
-    """A reset to the threshold moves the aircraft kilometres in a frame: the velocity sent
-    is the ground speed along the heading, not the jump over a sixtieth of a second."""
+def test_without_a_step_of_position_the_velocity_is_the_ground_speed_along_the_heading(listener):
+    """The first sample, a repeated time, and a reset to the threshold (kilometres in a
+    frame): the ground speed along the heading, not a difference over nothing or over the
+    jump; ordinary flight: the change of position."""
     lat0, lon0 = math.radians(44.564499), math.radians(26.076599)
-    far = sample(10.0, lat0 + 0.001, lon0 + 0.002, groundspeed=40.0, psi=0.5)
-    back = sample(10.0 + 1 / 60, lat0, lon0, groundspeed=0.0, psi=0.5)
-    moving = sample(10.0 + 2 / 60, lat0, lon0, groundspeed=5.0, psi=0.5)
+    psi = 0.5
+    along = pytest.approx((3.0 * math.cos(psi), 3.0 * math.sin(psi)))
+    far = sample(10.0, lat0 + 0.001, lon0 + 0.002, groundspeed=3.0, psi=psi)
+    again = sample(10.0, lat0 + 0.001, lon0 + 0.002, groundspeed=3.0, psi=psi)
+    back = sample(10.0 + 1 / 60, lat0, lon0, groundspeed=3.0, psi=psi)
+    meridian = 6367382.0 + 420.0  # WGS 84 near 44.56 N, at 420 m [m], to 1 m
+    on = sample(10.0 + 2 / 60, lat0 + 1.0 / meridian, lon0, groundspeed=60.0, psi=psi)
     with FlightGearOutput(listener.getsockname()) as out:
-        assert out.velocity(far)[:2] == (0.0, 0.0)  # nothing before
+        assert out.velocity(far)[:2] == along  # nothing before
         out.send(far)
-        assert out.velocity(back)[:2] == (0.0, 0.0)  # the jump: ground speed 0
+        assert out.velocity(again)[:2] == along  # the same time again
+        assert out.velocity(back)[:2] == along  # the jump
         out.send(back)
-        north, east, _ = out.velocity(moving)  # standing still at the same place
-        assert (north, east) == (0.0, 0.0)
+        north, east, _ = out.velocity(on)  # 1 m north in a frame: 60 m/s north
+        assert north == pytest.approx(60.0, abs=0.01) and east == pytest.approx(0.0, abs=1e-9)
 
 
 def test_euler_rates_follow_the_attitude():

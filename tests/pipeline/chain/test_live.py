@@ -106,7 +106,9 @@ class _Commands:
 
 def test_a_diverging_flight_model_is_held_until_reset(tmp_path):
     """NaN from the flight model 0.5 s in: never flown on or recorded; the aircraft held at
-    its last good sample and paused, resume refused, reset to a fresh model flies on."""
+    its last good sample and paused, resume refused, a reset whose fresh model is refused
+    still held, a good reset flies on; a pause in the last frame, after the last batch, is
+    recorded with everything else (an event then must not lock the motion tables out)."""
     import numpy as np
 
     from aircraft.mock_model import MockFlightModel, MotionScript
@@ -114,23 +116,27 @@ def test_a_diverging_flight_model_is_held_until_reset(tmp_path):
     def diverging(t):
         return (((np.nan if t >= 0.5 else 0.0), 0.0, -9.80665), (0.0, 0.0, 0.0))
 
+    def refused(_t):
+        return ((np.nan, 0.0, -9.80665), (0.0, 0.0, 0.0))
+
+    scripts = [MotionScript(diverging), MotionScript(refused), MotionScript.level()]
     models = []
 
     def factory(_name):
-        script = MotionScript(diverging) if not models else MotionScript.level()
-        models.append(MockFlightModel(script))
+        models.append(MockFlightModel(scripts[len(models)]))
         return models[-1]
 
     chain = MotionChain(make_stage("optimal", load_config()),
                         RobotMotionStage(RobotModel(load_cell())))
-    source = _Commands({60: "resume", 90: "reset", 120: "resume"})
+    source = _Commands({60: "resume", 90: "reset", 100: "reset", 120: "resume", 180: "pause"})
     frames = []
     with LiveRecording(tmp_path / "live.db") as recording:
         outcome = live(chain, "c172p", "LROP/08R", 3.0, tmp_path, threading.Event(), source,
                        on_frame=frames.append, recording=recording, model_factory=factory)
-    assert outcome.divergences == 1 and outcome.resets == 1 and len(models) == 2
+    assert outcome.divergences == 2 and outcome.resets == 2 and len(models) == 3
+    assert not outcome.diverged
     paused = [f.index for f in frames if f.paused]
-    assert paused[0] == 30 and paused[-1] == 120 - 1 and len(paused) == 90
+    assert paused == [*range(30, 120), 180]
     assert all(math.isfinite(v) for f in frames for v in (f.chain.sample.fx, f.chain.sample.fz))
     info, samples = read_run(tmp_path / "live.db")
     assert info.status == "completed" and len(samples) == outcome.frames == 181
@@ -138,4 +144,38 @@ def test_a_diverging_flight_model_is_held_until_reset(tmp_path):
     kinds = [kind for kind, _ in events]
     assert "diverged" in kinds and "fx" in events[kinds.index("diverged")][1]
     assert ("pilot", "resume refused: the flight model diverged; reset to fly on") in events
-    assert ("pilot", "reset") in events and ("pilot", "resume") in events
+    assert any(kind == "pilot" and message.startswith("reset, refused: ")
+               for kind, message in events)
+    assert ("pilot", "reset") in events and events.count(("pilot", "pause")) == 1
+    db = sqlite3.connect(tmp_path / "live.db")
+    try:
+        assert db.execute("SELECT COUNT(*) FROM cues").fetchone()[0] == 181
+        assert db.execute("SELECT COUNT(*) FROM stage_costs").fetchone()[0] == 181
+    finally:
+        db.close()
+
+
+class _Link:
+    """What a recording needs of the link: a subscription to the joint state."""
+
+    class keys:
+        joint_state = "joints/state"
+
+    def watch(self, _key, _callback):
+        return object()
+
+    def unwatch(self, _subscriber):
+        pass
+
+
+def test_a_flight_left_diverged_or_unended_is_recorded_so(tmp_path):
+    from pipeline.chain.live import LiveOutcome
+
+    with LiveRecording(tmp_path / "a.db") as recording:
+        recording.begin("live LROP/08R", "c172p", _Link())
+        recording.finish(LiveOutcome(1, 0, 0.0, 0, 0, 0, 0, 0, "holding", 1, True), [])
+    with LiveRecording(tmp_path / "b.db") as recording:
+        recording.begin("live LROP/08R", "c172p", _Link())  # and never ended
+    assert read_run(tmp_path / "a.db")[0].status == "diverged"
+    info = read_run(tmp_path / "b.db")[0]
+    assert info.status == "failed" and "without ending its recording" in info.message

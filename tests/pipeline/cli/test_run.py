@@ -60,8 +60,8 @@ def test_live_refuses_an_unknown_runway_before_writing_anything(tmp_path):
 @pytest.mark.jsbsim
 @pytest.mark.hil
 def test_live_view_from_a_fresh_interpreter(tmp_path):
-    """``python -m pipeline.cli live --view``: the view's process, spawned, imports the
-    command's main module without running the command again."""
+    """``python -m pipeline.cli live --view`` in a fresh interpreter: the view's process
+    spawned, served, and the flight through."""
     port = free_port()
     proc = robocue_process("live", "--seconds", "1", "--view", "--no-browser", "--port", port)
     assert proc.returncode == 0, proc.stderr

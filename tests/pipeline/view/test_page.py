@@ -69,7 +69,7 @@ def _wait(condition, seconds: float = 10.0) -> bool:
 
 def test_play_runs_at_the_wall_clocks_speed(recording):
     """Playing, the time shown is the wall time since play began (a clock the test sets),
-    from where the slider was put; at the end it stops."""
+    from where the slider was put, before playing or while; at the end it stops."""
     timeline = Timeline.of(recording.t, recording.axes, recording.sensed_aircraft,
                            recording.sensed_simulator)
     wall = [100.0]
@@ -88,6 +88,11 @@ def test_play_runs_at_the_wall_clocks_speed(recording):
         assert _wait(lambda: page.anchor == (6.0, 102.5))
         wall[0] = 103.5
         assert _wait(lambda: page._played == pytest.approx(7.0))
+        with page._playing:  # moved by hand while playing (between two of the player's steps)
+            page.slider.value = 3.0
+        assert _wait(lambda: page.anchor == (3.0, 103.5))
+        wall[0] = 104.0
+        assert _wait(lambda: page._played == pytest.approx(3.5))
         wall[0] = 200.0
         assert _wait(lambda: not page.playing)
         assert page._played == pytest.approx(12.0)

@@ -13,6 +13,25 @@ def _nice(tid: int) -> int:
     return os.getpriority(os.PRIO_PROCESS, tid)
 
 
+def _may_raise() -> bool:
+    """Whether this process may lower a thread's nice value (root with CAP_SYS_NICE, or an
+    RLIMIT_NICE that allows it): tried on a thread of its own."""
+    allowed = []
+
+    def probe():
+        me = threading.get_native_id()
+        try:
+            os.setpriority(os.PRIO_PROCESS, me, _nice(me) - 1)
+            allowed.append(True)
+        except PermissionError:
+            allowed.append(False)
+
+    thread = threading.Thread(target=probe)
+    thread.start()
+    thread.join()
+    return allowed[0]
+
+
 def test_favoured_raises_every_thread_for_the_block_and_restores_each():
     started, stop = threading.Event(), threading.Event()
     tids = []
@@ -28,12 +47,13 @@ def test_favoured_raises_every_thread_for_the_block_and_restores_each():
     started.wait(10)
     me = threading.get_native_id()
     before = _nice(me)
+    allowed = _may_raise()
     try:
         with favoured(-3) as raised:
-            if os.geteuid() != 0:  # not allowed: nothing changes
+            if allowed:
+                assert raised >= 2 and _nice(me) == min(before, -3) and _nice(tids[0]) == -3
+            else:  # not allowed: nothing changes
                 assert raised == 0 and _nice(tids[0]) == 5
-                return
-            assert raised >= 2 and _nice(me) == min(before, -3) and _nice(tids[0]) == -3
         assert _nice(me) == before and _nice(tids[0]) == 5
     finally:
         stop.set()
@@ -41,8 +61,8 @@ def test_favoured_raises_every_thread_for_the_block_and_restores_each():
 
 
 def test_favoured_leaves_threads_already_above_it():
-    if os.geteuid() != 0:
-        pytest.skip("raising a thread's priority needs root")
+    if not _may_raise():
+        pytest.skip("this process may not raise a thread's priority")
     me = threading.get_native_id()
     before = _nice(me)
     os.setpriority(os.PRIO_PROCESS, me, -12)
