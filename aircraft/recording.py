@@ -343,18 +343,23 @@ def list_runs(path: Path) -> list[RunInfo]:
     return [_as_read(RunInfo(*row[:7], bool(row[7]), *row[8:])) for row in rows]
 
 
-def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:
-    """The run ``run_id`` (the latest when None) and its samples in frame order."""
+def pick_run(path: Path, run_id: int | None = None) -> RunInfo:
+    """The run ``run_id`` of the database at ``path`` (the latest when None);
+    :class:`RecordingError` naming the runs there if it has no such run, or none."""
     runs = list_runs(path)
     if not runs:
         raise RecordingError(f"{path}: holds no run")
     if run_id is None:
-        info = runs[-1]
-    else:
-        matches = [r for r in runs if r.id == run_id]
-        if not matches:
-            raise RecordingError(f"{path}: no run {run_id} (runs: {', '.join(str(r.id) for r in runs)})")
-        info = matches[0]
+        return runs[-1]
+    for info in runs:
+        if info.id == run_id:
+            return info
+    raise RecordingError(f"{path}: no run {run_id} (runs: {', '.join(str(r.id) for r in runs)})")
+
+
+def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:
+    """The run ``run_id`` (the latest when None) and its samples in frame order."""
+    info = pick_run(path, run_id)
     db = _open_existing(path)
     try:
         rows = db.execute(f"SELECT {', '.join(SAMPLE_FIELDS)} FROM samples WHERE run_id = ? "

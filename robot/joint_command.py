@@ -3,6 +3,7 @@ motion makes and the link carries."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,3 +26,15 @@ class JointCommand:
 
     def __len__(self) -> int:
         return len(self.positions)
+
+
+def in_force(t: float, commands: Sequence[JointCommand]) -> np.ndarray:
+    """The setpoint in force at ``t`` [s] among ``commands`` (joint commands in time order):
+    the last for a time at or before ``t``; before them all, the first."""
+    best = commands[0].positions[0]
+    for command in commands:
+        times = command.t + command.cycle * np.arange(len(command))
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        if k >= 0:
+            best = command.positions[k]
+    return best

@@ -218,16 +218,8 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                                 recording.event(t, "diverged", f"{exc}; held and paused "
                                                 "until reset")
                 sample: AircraftSample = dataclasses.replace(flight.sample, t=t)
-                if state.paused:
-                    # Frozen: the head goes back to neutral through the robot stage.
-                    started = time.perf_counter()
-                    motion = chain.robot.step(t, _ZERO, np.eye(3))
-                    moved = time.perf_counter()
-                    publisher.put(motion.command)
-                    frame = ChainFrame(sample, held_cue(t), motion,
-                                       (0.0, 0.0, moved - started, time.perf_counter() - moved))
-                else:
-                    frame = chain.step(sample, cost)
+                # Frozen: the head goes back to neutral through the robot stage.
+                frame = chain.hold(sample, held_cue(t)) if state.paused else chain.step(sample, cost)
                 live_frame = LiveFrame(frames, t, state.paused, flown, frame)
                 if recording is not None:
                     recording.frame(live_frame)

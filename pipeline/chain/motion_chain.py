@@ -81,8 +81,21 @@ class MotionChain:
             self.cueing.adopt(motion.target, command.velocities[-1], command.accelerations[-1])
         else:
             motion = self.robot.step(sample.t, cue.position, cue.rotation())
+        return self._published(sample, cue, motion, (flight_cost, cued - start), cued)
+
+    def hold(self, sample: AircraftSample, cue: HeadCue) -> ChainFrame:
+        """The frame for ``sample`` with ``cue`` given instead of cued (a paused flight's
+        neutral head): the robot stage and the publisher only, no cueing cost."""
+        start = self._clock()
+        motion = self.robot.step(sample.t, cue.position, cue.rotation())
+        return self._published(sample, cue, motion, (0.0, 0.0), start)
+
+    def _published(self, sample: AircraftSample, cue: HeadCue, motion: MotionFrame,
+                   before: tuple[float, float], robot_start: float) -> ChainFrame:
+        """``motion`` handed to the publisher, the frame with the robot stage's cost (from
+        ``robot_start``) and the publisher's after the flight's and cueing's ``before``."""
+        clock = self._clock
         moved = clock()
         if self.publish is not None:
             self.publish(motion.command)
-        done = clock()
-        return ChainFrame(sample, cue, motion, (flight_cost, cued - start, moved - cued, done - moved))
+        return ChainFrame(sample, cue, motion, (*before, moved - robot_start, clock() - moved))

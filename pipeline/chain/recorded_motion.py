@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.errors import RecordingError
-from aircraft.recording import RunInfo, list_runs, read_events
+from aircraft.recording import RunInfo, pick_run, read_events
 
 
 @dataclass(frozen=True)
@@ -34,22 +34,11 @@ class RecordedMotion:
     events: list = field(default_factory=list)
 
 
-def _pick(runs: list[RunInfo], path: Path, run_id: int | None) -> RunInfo:
-    if not runs:
-        raise RecordingError(f"{path}: holds no run")
-    if run_id is None:
-        return runs[-1]
-    for info in runs:
-        if info.id == run_id:
-            return info
-    raise RecordingError(f"{path}: no run {run_id} (runs: {', '.join(str(r.id) for r in runs)})")
-
-
 def read_motion(path: Path, run_id: int | None = None) -> RecordedMotion:
     """The motion of run ``run_id`` (the latest when None) in the run database ``path``;
     :class:`RecordingError` if the run has none (a flight recorded by ``robocue fly``)."""
     path = Path(path)
-    info = _pick(list_runs(path), path, run_id)
+    info = pick_run(path, run_id)
     db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
     try:
         try:

@@ -8,10 +8,9 @@ import contextlib
 import webbrowser
 from pathlib import Path
 
-import numpy as np
-
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import add_cell, positive_seconds
+from robot.joint_command import in_force
 from robot.motion.neutral_check import load_checked_cell
 
 DEFAULT_PORT = 8080
@@ -46,28 +45,21 @@ def add_view(parser: argparse.ArgumentParser) -> None:
     add_serving(parser)
 
 
+def _announce(args: argparse.Namespace, url: str) -> None:
+    """The page's address printed and, unless ``--no-browser``, opened."""
+    print(f"view: {url}", flush=True)
+    if not args.no_browser:
+        webbrowser.open(url)
+
+
 def open_page(args: argparse.Namespace, cell, title: str):
     """The view's page for ``cell`` served as ``args`` say, its address printed and, unless
     ``--no-browser``, opened in the browser."""
     from pipeline.view.page import ViewPage
 
     page = ViewPage(cell, args.host, args.port, title)
-    print(f"view: {page.url}", flush=True)
-    if not args.no_browser:
-        webbrowser.open(page.url)
+    _announce(args, page.url)
     return page
-
-
-def in_force(t: float, commands) -> np.ndarray:
-    """The setpoint in force at ``t`` [s] among ``commands`` (joint commands in time order):
-    the last for a time at or before ``t``; before them all, the first."""
-    best = commands[0].positions[0]
-    for command in commands:
-        times = command.t + command.cycle * np.arange(len(command))
-        k = int(np.searchsorted(times, t, side="right")) - 1
-        if k >= 0:
-            best = command.positions[k]
-    return best
 
 
 @contextlib.contextmanager
@@ -78,17 +70,15 @@ def open_live(args: argparse.Namespace, cell, title: str):
     from pipeline.view.live_feed import LiveView
 
     with LiveView(cell, args.host, args.port, title) as view:
-        print(f"view: {view.url}", flush=True)
-        if not args.no_browser:
-            webbrowser.open(view.url)
+        _announce(args, view.url)
         yield view
 
 
 def follower(view):
     """The ``on_frame`` of a live flight or a run that feeds ``view`` (a
     :class:`~pipeline.view.live_feed.LiveView`, or anything with its ``append``): the
-    frame's time, the setpoint in force then (as a replay takes it, :func:`in_force`) and
-    the sensed signals."""
+    frame's time, the setpoint in force then (as a replay takes it:
+    :func:`robot.joint_command.in_force`) and the sensed signals."""
     previous = []
 
     def on_frame(frame) -> None:

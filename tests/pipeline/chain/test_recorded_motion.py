@@ -26,7 +26,7 @@ def test_the_motion_reads_back_frame_by_frame(tmp_path):
                 for t in motion.t]
     assert np.array_equal(motion.axes, np.array(expected))
     # The live view's follower takes the same, from the frames as they come.
-    from pipeline.cli.view import in_force
+    from robot.joint_command import in_force
 
     live = [in_force(f.sample.t, [p.motion.command for p in frames[max(k - 1, 0):k + 1]])
             for k, f in enumerate(frames)]
