@@ -192,7 +192,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
             link.watch(link.keys.pilot_controls, source.on_sample)
             if recording is not None:
                 recording.begin(f"live {runway_ident}", aircraft, link)
-            publisher = JointCommandPublisher(link.session, link.keys, "live")
+            publisher = JointCommandPublisher(link.open_session("motion"), link.keys, "live")
             chain.publish = publisher.put  # inside the chain: its cost is the frame's
             chain.reset(flight.sample)
             if on_started is not None:

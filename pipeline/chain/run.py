@@ -254,7 +254,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             LinkProcesses(Path(directory), settings) as link, RunRecorder(out) as recorder:
         # Offline, no command may be lost (the controller waits for them); live, a late one
         # is worth less than the next frame.
-        publisher = JointCommandPublisher(link.session, link.keys, "run", lossless=not realtime)
+        publisher = JointCommandPublisher(link.open_session("motion"), link.keys, "run",
+                                          lossless=not realtime)
         motion = MotionRecorder(recorder)
         feedback = ControllerFeedback(motion)
         listening = link.watch(link.keys.joint_state, feedback.on_sample)

@@ -30,9 +30,10 @@ class ScriptedPilot:
         self._thread.join(timeout=10)
 
     def _fly(self) -> None:
+        from robot.link.config import load_link
         from robot.link.zenoh_session import open_session
 
-        session = open_session(self._link.config)
+        session = open_session(load_link(self._link.link_file("pilot")))
         publisher = session.declare_publisher(self._link.keys.pilot_controls)
         stamper, start, sent = Stamper(), time.monotonic(), set()
         try:

@@ -1,6 +1,7 @@
 """The link's commands: ``robocue bridge``, ``mock-robot``, ``motion`` and ``publish-joints``.
 
-Each runs until interrupted (SIGINT or SIGTERM: a clean stop, exit 0), prints one line when it
+Each runs until interrupted (SIGINT or SIGTERM: a clean stop, exit 0; the bridge first brings
+the robot to rest on a jerk-limited stop, for at most a few seconds), prints one line when it
 is serving (what the hardware-in-the-loop harness waits for) and, at the end, its counters as
 one JSON line.
 """
@@ -79,6 +80,8 @@ def _serve_until_stopped(service, stop: threading.Event) -> int:
     try:
         while not stop.wait(0.2) and service.serving:
             pass
+        if service.serving:
+            service.wind_down()
     finally:
         died = not service.serving and not stop.is_set()
         status = service.status()
@@ -111,13 +114,37 @@ def cmd_mock_robot(args: argparse.Namespace) -> int:
 
     config, cell = link_config(args), load_checked_cell(args.cell)
     _pin(args)
+    start = None
+    if args.start is not None:
+        start = _start_position(args.start, cell)
     stop = stop_on_signals()
-    mock = MockController(config, cell)
+    mock = MockController(config, cell, start=start)
     _realtime_process()
     mock.start()
     print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
           f"every {config.mock.cycle * 1000:.3f} ms", flush=True)
     return _serve_until_stopped(mock, stop)
+
+
+def _start_position(text: str, cell):
+    """``--start``'s value: seven axis positions (track [m], joints 1-6 [rad]) inside the
+    cell's working limits."""
+    import numpy as np
+
+    from robot.errors import CellConfigError
+
+    try:
+        values = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise CellConfigError(f"--start {text}: expected seven numbers separated by commas") from None
+    if values.shape != (7,) or not np.isfinite(values).all():
+        raise CellConfigError(f"--start {text}: expected seven finite numbers (track m, joints rad)")
+    outside = (values < cell.lower) | (values > cell.upper)
+    if outside.any():
+        axis = int(np.argmax(outside))
+        raise CellConfigError(f"--start {text}: axis {axis} at {values[axis]:g} is outside its "
+                              f"working range {cell.lower[axis]:g} .. {cell.upper[axis]:g}")
+    return values
 
 
 def cmd_publish_joints(args: argparse.Namespace) -> int:
@@ -178,6 +205,9 @@ def register(sub) -> None:
                        "controller, publish statistics on Zenoh. Runs until interrupted.")
     common(p)
     cpu(p)
+    p.add_argument("--start", metavar="T,Q1,..,Q6",
+                   help="where the robot stands at start: track [m] and joints 1-6 [rad], "
+                   "comma-separated (default: the cell's neutral pose)")
     p.set_defaults(func=cmd_mock_robot)
 
     p = sub.add_parser("motion", help="cueing and robot motion as a process of its own",

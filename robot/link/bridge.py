@@ -4,9 +4,14 @@ The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the c
 sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
 arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
 Only the controller's datagrams are served (:mod:`robot.link.egm_session` says which, and
-when a session starts anew); malformed, foreign or stale ones are dropped and counted. Joint
-commands outside the cell's working or speed limits are refused whole; every reference
-passes the player's limit guard and the clearance guard (the cell's collision model).
+when a session starts anew); malformed, foreign or stale ones are dropped and counted, and
+so is one whose feedback the robot cannot have reached (an axis further from its last
+verified position than full speed could take it, or, after the controller's timeout, away
+from where the last session left the robot): nothing unverified is answered, taken as
+feedback or published. Joint commands come from one source at a time (a second one is
+refused and counted until the first has been silent beyond the watchdog); those outside
+the cell's working or speed limits are refused whole; every reference passes the player's
+limit guard and the clearance guard (the cell's collision model).
 
 No thread of the bridge dies of an exception unseen: one caught while serving a datagram or
 a command is an event, a counted internal error, the reason in the status's ``fault``, and a
@@ -35,11 +40,12 @@ from robot.cell import Cell
 from robot.errors import MessageError, RefusedCommand, RobotError
 from robot.link.config import LinkConfig
 from robot.link.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
-from robot.link.egm_session import NEW_PORT, RESTARTED, STALE, ControllerSessions
+from robot.link import egm_session
+from robot.link.egm_session import NEW_PORT, RESTARTED, SAME, STALE, ControllerSessions
 from robot.link.latency import LatencyHistogram
 from robot.link.messages import BridgeStatus, JointState, Stamper, decode_joint_command
 from robot.link.realtime import request_realtime
-from robot.link.reference_player import ReferencePlayer
+from robot.link.reference_player import HOLDING, WAITING, ReferencePlayer
 from robot.link.service import LinkService
 from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
@@ -48,6 +54,17 @@ SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
 _TIMESPEC = struct.Struct("@qq")
 LOCKSTEP_WAIT = 0.5
 """Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
+POSITION_SLACK = 1e-3
+"""What a reported axis may be off the reach of full speed [m, rad] (rounding, the clock's
+jitter)."""
+NEW_SESSION_SLACK = 0.02
+"""How far [m, rad] a new session's first feedback may be from where the last session left
+the robot (between its last feedback and the last reference)."""
+STOP_TIMEOUT = 5.0
+"""Longest the bridge waits for the robot to come to rest when asked to stop [s] (a stop
+from full speed takes under two)."""
+QUIET = 0.1
+"""A controller not heard for this long [s] is not being served: a stop waits no longer."""
 FAILURES_TO_END = 250
 """This many failed rounds of the EGM thread in a row (a cycle's wait apart: about a second)
 end it: the fault is not passing, and ``robocue bridge`` exits on it."""
@@ -89,12 +106,13 @@ class EgmBridge(LinkService):
         self.player = self.players[ROBOT]
         self.latency = LatencyHistogram()
         self.counts = {"controller_messages": 0, "replies": 0, "dropped_foreign": 0,
-                       "dropped_malformed": 0, "dropped_stale": 0, "commands_refused": 0,
-                       "internal_errors": 0}
+                       "dropped_malformed": 0, "dropped_stale": 0, "dropped_implausible": 0,
+                       "commands_refused": 0, "commands_foreign": 0, "internal_errors": 0}
         self.fault = ""
         """The last exception caught on one of the bridge's threads ("" if none)."""
         self._sessions = ControllerSessions(config.egm.controller_address,
                                             config.egm.controller_port)
+        self._v_reach = np.array([a.speed for a in cell.axes]) * config.bridge.speed_tolerance
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
         self._seq = {ROBOT: 0, TRACK: 0}
@@ -104,6 +122,10 @@ class EgmBridge(LinkService):
         """Per channel, the next reply and the reference (positions, speeds) it carries."""
         self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         """Per channel, the reference of the last reply sent."""
+        self._winding_down = False
+        self._source: str | None = None
+        """The command source followed (None before the first command)."""
+        self._foreign_sources: set[str] = set()
         self._publishers: dict[str, object] = {}
         self._stampers = {"state": Stamper(), "status": Stamper()}
         self._t0 = time.monotonic()
@@ -143,6 +165,12 @@ class EgmBridge(LinkService):
             self._refuse(str(exc))
             return
         command = received.command
+        if self._winding_down:
+            self._refuse(f"JointCommand #{received.seq}: the bridge is stopping",
+                         received.source, received.seq)
+            return
+        if not self._from_followed_source(received):
+            return
         problem = self.player.guard.admits(command.positions, command.velocities)
         if problem is not None:
             self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}",
@@ -153,6 +181,48 @@ class EgmBridge(LinkService):
             for player in self.players.values():
                 player.add(received, now)
             self._arrived.notify_all()
+
+    def _from_followed_source(self, received) -> bool:
+        """Whether a command comes from the one source the bridge follows. The first source
+        is followed; another is refused and counted (``commands_foreign``, an event for each
+        new one) until the followed one has been silent beyond the watchdog: a hand-over is
+        a publisher that starts after the watchdog stopped the last."""
+        with self._lock:
+            source, now = received.source, time.monotonic()
+            if self._source is None or source == self._source or (
+                    now - self.player.last_arrival > self.config.bridge.watchdog):
+                if self._source is not None and source != self._source:
+                    self.player.events.append(f"commands handed over from {self._source} to "
+                                              f"{source or '?'} after its silence")
+                self._source = source
+                return True
+            self.counts["commands_foreign"] += 1
+            if source not in self._foreign_sources:
+                self._foreign_sources.add(source)
+                self.player.events.append(
+                    f"refused joint commands from a second source {source or '?'} while "
+                    f"following {self._source or '?'}")
+            return False
+
+    def wind_down(self, timeout: float = STOP_TIMEOUT) -> bool:
+        """Brings the robot to rest before the bridge goes away: no command is taken any
+        more, every player stops on a jerk-limited stop, and this returns once each holds
+        (True), or when the controller is not being served (nothing moves it) or after
+        ``timeout`` [s] (False)."""
+        with self._lock:
+            self._winding_down = True
+            for player in self.players.values():
+                player.halt("the bridge is stopping")
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and self.serving:
+            with self._lock:
+                if all(p.state in (HOLDING, WAITING) for p in self.players.values()):
+                    return True
+            last = self._sessions.last(ROBOT)
+            if last is None or time.monotonic() - last[0] > QUIET:
+                return False
+            time.sleep(self.config.egm.cycle)
+        return False
 
     def _refuse(self, why: str, source: str = "", seq: int = 0) -> None:
         """Counts a refused command; one whose publisher and number are known has its number
@@ -237,20 +307,41 @@ class EgmBridge(LinkService):
         except MessageError:
             self.counts["dropped_malformed"] += 1
             return
-        verdict = self._sessions.admit(channel, address, decoded.header.seqno)
+        seqno = decoded.header.seqno
+        verdict = self._sessions.classify(channel, address, seqno)
         self.counts["controller_messages"] += 1
         if verdict == STALE:
             self.counts["dropped_stale"] += 1
             return
+        # Nothing unverified is answered, taken or published: the values first.
+        try:
+            message = robot_values(decoded)
+        except MessageError:
+            self.counts["dropped_malformed"] += 1
+            return
+        silent = self._silent(channel)
+        problem = self._implausible(channel, message, silent)
+        if problem is not None:
+            self.counts["dropped_implausible"] += 1
+            if self.counts["dropped_implausible"] == 1 or verdict != SAME:
+                self.player.events.append(f"EGM from port {address[1]} on {channel} not "
+                                          f"believed ({verdict}): {problem}")
+            return
+        self._sessions.accept(channel, address, seqno)
         if verdict == NEW_PORT:
             self.player.events.append(f"controller now at port {address[1]} on {channel}: "
                                       "a new session")
         if verdict in (NEW_PORT, RESTARTED):
-            # A new session (a new port, or the controller's numbering started again): start
-            # from where the controller says the robot is.
-            self._restart()
+            if silent:
+                # A new session after the controller's timeout: it has ended the last one and
+                # holds the robot; start from where it says the robot is.
+                self._restart()
+            else:
+                # Renumbered while it was streaming: the robot is where the references took
+                # it, so they go on from there, without a jump.
+                self.player.events.append(f"controller on {channel} numbering again from "
+                                          f"{seqno}: the references go on")
         reply = self._prepared.pop(channel, None)
-        message = None
         if self.config.egm.lockstep and channel in self.players:
             # Simulated time: this cycle is answered once the commands cover it (or, after
             # LOCKSTEP_WAIT, as the player would answer a dry buffer: with a stop).
@@ -260,15 +351,13 @@ class EgmBridge(LinkService):
             reply = None
         if reply is None:
             # The first message of this channel (or lockstep): the reply is built now.
-            try:
-                message = robot_values(decoded)
-            except MessageError:
-                self.counts["dropped_malformed"] += 1
-                return
             self._take_feedback(message, channel)
             if channel in self.players:
                 self._advance(channel)
             reply = self._prepare(channel)
+            message_taken = True
+        else:
+            message_taken = False
         data, positions, speeds = reply
         try:
             sock.sendto(data, address)
@@ -277,20 +366,58 @@ class EgmBridge(LinkService):
         self._sent[channel] = (positions, speeds)
         self.counts["replies"] += 1
         self.latency.add((time.time_ns() - received_ns) * 1e-9)
-        if message is None:
-            try:
-                message = robot_values(decoded)
-            except MessageError:
-                self.counts["dropped_malformed"] += 1
-            else:
-                self._take_feedback(message, channel)
-        if channel == ROBOT and message is not None:
+        if not message_taken:
+            self._take_feedback(message, channel)
+        if channel == ROBOT:
             self._publish_state(message)
         if self.config.egm.lockstep:
             return
         if channel in self.players:
             self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
+
+    def _silent(self, channel: str) -> bool:
+        """Whether the channel has taken nothing for the controller's timeout (or ever)."""
+        last = self._sessions.last(channel)
+        return last is None or time.monotonic() - last[0] > egm_session.PEER_SILENCE
+
+    def _implausible(self, channel: str, message: ControllerMessage, silent: bool) -> str | None:
+        """Why the robot cannot have sent ``message`` (None if it can). Within a session, or
+        renumbered while streaming, each axis it reports is within what the axis can travel
+        at full speed since the last message taken (a cycle at least; never by its own
+        numbering, which a sender chooses); after the controller's timeout (a new session, or
+        the old one resumed) it starts where the last one left the robot: between its last
+        feedback and the last reference, within NEW_SESSION_SLACK. Before anything is known,
+        anything is."""
+        known = self._feedback
+        if channel == ROBOT and message.joints is not None:
+            reported = np.full(7, math.nan)
+            reported[1:] = message.joints
+        else:
+            reported = np.full(7, math.nan)
+        if message.track is not None:
+            reported[0] = message.track
+        both = np.isfinite(reported) & np.isfinite(known)
+        if not both.any():
+            return None
+        last = self._sessions.last(channel)
+        if silent:
+            sent = self._sent.get(channel, (known, None))[0]
+            low, high = np.fmin(known, sent), np.fmax(known, sent)
+            off = np.maximum(np.maximum(low - reported, reported - high), 0.0)
+            reach = np.full(7, NEW_SESSION_SLACK)
+        else:
+            # A cycle at least: in lockstep a controller cycle takes less than its own time.
+            elapsed = 0.0 if last is None else time.monotonic() - last[0]
+            off = np.abs(reported - known)
+            reach = self._v_reach * max(elapsed, self.config.egm.cycle) + POSITION_SLACK
+        beyond = both & (off > reach)
+        if not beyond.any():
+            return None
+        axis = int(np.argmax(np.where(beyond, off - reach, -np.inf)))
+        name = "track" if axis == 0 else f"joint {axis}"
+        return (f"{name} at {reported[axis]:.4f}, {off[axis]:.4f} from where the robot can be "
+                f"(at most {reach[axis]:.4f})")
 
     def _restart(self) -> None:
         self._prepared.clear()
@@ -360,6 +487,7 @@ class EgmBridge(LinkService):
             for key in ("limit_stops", "watchdog_stops", "underruns", "clearance_stops"):
                 setattr(status, key, sum(p.counts[key] for p in self.players.values()))
             status.fault = self.fault
+            status.source = self._source or ""
             age = time.monotonic() - player.last_arrival
             status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
             status.events.extend(player.events)

@@ -22,11 +22,13 @@ _NAME = re.compile(r"^[A-Za-z0-9_-]+$")
 @dataclass(frozen=True, slots=True)
 class ZenohSettings:
     """config: a Zenoh JSON5 file read first ("" for none); listen: the bridge's endpoints;
-    connect: the endpoints every other process connects to."""
+    connect: the endpoints every other process connects to; insecure: a link without
+    authentication is accepted (with a warning) instead of refused."""
 
     config: Path | None
     listen: tuple[str, ...]
     connect: tuple[str, ...]
+    insecure: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,7 +131,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
         config = (path.parent / config_name).resolve()
         if not config.is_file():
             raise z.error("config", f"no such file: {config}")
-    zenoh = ZenohSettings(config, _endpoints(z, "listen"), _endpoints(z, "connect"))
+    zenoh = ZenohSettings(config, _endpoints(z, "listen"), _endpoints(z, "connect"),
+                          z.boolean("insecure"))
     z.finish()
 
     e = root.table("egm")

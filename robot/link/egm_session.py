@@ -8,6 +8,10 @@ session). Within a session the controller numbers its messages one by one: one n
 or below the newest answered is a duplicate or overtaken (stale, not answered again) unless
 ``STALE_RUN`` such come in a row; a jump beyond ``SESSION_GAP`` either way, or such a run,
 is a controller that started its numbering again: a new session.
+
+A message is only judged here (:meth:`ControllerSessions.classify`); the bridge takes it
+(:meth:`ControllerSessions.accept`) once it has checked that the robot can have sent it, so
+a datagram it does not believe changes no session.
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ controller's numbering started again."""
 PEER_SILENCE = 1.0
 """A channel bound to a controller's port is taken over by another port of the controller's
 address only after this long without a datagram from the bound one [s, monotonic clock] (a
-controller that restarted with a new port)."""
+controller that restarted with a new port). It is also the controller's communication
+timeout (RAPID's ``\\CommTimeout``, the mock's ``comm_timeout_s``): a controller silent this long
+has ended its EGM session and holds its robot where the last reference left it."""
 
 SAME, STALE, RESTARTED, NEW_PORT = "same", "stale", "restarted", "new port"
 """What a datagram of the controller is to its channel's session: the next message; one
@@ -54,25 +60,34 @@ class ControllerSessions:
         return (bound is None or bound == address
                 or time.monotonic() - self._heard[channel] > PEER_SILENCE)
 
-    def admit(self, channel: str, address: tuple[str, int], seqno: int) -> str:
-        """Takes a decoded message numbered ``seqno`` from ``address`` (one that
-        :meth:`belongs`): SAME, STALE, RESTARTED or NEW_PORT."""
-        verdict = SAME
-        if self._peers.get(channel) != address:
-            if channel in self._peers:
-                verdict = NEW_PORT
-                self._seq.pop(channel, None)
-            self._peers[channel] = address
-        self._heard[channel] = time.monotonic()
+    def classify(self, channel: str, address: tuple[str, int], seqno: int) -> str:
+        """What a decoded message numbered ``seqno`` from ``address`` (one that
+        :meth:`belongs`) would be to its channel: SAME, STALE, RESTARTED or NEW_PORT. Nothing
+        is taken until :meth:`accept` (the bridge first checks that the robot can have sent
+        it), except the count of stale messages in a row."""
+        if self._peers.get(channel) != address and channel in self._peers:
+            return NEW_PORT
         previous = self._seq.get(channel)
         if previous is not None and 0 <= previous - seqno < SESSION_GAP:
             self._stale_run += 1
             if self._stale_run <= STALE_RUN:
                 return STALE  # answered already: answering it again would play a cycle twice
-            previous = -SESSION_GAP  # old numbers for this long: a controller that restarted
-        self._stale_run = 0
-        self._seq[channel] = seqno
+            return RESTARTED  # old numbers for this long: a controller that restarted
         if previous is not None and not 0 < seqno - previous < SESSION_GAP:
-            verdict = RESTARTED
-        return verdict
+            return RESTARTED
+        return SAME
 
+    def accept(self, channel: str, address: tuple[str, int], seqno: int) -> None:
+        """Takes a message :meth:`classify` judged, and the bridge believed: the channel is
+        bound to ``address`` and numbered from ``seqno``."""
+        self._stale_run = 0
+        self._peers[channel] = address
+        self._heard[channel] = time.monotonic()
+        self._seq[channel] = seqno
+
+    def last(self, channel: str) -> tuple[float, int] | None:
+        """When [s, monotonic] the channel last took a message, and its number (None before
+        the first)."""
+        if channel not in self._seq:
+            return None
+        return self._heard[channel], self._seq[channel]

@@ -28,9 +28,17 @@ from aircraft.toml_table import read_layered
 from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, MessageError
 from robot.link.config import DEFAULT_LINK, load_link
 from robot.link.lifeline import Lifeline
-from robot.link.messages import BridgeStatus, ControllerStatus, MockControl, Stamper, decode
+from robot.link.messages import (
+    BridgeStatus,
+    ControllerStatus,
+    JointState,
+    MockControl,
+    Stamper,
+    decode,
+)
 from robot.link.udp_impairment import Impairment, UdpImpairment
-from robot.link.zenoh_session import Keys, close_session, open_session
+from robot.link.security import ROLES, RunCredentials
+from robot.link.zenoh_session import Keys, file_keys, close_session, open_session
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -62,16 +70,18 @@ class LaunchSettings:
 def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
               track: str | None = None, mock_cycle: float | None = None,
               watchdog: float | None = None, priority: int | None = None,
-              lockstep: bool | None = None, base: Path | None = None) -> str:
+              lockstep: bool | None = None, base: Path | None = None,
+              zenoh_config: Path | None = None) -> str:
     """A link file for the processes on loopback: the link file ``base`` over the shipped
     ``link.toml``, as :func:`robot.link.config.load_link` reads it (None: the shipped one),
     with the cell named ``cell``, the Zenoh and EGM ports given, every address on 127.0.0.1,
-    EGM accepted from any port of it, no Zenoh file (one written for several hosts, routers
-    or access control has no place on loopback), and each of the other arguments that is
-    not None in place of the file's value. Everything else is the file's."""
+    EGM accepted from any port of it, the Zenoh file ``zenoh_config`` (None: none, and the
+    link explicitly insecure: for tests of one process on loopback), and each of the other
+    arguments that is not None in place of the file's value. Everything else is the file's."""
     data, _, _ = read_layered(DEFAULT_LINK, base, LinkConfigError)
     data["link"]["cell"] = cell
-    data["zenoh"]["config"] = ""
+    data["zenoh"]["config"] = "" if zenoh_config is None else str(Path(zenoh_config).resolve())
+    data["zenoh"]["insecure"] = zenoh_config is None
     data["zenoh"]["listen"] = data["zenoh"]["connect"] = [f"tcp/127.0.0.1:{zenoh_port}"]
     data["egm"].update(bridge_address="127.0.0.1", controller_address="127.0.0.1",
                        controller_port=0, bridge_port=bridge_port, track_port=track_port)
@@ -83,6 +93,14 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
         if value is not None:
             data[table][key] = value
     return tomli_w.dumps(data)
+
+
+def _user_zenoh(base: Path | None) -> tuple[Path | None, dict]:
+    """The Zenoh file the link file ``base`` names (None if none) and its keys."""
+    if base is None:
+        return None, {}
+    config = load_link(base).zenoh.config
+    return (None, {}) if config is None else (config, file_keys(config))
 
 
 class _Process:
@@ -135,16 +153,21 @@ class LinkProcesses:
         self.directory = Path(directory)
         zenoh_port, bridge_port, track_port = (free_port(), free_port(socket.SOCK_DGRAM),
                                                free_port(socket.SOCK_DGRAM))
-        def written(name: str, bridge: int, track: int) -> Path:
-            path = self.directory / name
-            path.write_text(link_toml(settings.cell_name, zenoh_port, bridge, track,
-                                      settings.track, settings.mock_cycle, settings.watchdog,
-                                      lockstep=settings.lockstep, base=settings.link))
-            return path
-
-        self.bridge_config = written("bridge.toml", bridge_port, track_port)
+        self._ports = (zenoh_port, bridge_port, track_port)
+        # The link's security: the user's Zenoh file passes through to every process; unless
+        # it authenticates them itself, each role gets credentials of its own for this run,
+        # and the bridge's peer lets each put and read only its own keys.
+        user_file, user_keys = _user_zenoh(settings.link)
+        self.keys = Keys(f"{load_link(settings.link).prefix}/{settings.cell_name}")
+        self.credentials = None
+        if user_file is None or "auth" not in user_keys.get("transport", {}):
+            self.credentials = RunCredentials(self.directory / "credentials", self.keys,
+                                              user_keys)
+        self._user_file = user_file
+        self._files: dict[tuple[str, int, int], Path] = {}
+        self.bridge_config = self.link_file("bridge")
         self.config = load_link(self.bridge_config)
-        self.controller_config = self.bridge_config
+        self.controller_config = self.link_file("controller")
         self._proxies: list[UdpImpairment] = []
         if settings.impairment is not None:
             ports = {bridge_port: free_port(socket.SOCK_DGRAM)}
@@ -153,9 +176,8 @@ class LinkProcesses:
             for real, front in ports.items():
                 self._proxies.append(UdpImpairment(("127.0.0.1", front), ("127.0.0.1", real),
                                                    settings.impairment))
-            self.controller_config = written("controller.toml", ports[bridge_port],
-                                             ports.get(track_port, track_port))
-        self.keys = Keys.of(self.config)
+            self.controller_config = self.link_file("controller", ports[bridge_port],
+                                                    ports.get(track_port, track_port))
         self.bridge: _Process | None = None
         self.controller: _Process | None = None
         self.publisher: _Process | None = None
@@ -163,11 +185,42 @@ class LinkProcesses:
         self.controller_status: ControllerStatus | None = None
         self.unreadable_statuses = 0
         self._session: zenoh.Session | None = None
+        self._role_sessions: list[zenoh.Session] = []
         self._subscribers: list = []
         self._watchers: list = []
         self._control = None
         self._stamper = Stamper()
         self._lifeline = Lifeline()
+
+    def link_file(self, role: str, bridge_port: int | None = None,
+                  track_port: int | None = None) -> Path:
+        """The link file a process of ``role`` (one of :data:`robot.link.security.ROLES`)
+        starts from: the launched link's ports, with that role's credentials (written once,
+        readable by this user only). ``bridge_port``/``track_port``: EGM ports other than the
+        bridge's (the controller behind an impairment)."""
+        if role not in ROLES:
+            raise ValueError(f"unknown link role {role!r}")
+        zenoh_port, bridge, track = self._ports
+        bridge = bridge if bridge_port is None else bridge_port
+        track = track if track_port is None else track_port
+        key = (role, bridge, track)
+        if key not in self._files:
+            zenoh_file = (self._user_file if self.credentials is None
+                          else self.credentials.zenoh_file(role))
+            settings = self.settings
+            path = self.directory / f"{role}-{bridge}.toml"
+            path.write_text(link_toml(settings.cell_name, zenoh_port, bridge, track,
+                                      settings.track, settings.mock_cycle, settings.watchdog,
+                                      lockstep=settings.lockstep, base=settings.link,
+                                      zenoh_config=zenoh_file))
+            self._files[key] = path
+        return self._files[key]
+
+    def open_session(self, role: str) -> zenoh.Session:
+        """A Zenoh session of this process in ``role``, closed with the harness."""
+        session = open_session(load_link(self.link_file(role)))
+        self._role_sessions.append(session)
+        return session
 
     # -- processes ------------------------------------------------------------------------
 
@@ -178,7 +231,7 @@ class LinkProcesses:
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
-            self._session = open_session(self.config)
+            self._session = open_session(load_link(self.link_file("supervisor")))
             self._subscribers = [
                 self._session.declare_subscriber(self.keys.bridge_status, self._on_bridge),
                 self._session.declare_subscriber(self.keys.controller_status, self._on_controller),
@@ -194,20 +247,36 @@ class LinkProcesses:
         cpu = self.settings.link_cpu
         return [] if cpu is None else ["--cpu", str(cpu)]
 
-    def start_controller(self) -> None:
+    def start_controller(self, start: list[float] | None = None) -> None:
+        """Starts the mock controller, its robot at ``start`` (seven SI axes; None: the
+        cell's neutral pose)."""
+        where = [] if start is None else ["--start", ",".join(repr(float(v)) for v in start)]
         self.controller = _Process("mock-robot", ["mock-robot", "--link",
-                                                  str(self.controller_config),
+                                                  str(self.controller_config), *where,
                                                   *self._cpu_args()], self._lifeline)
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:
-        """The controller goes away (killed) and comes back: a new process, a new session."""
-        self.controller.kill()
+        """The controller goes away (killed) and comes back: a new process, a new session,
+        its robot standing where the last joint state put it (as a real cell's would)."""
+        heard = threading.Event()
+        last: list[bytes] = []
+
+        def take(sample) -> None:
+            if not last:
+                last.append(sample.payload.to_bytes())
+                heard.set()
+
+        watching = self.watch(self.keys.joint_state, take)
+        heard.wait(2.0)
+        self.controller.kill()  # within a cycle or two of the state heard
+        self.unwatch(watching)
         self.controller_status = None
-        self.start_controller()
+        self.start_controller(list(decode(JointState, last[0]).positions) if last else None)
 
     def start_publisher(self, seconds: float | None = None, amplitude: float = 1.0) -> None:
-        args = ["publish-joints", "--link", str(self.bridge_config), "--amplitude", str(amplitude)]
+        args = ["publish-joints", "--link", str(self.link_file("motion")),
+                "--amplitude", str(amplitude)]
         if seconds is not None:
             args += ["--seconds", str(seconds)]
         self.publisher = _Process("publish-joints", args, self._lifeline)
@@ -248,7 +317,8 @@ class LinkProcesses:
 
     @property
     def session(self) -> zenoh.Session:
-        """The harness's own Zenoh session (connected to the bridge)."""
+        """The harness's own Zenoh session (connected to the bridge), in the supervisor's role:
+        it reads the link's statuses, states and controls and drives the mock controller."""
         return self._session
 
     def watch(self, key: str, callback):
@@ -284,6 +354,9 @@ class LinkProcesses:
                 process.stop()
         close_session(self._session, (*self._subscribers, *self._watchers, self._control))
         self._subscribers, self._watchers, self._control, self._session = [], [], None, None
+        for session in self._role_sessions:
+            session.close()
+        self._role_sessions = []
         for proxy in self._proxies:
             proxy.close()
         self._proxies = []

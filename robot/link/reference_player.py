@@ -228,6 +228,12 @@ class ReferencePlayer:
         self._start_stop(why, "failure_stops")  # the bridge counts them as internal errors
         self._stream.clear()
 
+    def halt(self, why: str) -> None:
+        """A stop from the last reference that no stream follows (the bridge is going away):
+        the buffer emptied, counted as a halt."""
+        self._start_stop(why, "halts")
+        self._stream.clear()
+
     def brake_from(self, position: np.ndarray, velocity: np.ndarray) -> Reference:
         """A reference made without the planner, braking at full deceleration from the one
         the controller was last sent (position [m, rad], velocity), which becomes the

@@ -49,6 +49,11 @@ class LinkService:
         self._thread = threading.Thread(target=self._serve, name=self.thread_name, daemon=True)
         self._thread.start()
 
+    def wind_down(self, timeout: float) -> bool:
+        """Before :meth:`close`, when the service is asked to stop: what must end first (the
+        bridge brings the robot to rest); True when it did within ``timeout`` [s]."""
+        return True
+
     @property
     def serving(self) -> bool:
         """Whether the serving thread is running (started and not ended)."""

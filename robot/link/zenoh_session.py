@@ -5,11 +5,15 @@ multicast scouting and shared memory off, on the endpoints of the link configura
 bridge listens as a peer, every other process connects as a client with no listener of its
 own. A Zenoh JSON5 file named in the configuration is read first, so routers, TLS and access
 control need no code; these defaults hold for every key the file does not set itself.
+
+A session opens only on an authenticated link (the file sets mutual TLS or user/password),
+unless the link file says ``[zenoh] insecure = true``, which is warned about.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,7 +63,7 @@ class Keys:
         return f"{self.root}/mock/control"
 
 
-def _file_keys(path: Path) -> dict:
+def file_keys(path: Path) -> dict:
     """The keys the Zenoh JSON5 file at ``path`` sets itself (zenoh's own reading fills in
     every default, so it cannot tell an explicit value from an absent one)."""
     try:
@@ -82,6 +86,52 @@ def _sets(keys: dict, path: str) -> bool:
     return True
 
 
+def _get(keys: dict, path: str):
+    """The value at the slash-separated key ``path`` of ``keys`` (None if absent)."""
+    node = keys
+    for part in path.split("/"):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def authenticates(keys: dict, listen: bool) -> bool:
+    """Whether a Zenoh configuration (parsed JSON5) makes its process authenticate: mutual
+    TLS, or user/password (a listener checks its peers against a dictionary; a connecting
+    process presents a user and a password)."""
+    if _get(keys, "transport/link/tls/enable_mtls") is True:
+        return True
+    usrpwd = _get(keys, "transport/auth/usrpwd")
+    if not isinstance(usrpwd, dict):
+        return False
+    if listen:
+        return bool(usrpwd.get("dictionary_file"))
+    return bool(usrpwd.get("user")) and bool(usrpwd.get("password"))
+
+
+_warned = False
+
+
+def _check_authenticated(config: LinkConfig, explicit: dict, listen: bool) -> None:
+    """Refuses a link without authentication unless ``[zenoh] insecure`` is true (then warns,
+    once per process, on stderr)."""
+    global _warned
+    if authenticates(explicit, listen):
+        return
+    if not config.zenoh.insecure:
+        what = "a dictionary_file" if listen else "a user and password"
+        raise LinkConfigError(
+            f"{config.source}: [zenoh] the link has no authentication: name a Zenoh file in "
+            f"config with mutual TLS or user/password ({what}; robocue link-setup writes "
+            "them), or set insecure = true")
+    if not _warned:
+        _warned = True
+        print(f"robocue: warning: {config.source}: the link has no authentication "
+              "([zenoh] insecure = true): any process that reaches it can move the robot",
+              file=sys.stderr, flush=True)
+
+
 def session_config(config: LinkConfig, listen: bool) -> zenoh.Config:
     """The Zenoh configuration of one process: the JSON5 file of the link configuration if
     it names one, the safe defaults for each key the file leaves out, and the listen (the
@@ -92,7 +142,8 @@ def session_config(config: LinkConfig, listen: bool) -> zenoh.Config:
     default listens on every interface) and its traffic goes through the listening peer,
     which forwards for its clients (peers forward nothing between other peers)."""
     settings = config.zenoh
-    explicit = _file_keys(settings.config) if settings.config else {}
+    explicit = file_keys(settings.config) if settings.config else {}
+    _check_authenticated(config, explicit, listen)
     try:
         z = zenoh.Config.from_file(str(settings.config)) if settings.config else zenoh.Config()
     except Exception as exc:  # zenoh raises its own ZError with the parser's message

@@ -20,6 +20,7 @@ import socket
 import threading
 import time
 
+import numpy as np
 import zenoh
 
 from robot.cell import Cell
@@ -40,12 +41,14 @@ class MockController(LinkService):
 
     thread_name = "mock-irc5"
 
-    def __init__(self, config: LinkConfig, cell: Cell, with_zenoh: bool = True):
+    def __init__(self, config: LinkConfig, cell: Cell, with_zenoh: bool = True,
+                 start: np.ndarray | None = None):
+        """``start``: where the robot stands (seven SI axes; None: the cell's neutral)."""
         super().__init__()
         self.config = config
         self.cell = cell
         self.settings = config.mock
-        self.servo = ServoModel(cell, config.mock)
+        self.servo = ServoModel(cell, config.mock, start)
         self.keys = Keys.of(config)
         self.with_zenoh = with_zenoh
         self.motors_on = True

@@ -11,9 +11,17 @@ import pytest
 from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.egm import parse_sensor, robot_bytes
+from robot.link.messages import JointState, decode
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
-from tests.robot.link.bridge_support import Listener, Publisher, at_rest, controller, exchange
+from tests.robot.link.bridge_support import (
+    Listener,
+    Publisher,
+    at_rest,
+    controller,
+    exchange,
+    robot_message,
+)
 
 
 def test_bad_datagrams_are_dropped_and_counted(bridge):
@@ -235,28 +243,59 @@ def test_a_fault_that_does_not_pass_ends_the_egm_thread(bridge):
 
 def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge, monkeypatch):
     """The bound port falls silent for longer than PEER_SILENCE; the controller comes back
-    from another port: served from where it reports the robot, as a new session. Before the
-    silence is over the new port is foreign."""
+    from another port where it left the robot: served from where it reports the robot, as a
+    new session. Before the silence is over the new port is foreign."""
     import robot.link.egm_session
 
     monkeypatch.setattr(robot.link.egm_session, "PEER_SILENCE", 0.3)
     cell = load_cell()
-    moved = cell.neutral.copy()
-    moved[1] += 0.1
+    settled = cell.neutral.copy()
+    settled[1] += 0.01  # within what the last session can have left it
     with controller() as first, controller() as second:
         for n in range(20):
             data = robot_bytes(n + 1, n * 4, cell.neutral, cell.neutral, True, "running",
                                "running", n * 0.004)
             assert exchange(first, bridge, data) is not None
-        early = robot_bytes(1, 0, moved, moved, True, "running", "running", 0.0)
+        early = robot_bytes(1, 0, settled, settled, True, "running", "running", 0.0)
         assert exchange(second, bridge, early) is None  # still foreign
         time.sleep(0.4)
-        replies = [exchange(second, bridge, robot_bytes(n + 1, n * 4, moved, moved, True,
+        replies = [exchange(second, bridge, robot_bytes(n + 1, n * 4, settled, settled, True,
                                                          "running", "running", n * 0.004))
                    for n in range(1, 20)]
     assert all(r is not None for r in replies)
-    assert parse_sensor(replies[-1]).joints == pytest.approx(moved[1:])
+    assert parse_sensor(replies[-1]).joints == pytest.approx(settled[1:])
     assert any("new session" in e for e in bridge.status().events)
+
+
+def test_a_silent_channel_is_not_taken_over_by_a_sender_elsewhere(bridge, monkeypatch):
+    """While the controller is silent beyond PEER_SILENCE, another port of its address
+    reporting the robot somewhere it cannot be (0.5 rad off on joint 1) is not believed: no
+    reply, no joint state with its position, counted; the controller itself, back where it
+    left the robot, is served again."""
+    import robot.link.egm_session
+
+    monkeypatch.setattr(robot.link.egm_session, "PEER_SILENCE", 0.3)
+    cell = load_cell()
+    fake = cell.neutral.copy()
+    fake[1] += 0.5
+    states = Listener(bridge, bridge.keys.joint_state)
+    try:
+        with controller() as real, controller() as intruder:
+            for n in range(20):
+                assert exchange(real, bridge, robot_message(n + 1, cell.neutral)) is not None
+            time.sleep(0.4)
+            taken = [exchange(intruder, bridge, robot_message(n, fake), timeout=0.05)
+                     for n in range(1, 30)]
+            back = [exchange(real, bridge, robot_message(n, cell.neutral))
+                    for n in range(21, 30)]
+        time.sleep(0.2)
+        positions = [list(decode(JointState, payload).positions) for payload in states.samples]
+    finally:
+        states.close()
+    assert taken == [None] * len(taken)
+    assert all(r is not None for r in back)
+    assert bridge.counts["dropped_implausible"] == len(taken)
+    assert positions and all(abs(p[2] - cell.neutral[2]) < 1e-9 for p in positions)
 
 
 def test_a_repeated_or_overtaken_egm_message_is_not_answered(bridge):

@@ -1,7 +1,8 @@
 """The bridge's controller sessions over real UDP on loopback: which datagrams it answers,
-when the controller's numbering means a new session, and what it makes of values it cannot
-use. A new session is observable in the reply: it starts from where the controller now says
-the robot is, where the old session would have gone on from its own reference."""
+when the controller's numbering means a new session, which it does not believe, and what it
+makes of values it cannot use. A new session is observable in the reply: it starts from where
+the controller now says the robot is, where the old session would have gone on from its own
+reference."""
 
 import time
 
@@ -23,10 +24,12 @@ from tests.robot.link.bridge_support import (
 
 
 def _feedbacks():
+    """Three positions of the robot a cycle's travel apart on joint 1 (4 mrad; the axis can
+    do 6 in a 4 ms cycle)."""
     cell = load_cell()
     a, b, c = cell.neutral.copy(), cell.neutral.copy(), cell.neutral.copy()
-    b[1] += 0.1
-    c[1] -= 0.1
+    b[1] += 0.004
+    c[1] -= 0.004
     return a, b, c
 
 
@@ -34,14 +37,18 @@ def _joints(reply):
     return parse_sensor(reply).joints
 
 
-def test_a_controller_numbering_from_one_again_is_a_new_session_after_the_stale_run(bridge):
-    """After messages 1..60 at A the controller starts again from 1 at B: the first STALE_RUN
-    old-numbered messages go unanswered (a duplicate or an overtaken message), the next is
-    answered from B as a new session, and the stream goes on from there."""
+def test_a_controller_numbering_from_one_again_after_its_timeout_is_a_new_session(
+        bridge, monkeypatch):
+    """After messages 1..60 at A the controller falls silent beyond its timeout and starts
+    again from 1 at B: the first STALE_RUN old-numbered messages go unanswered (a duplicate
+    or an overtaken message), the next is answered from B as a new session, and the stream
+    goes on from there."""
+    monkeypatch.setattr(robot.link.egm_session, "PEER_SILENCE", 0.3)
     a, b, _ = _feedbacks()
     with controller() as sock:
         for n in range(1, 61):
             assert _joints(exchange(sock, bridge, robot_message(n, a))) == pytest.approx(a[1:])
+        time.sleep(0.4)
         answers = [exchange(sock, bridge, robot_message(n, b), timeout=0.05)
                    for n in range(1, STALE_RUN + 11)]
     assert all(r is None for r in answers[:STALE_RUN])
@@ -54,24 +61,48 @@ def test_a_controller_numbering_from_one_again_is_a_new_session_after_the_stale_
     assert sum("controller restarted" in e for e in bridge.player.events) == 1
 
 
-def test_a_jump_of_the_session_gap_in_the_numbering_is_a_new_session_and_one_less_is_not(bridge):
-    """Forward by SESSION_GAP - 1: the same session (the reply goes on from the reference);
-    by SESSION_GAP: a new one (the reply starts from the reported position). Back by
-    SESSION_GAP - 1: stale, unanswered; back by SESSION_GAP: a new session."""
+def test_a_jump_in_the_numbering_while_streaming_goes_on_from_the_reference(bridge):
+    """Forward by SESSION_GAP - 1: the same session; by SESSION_GAP, and back by it, while
+    the controller streams: numbered again, and the replies go on from the bridge's own
+    reference (no jump to the reported position); back by SESSION_GAP - 1: stale,
+    unanswered."""
     a, b, c = _feedbacks()
     with controller() as sock:
         for n in range(1, 11):
             assert exchange(sock, bridge, robot_message(n, a)) is not None
         same = exchange(sock, bridge, robot_message(10 + SESSION_GAP - 1, b))
         top = 10 + SESSION_GAP - 1 + SESSION_GAP
-        new = exchange(sock, bridge, robot_message(top, b))
+        jumped = exchange(sock, bridge, robot_message(top, b))
         stale = exchange(sock, bridge, robot_message(top - SESSION_GAP + 1, c), timeout=0.05)
         back = exchange(sock, bridge, robot_message(top - SESSION_GAP, c))
-    assert _joints(same) == pytest.approx(a[1:], abs=1e-9)
-    assert _joints(new) == pytest.approx(b[1:], abs=1e-9)
+    for reply in (same, jumped, back):
+        assert _joints(reply) == pytest.approx(a[1:], abs=1e-9)
     assert stale is None
-    assert _joints(back) == pytest.approx(c[1:], abs=1e-9)
-    assert sum("controller restarted" in e for e in bridge.player.events) == 2
+    assert sum("numbering again" in e for e in bridge.player.events) == 2
+    assert not any("controller restarted" in e for e in bridge.player.events)
+
+
+@pytest.mark.parametrize("offset", [0.5, 0.1])
+def test_a_spoofed_restart_from_the_controllers_own_port_is_not_believed(bridge, offset):
+    """While the controller streams, datagrams from its own address and port with fresh
+    numbers (far ahead within a session, and beyond it) report joint 1 ``offset`` rad away
+    (0.5, and 0.1: more than the axis can travel in the 20 ms each waits for a reply): not
+    answered, counted, no new session; the controller's next messages are answered as
+    before, from the same reference."""
+    a, _, _ = _feedbacks()
+    spoofed = a.copy()
+    spoofed[1] += offset
+    with controller() as sock:
+        before = [exchange(sock, bridge, robot_message(n, a)) for n in range(1, 21)]
+        fake = exchange(sock, bridge, robot_message(SESSION_GAP, spoofed), timeout=0.02)
+        fresh = exchange(sock, bridge, robot_message(30 + SESSION_GAP, spoofed), timeout=0.02)
+        after = [exchange(sock, bridge, robot_message(n, a)) for n in range(21, 31)]
+    time.sleep(0.05)
+    assert all(r is not None for r in before + after)
+    assert fake is None and fresh is None
+    assert _joints(after[-1]) == pytest.approx(a[1:], abs=1e-9)
+    assert bridge.counts["dropped_implausible"] == 2
+    assert not any("controller restarted" in e for e in bridge.player.events)
 
 
 def test_only_the_configured_controller_port_is_served(tmp_path):
@@ -107,21 +138,20 @@ def _broken(seq, feedback):
 
 
 def test_a_message_whose_values_are_unusable_is_dropped_and_counted(bridge):
-    """Non-finite feedback: the first message of a session cannot be answered (there is
-    nothing to answer it from) and is dropped; later ones are answered with the reply
-    already made, and each counts as malformed once."""
+    """Non-finite feedback cannot be verified: such a message is never answered, taken or
+    published, and counts as malformed once; the stream goes on with the next good one."""
     a, _, _ = _feedbacks()
     with controller() as sock:
         first = [exchange(sock, bridge, _broken(n, a), timeout=0.1) for n in (1, 2)]
         time.sleep(0.02)
         assert bridge.counts["dropped_malformed"] == 2 and first == [None, None]
         assert exchange(sock, bridge, robot_message(3, a)) is not None
-        later = [exchange(sock, bridge, _broken(n, a)) for n in (4, 5)]
+        later = [exchange(sock, bridge, _broken(n, a), timeout=0.05) for n in (4, 5)]
         assert exchange(sock, bridge, robot_message(6, a)) is not None
     time.sleep(0.05)
-    assert all(r is not None for r in later)
+    assert later == [None, None]
     assert bridge.counts["dropped_malformed"] == 4
-    assert bridge.counts["replies"] == 4 and bridge.counts["controller_messages"] == 6
+    assert bridge.counts["replies"] == 2 and bridge.counts["controller_messages"] == 6
 
 
 def _without_planned_track(data: bytes) -> bytes:
@@ -147,7 +177,7 @@ def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge)
     and plan; a zero clock says zero, and so does a message without one; a planned track of
     exactly 0 m says 0, and a message without a planned track says the measured one."""
     a, b, _ = _feedbacks()
-    a[0], b[0] = 0.37, 0.41
+    a[0], b[0] = 0.37, 0.374
     planned_zero = b.copy()
     planned_zero[0] = 0.0
     messages = [robot_message(1, a, time_s=0.0), robot_message(2, a, time_s=0.0),
