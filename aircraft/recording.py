@@ -248,13 +248,16 @@ class RunRecorder:
         return self._db.execute(f"SELECT 1 FROM {table} WHERE run_id = ? AND frame = ?",
                                 (run, frame)).fetchone() is not None
 
-    def finish(self, status: str, message: str = "", late_frames: int = 0) -> None:
-        """Closes the run with ``status`` ('completed', 'diverged', 'failed', 'interrupted')."""
+    def finish(self, status: str, message: str = "", late_frames: int | None = None) -> None:
+        """Closes the run with ``status`` ('completed', 'diverged', 'failed', 'interrupted')
+        and ``message``; ``late_frames`` None keeps the count recorded (a run judged again
+        after its flight ended, say failed by what the robot did)."""
         self.flush()
         with self._db:
             self._db.execute(
-                "UPDATE runs SET status = ?, message = ?, late_frames = ?, ended_utc = ? "
-                "WHERE id = ?", (status, message, late_frames, _utc_now(), self._run_id))
+                "UPDATE runs SET status = ?, message = ?, late_frames = COALESCE(?, late_frames), "
+                "ended_utc = ? WHERE id = ?", (status, message, late_frames, _utc_now(),
+                                               self._run_id))
 
     def close(self) -> None:
         if self._db is not None:

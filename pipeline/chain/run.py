@@ -18,6 +18,7 @@ the collision margin, or the bridge's guards had to stop the robot or refuse a c
 
 from __future__ import annotations
 
+import contextlib
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -250,39 +251,62 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     split = link_split()
     settings = LaunchSettings(link=link_file, lockstep=not realtime,
                               link_cpu=None if split is None else split[0])
-    with tempfile.TemporaryDirectory(prefix="robocue-run-") as directory, \
-            LinkProcesses(Path(directory), settings) as link, RunRecorder(out) as recorder:
-        # Offline, no command may be lost (the controller waits for them); live, a late one
-        # is worth less than the next frame.
-        publisher = JointCommandPublisher(link.open_session("motion"), link.keys, "run",
-                                          lossless=not realtime)
-        motion = MotionRecorder(recorder)
-        feedback = ControllerFeedback(motion)
-        listening = link.watch(link.keys.joint_state, feedback.on_sample)
-        if on_started is not None:
-            on_started(link)
-        chain = MotionChain(make_cueing(algo, config, model, filters=filters, realtime=realtime,
-                                        future=future),
-                            RobotMotionStage(model), publisher.put)
-        loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress, on_frame)
-        try:
-            with pinned(None if split is None else split[1]):
-                _fly(scenario, loop, link, recorder, realtime)
-        finally:
-            # However the run ended: no more feedback, then everything taken is written.
+    with contextlib.ExitStack() as stack:
+        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="robocue-run-"))
+        with LinkProcesses(Path(directory), settings) as link:
+            # Closed after the link's processes: the run is judged, and its end recorded,
+            # once they have stopped.
+            recorder = stack.enter_context(RunRecorder(out))
+            # Offline, no command may be lost (the controller waits for them); live, a late
+            # one is worth less than the next frame.
+            publisher = JointCommandPublisher(link.open_session("motion"), link.keys, "run",
+                                              lossless=not realtime)
+            motion = MotionRecorder(recorder)
+            feedback = ControllerFeedback(motion)
+            listening = link.watch(link.keys.joint_state, feedback.on_sample)
+            if on_started is not None:
+                on_started(link)
+            chain = MotionChain(make_cueing(algo, config, model, filters=filters,
+                                            realtime=realtime, future=future),
+                                RobotMotionStage(model), publisher.put)
+            loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress, on_frame)
             try:
-                link.unwatch(listening)
-                publisher.undeclare()
+                with pinned(None if split is None else split[1]):
+                    _fly(scenario, loop, link, recorder, realtime)
             finally:
-                motion.close()
-                _record_unreadable(recorder, feedback, loop.t)
-                for event in chain.robot.events:
-                    recorder.event(event.t, f"robot-{event.layer}", event.message)
-        label = f"{algo}+future" if known_future else algo
-        flown = FlownRun(scenario_name, label, recorder.run_id, realtime, loop.frames,
-                         CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
-                         np.array(loop.frame_costs), link.bridge_status, link.controller_status,
-                         len(chain.robot.events), feedback.unreadable)
-    return RunOutcome(flown.run_id, out, summarise(flown, config, cell, model), flown.frames,
-                      frame_costs=flown.frame_costs, series=flown.series,
-                      feedback=feedback.positions())
+                # However the run ended: no more feedback, then everything taken is written.
+                try:
+                    link.unwatch(listening)
+                    publisher.undeclare()
+                finally:
+                    motion.close()
+                    _record_unreadable(recorder, feedback, loop.t)
+                    for event in chain.robot.events:
+                        recorder.event(event.t, f"robot-{event.layer}", event.message)
+            label = f"{algo}+future" if known_future else algo
+            flown = FlownRun(scenario_name, label, recorder.run_id, realtime, loop.frames,
+                             CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
+                             np.array(loop.frame_costs), link.bridge_status,
+                             link.controller_status, len(chain.robot.events),
+                             feedback.unreadable)
+        summary = _judged(recorder, flown, config, cell, model)
+    return RunOutcome(flown.run_id, out, summary, flown.frames, frame_costs=flown.frame_costs,
+                      series=flown.series, feedback=feedback.positions())
+
+
+def _judged(recorder: RunRecorder, flown: FlownRun, config: CueingConfig, cell: Cell,
+            model: RobotModel) -> RunSummary:
+    """The summary of ``flown``, and the run's end recorded by it: a run whose summary names
+    failures is ``failed`` with them as its message (its flight recorded it completed). An
+    error or an interrupt while summarising is the run's end too."""
+    try:
+        summary = summarise(flown, config, cell, model)
+    except KeyboardInterrupt as exc:
+        recorder.finish("interrupted", f"{exc or 'stopped by the user'} while summarising")
+        raise
+    except Exception as exc:
+        recorder.finish("failed", f"summarising the run: {type(exc).__name__}: {exc}")
+        raise
+    if summary.failures:
+        recorder.finish("failed", summary.failure)
+    return summary

@@ -130,3 +130,8 @@ class RunSummary:
                   (self.controller.unreadable_feedback,
                    "controller state messages that could not be read"))
         return [f"{n} {what}" for n, what in counts if n]
+
+    @property
+    def failure(self) -> str:
+        """Why the run failed, on one line ("" if it passed)."""
+        return "; ".join(self.failures)

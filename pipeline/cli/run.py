@@ -11,7 +11,6 @@ from pathlib import Path
 from aircraft.output_path import check_outputs
 from aircraft.recording import check_run_database
 from aircraft.scenario import load_scenario
-from pipeline.cli.exits import EXIT_RUN_FAILED
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import (
     add_algorithm,
@@ -29,6 +28,7 @@ from pipeline.cli.options import (
 )
 from pipeline.cli.progress import ProgressBar
 from pipeline.cli.view import add_view, follower, open_live
+from pipeline.errors import RunError
 from robot.motion.neutral_check import load_checked_cell
 
 
@@ -106,7 +106,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"{r.total_sensed_error:.3f}{ratio}, reversals {sum(r.reversals.values())}, "
               f"limit violations {r.limit_violations}, inside margin {r.inside_collision_margin}")
     print(f"  report               {report}")
-    return EXIT_RUN_FAILED if outcome.failures else 0
+    if outcome.failures:  # the summary and the report are out: the reason, on one line
+        raise RunError(f"run {s.run_id} failed: {s.failure} (recorded in {out}, report "
+                       f"{report})")
+    return 0
 
 
 def _cmd_live(args: argparse.Namespace) -> int:

@@ -116,7 +116,8 @@ def test_a_neutral_pose_in_collision_is_refused_on_one_line(tmp_path, capsys):
 
 def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys):
     """A cell built in code past the loader's check, its neutral pose in the track: the
-    filter can only hold the robot there, and the delivered motion fails the run."""
+    filter can only hold the robot there, and the delivered motion fails the run: exit 1
+    with the reason on one line, the run recorded failed with it."""
     shipped = load_cell()
     neutral = shipped.neutral.copy()
     neutral[2] = math.radians(40.0)
@@ -124,11 +125,20 @@ def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys
     monkeypatch.setattr("pipeline.cli.run.load_checked_cell", lambda path=None: cell)
     scenario = tmp_path / "short-final.toml"
     scenario.write_text(SHORT_FINAL)
-    assert main(["run", str(scenario), "--out", str(tmp_path / "short.db")]) == 1
-    printed = capsys.readouterr().out
+    out = tmp_path / "short.db"
+    assert main(["run", str(scenario), "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "limit violations 0" in printed and "0 faults" in printed
     inside = int(printed.split("setpoints inside the margin ")[1].split()[0])
     assert inside > 0
+    error = captured.err.strip()
+    assert error.count("\n") == 0 and error.startswith("robocue: error: run 1 failed: ")
+    assert f"{inside} setpoints inside the collision margin" in error
+    (info,) = list_runs(out)
+    assert info.status == "failed"
+    assert f"{inside} setpoints inside the collision margin" in info.message
+    assert info.message in error
 
 
 def _count(database: Path, table: str) -> int:
