@@ -24,6 +24,21 @@ class RunError(PipelineError):
     chain ended, the controller did not play the commands); the recording is kept."""
 
 
+class ControllerStopped(RunError):
+    """The controller stopped playing the commands (EGM stopped, in error, or motors off):
+    nothing sent after that reaches the robot, so the run ends there and is judged on what
+    was played.
+
+    Attributes:
+        reason: What the controller reported (its MCI state and fault).
+        t: Flight time [s] of the frame at which the run noticed it.
+    """
+
+    def __init__(self, reason: str, t: float):
+        self.reason, self.t = reason, t
+        super().__init__(f"{reason}; noticed at t={t:.1f} s")
+
+
 class WashoutOverflow(RunError):
     """The washout's output stopped being finite on a finite input (a filter too extreme for
     the input), so the cues from that frame on mean nothing.

@@ -142,7 +142,8 @@ def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
          f"{summary.closest_to_a_limit.fraction_of_range * 100:.1f} % of its range"),
         ("closest approach to an obstacle", f"{summary.closest_to_an_obstacle_m:.3f} m"),
         ("limit violations", str(summary.limit_violations)),
-        ("controller faults", str(summary.controller.faults)),
+        ("controller faults", str(summary.controller.faults)
+         + (f"; {summary.controller.stopped}" if summary.controller.stopped else "")),
         ("whole-frame cost p99", f"{summary.stage_latency['whole_frame'].p99_us:.0f} us"),
     ]
     table = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"

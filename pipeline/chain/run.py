@@ -12,8 +12,9 @@ and the flight's thread runs on the others (:mod:`robot.link.realtime`).
 Everything goes into the run database as it happens (aircraft samples and events, cues,
 joint commands, controller feedback, stage costs: a batch a second, so a killed run loses at
 most about that); the summary and the HTML report are made from it. A run fails (exit 1)
-when the controller faulted, the delivered setpoints left the working limits or came inside
-the collision margin, or the bridge's guards had to stop the robot or refuse a command.
+when the controller faulted or stopped playing the commands (which ends the run at once),
+the delivered setpoints left the working limits or came inside the collision margin, or the
+bridge's guards had to stop the robot or refuse a command.
 """
 
 from __future__ import annotations
@@ -37,12 +38,12 @@ from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.feedback import ControllerFeedback
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.recording import MotionRecorder
-from pipeline.chain.run_analysis import FlownRun, summarise
+from pipeline.chain.run_analysis import FlownRun, controller_stop, summarise
 from pipeline.chain.run_summary import RunSummary
 from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.filter_set import FilterSet
-from pipeline.errors import RunError
+from pipeline.errors import ControllerStopped, RunError
 from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
 from robot.link.command_publisher import JointCommandPublisher
@@ -148,6 +149,9 @@ class _FrameLoop:
             self._link.check_alive()
         except LinkProcessError as exc:
             raise RunError(f"{exc} during the run") from None
+        stop = controller_stop(self._link.controller_status)
+        if stop:
+            raise ControllerStopped(stop, sample.t)
         end = time.perf_counter()
         if self._last_end is not None:
             self.frame_costs.append(end - self._last_end - self.pacing.waited)
@@ -160,13 +164,21 @@ class _FrameLoop:
 
 
 def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: RunRecorder,
-         realtime: bool) -> None:
+         realtime: bool) -> str:
     """Flies ``scenario`` frame by frame through ``loop``, then lets the controller play the
-    last commands; a failure or an interrupt on the way is recorded as the run's end."""
+    last commands; a failure or an interrupt on the way is recorded as the run's end. A
+    controller that stops playing (:func:`controller_stop`) ends the flight, or the wait for
+    the last commands, at once: an event, the run recorded failed, and its reason returned
+    (the run is judged on what was played); "" when the controller played to the end."""
     try:
         try:
             fly(scenario, loop.model, recorder=recorder, realtime=realtime,
                 on_frame=loop, clock=loop.pacing)
+            _drain(link, loop, recorder, realtime)
+        except ControllerStopped as exc:
+            recorder.event(exc.t, "controller", exc.reason)
+            recorder.finish("failed", str(exc))
+            return str(exc)
         except RunError as exc:
             recorder.event(loop.t, "run", str(exc))
             recorder.finish("failed", str(exc))
@@ -179,31 +191,56 @@ def _fly(scenario: Scenario, loop: _FrameLoop, link: LinkProcesses, recorder: Ru
             recorder.event(loop.t, "run", why)
             recorder.finish("failed", why)
             raise
-        # The controller plays the last commands, then the bridge brings it to rest.
-        try:
-            link.wait_for(lambda c: c.check_alive() is None
-                          and drained(c.bridge_status, len(loop.frames), realtime),
-                          DRAIN_TIMEOUT, "the controller to play the last commands")
-        except LinkTimeout:
-            recorder.finish("failed", "the controller did not play the last commands")
-            raise RunError("the controller did not play the last commands within "
-                           f"{DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
-        except LinkProcessError as exc:
-            recorder.event(loop.t, "run", str(exc))
-            recorder.finish("failed", str(exc))
-            raise RunError(f"{exc} while the controller played the last commands (the "
-                           "recording is kept)") from None
-        time.sleep(0.3)  # the last statuses and feedback
-        missing = len(loop.frames) - link.bridge_status.commands
-        if missing > 0:  # real time only: its commands are sent best effort
-            recorder.event(loop.t, "run", f"{missing} of {len(loop.frames)} joint commands "
-                           "never reached the bridge")
     except KeyboardInterrupt as exc:
         # Also while the controller plays the last commands, after the flight recorded
         # itself completed.
         if recorder.run_id is not None:
             recorder.finish("interrupted", str(exc) or "stopped by the user")
         raise
+    return ""
+
+
+def _drain(link: LinkProcesses, loop: _FrameLoop, recorder: RunRecorder, realtime: bool) -> None:
+    """Waits for the controller to play the last commands and the bridge to bring it to
+    rest (:class:`ControllerStopped` at once if the controller stops instead)."""
+    frames = len(loop.frames)
+
+    def played(c: LinkProcesses) -> bool:
+        c.check_alive()
+        stop = controller_stop(c.controller_status)
+        if stop:
+            raise ControllerStopped(stop, loop.t)
+        return drained(c.bridge_status, frames, realtime)
+
+    try:
+        link.wait_for(played, DRAIN_TIMEOUT, "the controller to play the last commands")
+    except LinkTimeout:
+        why = f"the controller did not play the last commands ({_link_state(link, frames)})"
+        recorder.event(loop.t, "run", why)
+        recorder.finish("failed", why)
+        raise RunError(f"{why} within {DRAIN_TIMEOUT:.0f} s (the recording is kept)") from None
+    except LinkProcessError as exc:
+        recorder.event(loop.t, "run", str(exc))
+        recorder.finish("failed", str(exc))
+        raise RunError(f"{exc} while the controller played the last commands (the "
+                       "recording is kept)") from None
+    time.sleep(0.3)  # the last statuses and feedback
+    missing = frames - link.bridge_status.commands
+    if missing > 0:  # real time only: its commands are sent best effort
+        recorder.event(loop.t, "run", f"{missing} of {frames} joint commands never reached "
+                       "the bridge")
+
+
+def _link_state(link: LinkProcesses, frames: int) -> str:
+    """The bridge's and the controller's last account, in a phrase, for a run that waited in
+    vain."""
+    bridge, controller = link.bridge_status, link.controller_status
+    parts = ["no bridge status" if bridge is None else
+             f"the bridge {bridge.state}, {bridge.commands} of {frames} commands taken"]
+    parts.append("no controller status" if controller is None else
+                 f"the controller's MCI {controller.mci_state or 'undefined'}"
+                 + (f", {controller.fault}" if controller.fault else ""))
+    return "; ".join(parts)
 
 
 QUIET_AFTER = 1.0
@@ -272,7 +309,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
             loop = _FrameLoop(chain, motion, link, _PacedClock(realtime), progress, on_frame)
             try:
                 with pinned(None if split is None else split[1]):
-                    _fly(scenario, loop, link, recorder, realtime)
+                    stopped = _fly(scenario, loop, link, recorder, realtime)
             finally:
                 # However the run ended: no more feedback, then everything taken is written.
                 try:
@@ -288,7 +325,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                              CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
                              np.array(loop.frame_costs), link.bridge_status,
                              link.controller_status, len(chain.robot.events),
-                             feedback.unreadable)
+                             feedback.unreadable, stopped)
         summary = _judged(recorder, flown, config, cell, model)
     return RunOutcome(flown.run_id, out, summary, flown.frames, frame_costs=flown.frame_costs,
                       series=flown.series, feedback=feedback.positions())

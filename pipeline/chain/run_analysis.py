@@ -48,6 +48,19 @@ class FlownRun:
     controller: ControllerStatus
     robot_events: int
     unreadable_feedback: int
+    controller_stop: str = ""
+    """Why the controller stopped playing the commands during the run ("" if it did not)."""
+
+
+def controller_stop(status: ControllerStatus | None) -> str:
+    """Why the controller no longer plays the commands ("" while it does, and before its
+    first status): EGM stopped (RAPID stopped, or the sensor silent beyond the controller's
+    communication timeout), in error (a motion fault), or its motors off."""
+    if status is None or (status.mci_state == "running" and status.motors_on):
+        return ""
+    state = f"MCI {status.mci_state or 'undefined'}, motors {'on' if status.motors_on else 'off'}"
+    return (f"the controller stopped playing the commands: {status.fault} ({state})"
+            if status.fault else f"the controller stopped playing the commands ({state})")
 
 
 def near_obstacles(collision: CollisionFilter, levers: np.ndarray,
@@ -102,7 +115,8 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
         limit_violations=int(np.sum((positions < cell.lower) | (positions > cell.upper))),
         controller=ControllerSummary(controller.faults, controller.fault,
                                      controller.missed_replies, controller.cycles,
-                                     flown.unreadable_feedback),
+                                     flown.unreadable_feedback,
+                                     flown.controller_stop or controller_stop(controller)),
         bridge=BridgeSummary(bridge.limit_stops, bridge.clearance_stops, bridge.watchdog_stops,
                              bridge.underruns, bridge.commands_refused, bridge.commands_late,
                              bridge.commands_lost, bridge.internal_errors, bridge.fault,

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -45,14 +46,16 @@ class LimitApproach:
 
 @dataclass(frozen=True, slots=True)
 class ControllerSummary:
-    """The mock controller's supervision: faults (and the first), cycles without a reply,
-    cycles in all; and the controller's state messages that could not be read (not recorded)."""
+    """The mock controller's supervision: faults (and the last), cycles without a reply,
+    cycles in all; the controller's state messages that could not be read (not recorded);
+    and why it stopped playing the commands before the run's end ("" if it did not)."""
 
     faults: int
     fault: str
     missed_replies: int
     cycles: int
     unreadable_feedback: int
+    stopped: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,7 +84,10 @@ class Cost:
 
     @classmethod
     def of(cls, seconds: np.ndarray) -> Cost:
-        us = np.asarray(seconds) * 1e6
+        """Of the costs ``seconds`` [s]; NaN for none (a run stopped on its first frame)."""
+        us = np.asarray(seconds, dtype=float) * 1e6
+        if us.size == 0:
+            return cls(math.nan, math.nan, math.nan)
         return cls(float(np.median(us)), float(np.percentile(us, 99)), float(us.max()))
 
 
@@ -129,7 +135,8 @@ class RunSummary:
                   (bridge.internal_errors, "internal errors in the bridge"),
                   (self.controller.unreadable_feedback,
                    "controller state messages that could not be read"))
-        return [f"{n} {what}" for n, what in counts if n]
+        stopped = [self.controller.stopped] if self.controller.stopped else []
+        return stopped + [f"{n} {what}" for n, what in counts if n]
 
     @property
     def failure(self) -> str:

@@ -92,7 +92,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  closest to obstacle  {s.closest_to_an_obstacle_m:.3f} m; "
           f"setpoints inside the margin {s.inside_collision_margin}")
     print(f"  controller           {s.controller.faults} faults, "
-          f"{s.controller.missed_replies} cycles without a reply of {s.controller.cycles}")
+          f"{s.controller.missed_replies} cycles without a reply of {s.controller.cycles}"
+          + (f"; {s.controller.stopped}" if s.controller.stopped else ""))
     bridge = s.bridge
     print(f"  bridge               {bridge.limit_stops} limit and {bridge.clearance_stops} "
           f"clearance stops, {bridge.commands_refused} commands refused, "

@@ -2,6 +2,7 @@
 summary and report, and what happens when a process of the chain dies."""
 
 import dataclasses
+import functools
 import math
 import os
 import shutil
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from aircraft.recording import list_runs
+from aircraft.recording import list_runs, read_events
 from pipeline.chain.run import run
 from pipeline.cli.main import main
 from pipeline.cueing.config import load_config
@@ -139,6 +140,54 @@ def test_a_run_inside_the_collision_margin_exits_1(tmp_path, monkeypatch, capsys
     assert info.status == "failed"
     assert f"{inside} setpoints inside the collision margin" in info.message
     assert info.message in error
+
+
+def _pause(pid: int, seconds: float) -> threading.Timer:
+    """Stops the process ``pid`` (SIGSTOP) and lets it go on after ``seconds``; the timer
+    that does (join it: the process then ends with its harness)."""
+    def go_on():
+        try:
+            os.kill(pid, signal.SIGCONT)
+        except ProcessLookupError:
+            pass
+
+    os.kill(pid, signal.SIGSTOP)
+    timer = threading.Timer(seconds, go_on)
+    timer.start()
+    return timer
+
+
+@pytest.mark.parametrize("realtime", [False, True], ids=["offline", "realtime"])
+def test_egm_lost_beyond_the_controllers_timeout_ends_and_fails_the_run(tmp_path, monkeypatch,
+                                                                        capsys, realtime):
+    """The bridge stopped for 1.5 s as the flight starts, beyond the controller's 1 s
+    communication timeout: the controller stops EGM, and nothing sent after that is played.
+    The run ends there (in real time before the flight's end), the controller's stop an
+    event; exit 1 with the cause on one line, the run recorded failed with it."""
+    timers = []
+    monkeypatch.setattr("pipeline.chain.run.run", functools.partial(
+        run, on_started=lambda link: timers.append(_pause(link.bridge.popen.pid, 1.5))))
+    scenario = tmp_path / "final.toml"
+    scenario.write_text(SHORT_FINAL.replace("duration_s = 3", "duration_s = 6"))
+    out = tmp_path / "lost.db"
+    try:
+        status = main(["run", str(scenario), "--out", str(out), *(["--realtime"] * realtime)])
+    finally:
+        for timer in timers:
+            timer.join()
+    captured = capsys.readouterr()
+    cause = "communication timeout: EGM stopped"
+    assert status == 1
+    error = captured.err.strip()
+    assert error.count("\n") == 0 and error.startswith("robocue: error: run 1 failed: ")
+    assert cause in error
+    (info,) = list_runs(out)
+    assert info.status == "failed" and cause in info.message
+    events = read_events(out, info.id)
+    assert [kind for _, kind, message in events if cause in message] == ["controller"]
+    assert f"the controller stopped playing the commands: {cause}" in captured.out
+    if realtime:
+        assert info.frames < 6 * 60 + 1  # the flight ended when the controller stopped
 
 
 def _count(database: Path, table: str) -> int:
