@@ -63,6 +63,9 @@ the robot (between its last feedback and the last reference)."""
 STOP_TIMEOUT = 5.0
 """Longest the bridge waits for the robot to come to rest when asked to stop [s] (a stop
 from full speed takes under two)."""
+FOREIGN_BATCH = 16
+"""Datagrams read from the shared socket (anyone but the bound controller) between two looks
+at the controller's own."""
 QUIET = 0.1
 """A controller not heard for this long [s] is not being served: a stop waits no longer."""
 FAILURES_TO_END = 250
@@ -75,10 +78,16 @@ def _zero_unknown(values: list[float]) -> list[float]:
     return [v if v == v else 0.0 for v in values]
 
 
-def _udp_server(address: str, port: int) -> socket.socket:
+def _udp_server(address: str, port: int, peer: tuple[str, int] | None = None) -> socket.socket:
+    """A UDP socket on ``address``:``port``; with ``peer``, connected to it, so that the kernel
+    hands it that peer's datagrams only (the port is shared, SO_REUSEPORT, with the socket
+    that hears everyone else: the same user's sockets only)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
         sock.bind((address, port))
+        if peer is not None:
+            sock.connect(peer)
     except OSError as exc:
         sock.close()
         raise RobotError(f"cannot listen for EGM on {address}:{port}: {exc.strerror}") from None
@@ -123,6 +132,9 @@ class EgmBridge(LinkService):
         self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         """Per channel, the reference of the last reply sent."""
         self._winding_down = False
+        self._bound: dict[str, socket.socket] = {}
+        """Per channel, a socket connected to the controller's port (its datagrams only)."""
+        self._bound_to: dict[str, tuple[str, int]] = {}
         self._source: str | None = None
         """The command source followed (None before the first command)."""
         self._foreign_sources: set[str] = set()
@@ -259,13 +271,26 @@ class EgmBridge(LinkService):
             request_realtime(self.config.bridge.realtime_priority, "bridge")
         period = 1.0 / self.config.bridge.status_hz
         next_status = time.monotonic()
-        by_socket = {sock: channel for channel, sock in self._sockets.items()}
         failures = 0
+        listen_after = 0.0
         while not self._stop.is_set():
             try:
-                readable, _, _ = select.select(list(by_socket), [], [], 0.02)
+                # The controller's own socket first, then at most FOREIGN_BATCH of the others;
+                # after a full batch the others wait half a cycle: a flood of foreign
+                # datagrams neither delays a reply by more than a batch nor takes the CPU
+                # (the kernel drops what overflows the shared socket's buffer).
+                bound = {sock: channel for channel, sock in self._bound.items()}
+                now = time.monotonic()
+                listeners = ({sock: channel for channel, sock in self._sockets.items()}
+                             if now >= listen_after else {})
+                wait = 0.02 if listeners else max(min(listen_after - now, 0.02), 0.0)
+                readable, _, _ = select.select([*bound, *listeners], [], [], wait)
                 for sock in readable:
-                    self._drain(sock, by_socket[sock])
+                    if sock in bound:
+                        self._drain(sock, bound[sock])
+                for sock in readable:
+                    if sock in listeners and self._drain(sock, listeners[sock], FOREIGN_BATCH):
+                        listen_after = time.monotonic() + self.config.egm.cycle / 2
                 now = time.monotonic()
                 if now >= next_status:
                     next_status = now + period
@@ -280,20 +305,25 @@ class EgmBridge(LinkService):
                     return
                 self._stop.wait(self.config.egm.cycle)
 
-    def _drain(self, sock: socket.socket, channel: str) -> None:
-        while True:
+    def _drain(self, sock: socket.socket, channel: str, limit: int | None = None) -> bool:
+        """Handles the datagrams waiting on ``sock`` (at most ``limit`` of them); True when
+        it stopped at the limit."""
+        count = 0
+        while limit is None or count < limit:
+            count += 1
             try:
                 data, ancillary, _, address = sock.recvmsg(65535, 64)
             except (BlockingIOError, InterruptedError):
-                return
+                return False
             except OSError:
-                return
+                return False
             received_ns = None
             for level, kind, payload in ancillary:
                 if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
                     seconds, nanoseconds = _TIMESPEC.unpack_from(payload)
                     received_ns = seconds * 1_000_000_000 + nanoseconds
             self._handle(sock, channel, data, address, received_ns or time.time_ns())
+        return True
 
     def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
                 received_ns: int) -> None:
@@ -328,6 +358,7 @@ class EgmBridge(LinkService):
                                           f"believed ({verdict}): {problem}")
             return
         self._sessions.accept(channel, address, seqno)
+        self._bind(channel, address)
         if verdict == NEW_PORT:
             self.player.events.append(f"controller now at port {address[1]} on {channel}: "
                                       "a new session")
@@ -360,7 +391,7 @@ class EgmBridge(LinkService):
             message_taken = False
         data, positions, speeds = reply
         try:
-            sock.sendto(data, address)
+            self._sockets[channel].sendto(data, address)
         except OSError:
             return
         self._sent[channel] = (positions, speeds)
@@ -375,6 +406,24 @@ class EgmBridge(LinkService):
         if channel in self.players:
             self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
+
+    def _bind(self, channel: str, address: tuple[str, int]) -> None:
+        """The channel's controller heard on a socket connected to it (made, or moved to a
+        new port), so that its datagrams do not queue behind anyone else's."""
+        bound = self._bound.get(channel)
+        if bound is not None and self._bound_to.get(channel) == address:
+            return
+        if bound is not None:
+            bound.close()
+        own = self._sockets[channel].getsockname()
+        self._bound[channel] = _udp_server(own[0], own[1], address)
+        self._bound_to[channel] = address
+
+    def close(self) -> None:
+        super().close()
+        for sock in self._bound.values():
+            sock.close()
+        self._bound.clear()
 
     def _silent(self, channel: str) -> bool:
         """Whether the channel has taken nothing for the controller's timeout (or ever)."""

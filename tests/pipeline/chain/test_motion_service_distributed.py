@@ -43,7 +43,10 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
         Keys.of(config).joint_command, lambda s: received.append(s.payload.to_bytes()))
     motion = _robocue("motion", "--link", str(path))
     try:
-        assert "motion:" in motion.stdout.readline()
+        line = motion.stdout.readline()
+        if "warning" in line:  # this loopback link is insecure, explicitly
+            line = motion.stdout.readline()
+        assert "motion:" in line
         time.sleep(1.0)
         database = tmp_path / "takeoff.db"
         flight = subprocess.run([sys.executable, "-m", "pipeline.cli", "fly", "takeoff-rotation",
@@ -69,4 +72,6 @@ def test_fly_and_motion_as_processes_give_the_single_process_commands(tmp_path):
     chain = MotionChain(make_stage("optimal", load_config()), RobotMotionStage(RobotModel(load_cell())))
     single = np.vstack([chain.step(s).motion.command.positions for s in samples])
     assert distributed.shape == single.shape
-    assert np.array_equal(distributed, single)
+    # The same operations in two processes: equal to the last few bits (numpy's vector
+    # kernels may round a reduction differently with the data's alignment in memory).
+    np.testing.assert_allclose(distributed, single, rtol=0, atol=1e-12)

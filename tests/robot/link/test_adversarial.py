@@ -151,13 +151,13 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
     cell = load_cell()
     rng = np.random.default_rng(20261215)
     delivered = Delivered()
-    sent = {"legit": 0, "taken": 0, "refused": 0, "late": 0, "foreign": 0}
+    sent = {"legit": 0, "second source": 0, "refused": 0, "late": 0, "foreign": 0}
     intrusion = range(int(0.3 * SECONDS / CYCLE), int(0.65 * SECONDS / CYCLE))
     with LinkProcesses(tmp_path) as hil, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as intruder:
         intruder.bind(("127.0.0.1", 0))
         bridge = (hil.config.egm.bridge_address, hil.config.egm.bridge_port)
         hil.watch(hil.keys.joint_state, delivered)
-        publisher = hil.session.declare_publisher(hil.keys.joint_command)
+        publisher = hil.open_session("motion").declare_publisher(hil.keys.joint_command)
         stamper, intruder_stamper, replay = Stamper(), Stamper(), []
         try:
             start = time.monotonic()
@@ -168,11 +168,12 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
                     replay.append(data)
                     sent["legit"] += 1
                 if n % 4 == 0 and n in intrusion:
-                    # Another publisher takes over, smooth and inside the limits, walking the
-                    # cabin into the track: taken, and stopped by the clearance guard.
+                    # Another publisher with the chain's credentials, smooth and inside the
+                    # limits, walking the cabin into the track: refused as a second source,
+                    # then, the chain silent, taken and stopped by the clearance guard.
                     publisher.put(encode_joint_command(_walk(cell, n - intrusion.start, n),
                                                        intruder_stamper, "intruder"))
-                    sent["taken"] += 1
+                    sent["second source"] += 1
                 if rng.random() < 0.3:
                     data, kind = _hostile(cell, rng, n, stamper, replay[:-4])
                     publisher.put(data)
@@ -186,7 +187,8 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
 
             def accounted(h):
                 s = h.bridge_status
-                return s.commands + s.commands_refused + s.commands_late == total
+                return (s.commands + s.commands_refused + s.commands_late
+                        + s.commands_foreign == total)
 
             hil.wait_for(accounted, 10.0, "every joint command accounted for")
             replies = hil.bridge_status.replies
@@ -199,9 +201,14 @@ def test_hostile_joint_commands_and_egm_datagrams_never_reach_the_robot(tmp_path
     assert controller_status.faults == 0, controller_status.fault
     assert controller_status.motors_on and controller_status.mci_state == "running"
     assert bridge_status.internal_errors == 0, bridge_status.fault
-    assert bridge_status.commands_refused == sent["refused"]
-    assert bridge_status.commands_late == sent["late"]
-    assert bridge_status.commands == sent["legit"] + sent["taken"]
+    # One source at a time: the second is refused while the chain's streams; once the chain's
+    # has been silent beyond the watchdog (it publishes only hostile commands, refused, during
+    # the intrusion) the second takes over, and the chain's, back, is the one refused. Each
+    # refused command is refused once, in one count.
+    assert bridge_status.commands_foreign > 0
+    assert bridge_status.commands_refused <= sent["refused"]
+    assert bridge_status.commands_late <= sent["late"]
+    assert bridge_status.commands <= sent["legit"] + sent["second source"]
     assert bridge_status.commands_lost == 0
     assert bridge_status.dropped_foreign == sent["foreign"]
     _assert_inside_limits_and_margin(delivered.positions)
@@ -264,12 +271,12 @@ def test_hostile_aircraft_states_through_the_motion_chain_leave_the_robot_safe(t
         hil.watch(hil.keys.joint_state, delivered)
         stop, ready, result = threading.Event(), threading.Event(), {}
         motion = threading.Thread(target=lambda: result.update(
-            serve_motion(hil.config, chain, stop, ready=ready.set)))
+            serve_motion(load_link(hil.link_file("motion")), chain, stop, ready=ready.set)))
         motion.start()
         publisher = None
         try:
             assert ready.wait(20.0)
-            publisher = hil.session.declare_publisher(hil.keys.aircraft_state)
+            publisher = hil.open_session("flight").declare_publisher(hil.keys.aircraft_state)
             stamper, replay = Stamper(), []
             # Until the subscription is known and a first command is back (1e-4 s apart,
             # before the first state of the flight proper).

@@ -73,9 +73,9 @@ def test_the_reply_latency_starts_at_the_kernels_receipt(bridge):
     bridge read it), in its histogram and in its status [us]."""
     real = bridge._drain
 
-    def slow(sock, channel):
+    def slow(sock, channel, limit=None):
         time.sleep(0.03)
-        real(sock, channel)
+        return real(sock, channel, limit)
 
     bridge._drain = slow
     feedback = load_cell().neutral
@@ -96,20 +96,20 @@ def test_the_reply_latency_starts_at_the_kernels_receipt(bridge):
 
 
 def test_refusals_name_the_command_and_the_reason(bridge):
-    """A command that cannot be decoded, one with a non-finite setpoint (#2) and one from a
-    publisher without a name beyond a limit: each refused and recorded with why; a refused
+    """From a publisher without a name: a command that cannot be decoded, one with a
+    non-finite setpoint (#2) and one beyond a limit: each refused and recorded with why; a refused
     command's number is taken (the next is not a loss)."""
     cell = load_cell()
     nan = cell.neutral.copy()
     nan[3] = math.nan
     beyond = cell.neutral.copy()
     beyond[1] = 1000.0
-    with Publisher(bridge) as publisher, Publisher(bridge, source="") as anonymous:
+    with Publisher(bridge, source="") as anonymous:
         time.sleep(0.2)
-        publisher.put_bytes(b"\xff\x01 not a joint command")
-        publisher.put(at_rest(cell.neutral, 0.016), seq=1)
-        publisher.put(at_rest(nan, 0.032), seq=2)
-        publisher.put(at_rest(cell.neutral, 0.048), seq=3)
+        anonymous.put_bytes(b"\xff\x01 not a joint command")
+        anonymous.put(at_rest(cell.neutral, 0.016), seq=1)
+        anonymous.put(at_rest(nan, 0.032), seq=2)
+        anonymous.put(at_rest(cell.neutral, 0.048), seq=3)
         assert wait_until(lambda: bridge.player.counts["commands"] == 2)
         anonymous.put(at_rest(beyond, 0.064), seq=7)
         assert wait_until(lambda: bridge.counts["commands_refused"] == 3)
@@ -151,11 +151,11 @@ def test_failures_end_the_egm_thread_only_when_they_come_in_a_row(tmp_path, monk
         bridge = make_bridge(tmp_path)
         real, calls = bridge._drain, []
 
-        def drain(sock, channel, real=real, calls=calls, pattern=pattern):
+        def drain(sock, channel, limit=None, real=real, calls=calls, pattern=pattern):
             calls.append(1)
             if pattern == "always" or len(calls) % 2:
                 raise OSError("deliberate failure")
-            real(sock, channel)
+            return real(sock, channel, limit)
 
         bridge._drain = drain
         bridge.start()
