@@ -14,6 +14,7 @@ import json
 import signal
 import sys
 import threading
+from pathlib import Path
 
 from google.protobuf.json_format import MessageToDict
 
@@ -180,6 +181,30 @@ def cmd_motion(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_link_setup(args: argparse.Namespace) -> int:
+    from robot.link.site_setup import load_site, write_site
+
+    site = load_site(Path(args.site))
+    folders = write_site(site, Path(args.out))
+    print(f"link-setup: {site.name}: certificate authority {Path(args.out) / 'ca.pem'} "
+          f"(its key ca-key.pem: keep it off the hosts)")
+    for host, folder in zip(site.hosts, folders, strict=True):
+        print(f"  {host.name} ({host.address}): copy {folder}/ to the host")
+        for role in host.roles:
+            link = f"{folder.name}/link-{role}.toml"
+            what = _ROLE_USES[role]
+            print(f"    {role}: " + (f"robocue {what} --link {link}" if what[0] != "("
+                                     else f"{link} {what}"))
+    return 0
+
+
+_ROLE_USES = {"bridge": "bridge", "controller": "mock-robot", "motion": "motion",
+              "flight": "fly SCENARIO --publish --realtime",
+              "pilot": "(for a process publishing pilot/controls)",
+              "supervisor": "(for a process watching the link's states and statuses)"}
+"""What each role's link file is for on its host (shown by link-setup)."""
+
+
 def register(sub) -> None:
     """Adds this family's commands to the ``robocue`` parser's subcommands."""
     def common(p) -> None:
@@ -218,6 +243,17 @@ def register(sub) -> None:
     add_algorithm(p)
     add_cueing(p)
     p.set_defaults(func=cmd_motion)
+
+    p = sub.add_parser("link-setup", help="write a secure link for several hosts (mTLS)",
+                       description="From a short description of the hosts (SITE.toml: the "
+                       "site, the controller's address, each host's address and roles), write "
+                       "a certificate authority, a certificate and key per role on each host, "
+                       "the Zenoh files with mutual TLS and the access control, and the link "
+                       "files: one folder per host to copy there.")
+    p.add_argument("site", metavar="SITE.toml", help="the description of the hosts")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="where to write (a new or empty folder)")
+    p.set_defaults(func=cmd_link_setup)
 
     p = sub.add_parser("publish-joints", help="publish a synthetic joint-command stream",
                        description="Publish joint commands for a synthetic head motion through "

@@ -110,6 +110,11 @@ def authenticates(keys: dict, listen: bool) -> bool:
     return bool(usrpwd.get("user")) and bool(usrpwd.get("password"))
 
 
+_FILE_KEYS = tuple(f"transport/link/tls/{name}" for name in (
+    "root_ca_certificate", "listen_certificate", "listen_private_key", "connect_certificate",
+    "connect_private_key")) + ("transport/auth/usrpwd/dictionary_file",)
+"""The keys of a Zenoh file that name files (relative ones are taken from the file's folder)."""
+
 _warned = False
 
 
@@ -156,6 +161,11 @@ def session_config(config: LinkConfig, listen: bool) -> zenoh.Config:
     for key, value in defaults.items():
         if not _sets(explicit, key):
             z.insert_json5(key, value)
+    for key in _FILE_KEYS:
+        # A file the JSON5 file names relative to itself: a host's folder works wherever it is.
+        name = _get(explicit, key)
+        if isinstance(name, str) and name and not Path(name).is_absolute():
+            z.insert_json5(key, json.dumps(str((settings.config.parent / name).resolve())))
     endpoints = settings.listen if listen else settings.connect
     if endpoints:
         z.insert_json5("listen/endpoints" if listen else "connect/endpoints", json.dumps(endpoints))
