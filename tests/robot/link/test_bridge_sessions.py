@@ -199,3 +199,50 @@ def test_the_joint_state_follows_the_feedback_with_the_controllers_clock(bridge)
     assert all(s.controller_time == 0.0 for s in states)
     assert list(states[2].planned) == pytest.approx(planned_zero.tolist(), abs=1e-9)
     assert list(states[3].planned) == pytest.approx(b.tolist(), abs=1e-9)
+
+
+def test_the_controllers_datagram_is_served_before_a_flood_queued_ahead_of_it(bridge):
+    """200 foreign datagrams (half EgmRobot, half garbage, from another port of the
+    controller's address) wait in the kernel ahead of the controller's next message: the
+    controller is served first (the bridge has read at most one batch of the flood when it
+    handles it), and every foreign datagram is dropped and counted, none answered."""
+    import os
+    import threading
+
+    a, _, _ = _feedbacks()
+    real, gate, seen = bridge._drain, threading.Event(), []
+    gate.set()
+
+    def gated(sock, channel, *limit):
+        gate.wait()
+        return real(sock, channel, *limit)
+
+    real_handle = bridge._handle
+
+    def handle(sock, channel, data, address, received_ns):
+        if address == controller_address[0]:
+            seen.append(bridge.counts["dropped_foreign"])
+        return real_handle(sock, channel, data, address, received_ns)
+
+    bridge._drain, bridge._handle = gated, handle
+    controller_address = [None]
+    with controller() as sock, controller() as flood:
+        controller_address[0] = sock.getsockname()
+        for n in range(1, 6):
+            assert exchange(sock, bridge, robot_message(n, a)) is not None
+        gate.clear()
+        time.sleep(0.05)  # the EGM thread holds before its next read
+        target = (bridge.config.egm.bridge_address, bridge.config.egm.bridge_port)
+        for k in range(200):
+            flood.sendto(robot_message(k + 1, a) if k % 2 else os.urandom(60), target)
+        sock.sendto(robot_message(6, a), target)
+        gate.set()
+        assert sock.recv(65535) is not None
+        deadline = time.monotonic() + 5
+        while bridge.counts["dropped_foreign"] < 200 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        flood.settimeout(0.05)
+        with pytest.raises(OSError):
+            flood.recv(65535)
+    assert seen[-1] <= 16
+    assert bridge.counts["dropped_foreign"] == 200 and bridge.counts["replies"] == 6
