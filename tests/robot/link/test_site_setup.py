@@ -18,7 +18,9 @@ from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import load_link
 from robot.link.launcher import ROOT, free_port
-from robot.link.messages import BridgeStatus, decode
+from aircraft.recording import read_run
+from aircraft.sample import AircraftSample, FlightPhase
+from robot.link.messages import BridgeStatus, Stamper, decode, encode_aircraft_state
 from robot.link.site_setup import load_site, write_site
 from robot.link.zenoh_session import Keys, open_session
 
@@ -98,6 +100,15 @@ def test_a_bad_description_is_one_line_and_exit_2(tmp_path, text, words):
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
+def _level(t: float) -> AircraftSample:
+    """Level flight at time t [s]."""
+    return AircraftSample(t=t, fx=0.0, fy=0.0, fz=-9.81, p=0.0, q=0.0, r=0.0, pdot=0.0,
+                          qdot=0.0, rdot=0.0, phi=0.0, theta=0.0, psi=1.4, lat=0.77, lon=0.45,
+                          alt_msl=400.0, alt_agl=300.0, climb_rate=0.0, airspeed=50.0,
+                          groundspeed=50.0, mach=0.15, nz=1.0, wow=False,
+                          phase=FlightPhase.CRUISE)
+
+
 def _tls_client(port: int, folder: Path | None, role: str | None) -> zenoh.Session:
     """A client of the site's listener with ``role``'s certificate in ``folder`` (none if
     None): how an intruder would try."""
@@ -170,12 +181,20 @@ def test_three_hosts_on_loopback_fly_and_keep_intruders_out(tmp_path):
         intruder.undeclare()
         flight.close()
 
-        start(motion_pc, ["motion", "--link", "link-motion.toml"])
+        motion = start(motion_pc, ["motion", "--link", "link-motion.toml"])
         time.sleep(1.0)
+        # Aircraft states from a role that does not own them (the supervisor's certificate):
+        # the motion chain never sees them.
+        foreign = supervisor.declare_publisher(keys.aircraft_state)
+        stamper = Stamper()
+        for k in range(30):
+            foreign.put(encode_aircraft_state(_level(k / 60), stamper))
+            time.sleep(0.005)
+        foreign.undeclare()
         flown = subprocess.run([sys.executable, "-m", "pipeline.cli", "fly", "takeoff-rotation",
                                 "--publish", "--link", "link-flight.toml", "--realtime",
-                                "--duration", "3"], cwd=sim_pc, capture_output=True, text=True,
-                               timeout=120)
+                                "--duration", "3", "--out", str(tmp_path / "sim.db")],
+                               cwd=sim_pc, capture_output=True, text=True, timeout=120)
         assert flown.returncode == 0, flown.stdout + flown.stderr
         deadline = time.monotonic() + 20
         while statuses[-1].commands < 150 and time.monotonic() < deadline:
@@ -187,11 +206,15 @@ def test_three_hosts_on_loopback_fly_and_keep_intruders_out(tmp_path):
     finally:
         if supervisor is not None:
             supervisor.close()
+        outputs = {}
         for process in reversed(processes):
             process.terminate()
             try:
-                process.communicate(timeout=20)
+                outputs[process.pid] = process.communicate(timeout=20)[0]
             except subprocess.TimeoutExpired:
                 process.kill()
-                process.communicate()
+                outputs[process.pid] = process.communicate()[0]
     assert bridge.returncode == 0
+    _, samples = read_run(tmp_path / "sim.db")
+    counts = json.loads(outputs[motion.pid].strip().splitlines()[-1])
+    assert counts["frames"] == len(samples), counts  # the flight's states, and none other
