@@ -1,7 +1,9 @@
 """What reaches the pilot: the head motion the robot performs for a run's frames (forward
-kinematics of the commanded setpoints on the 4 ms grid, :mod:`robot.model.head_motion`), run
-through the same vestibular model at that rate, against the cue that was asked for and
-against the aircraft.
+kinematics, :mod:`robot.model.head_motion`, of the controller's feedback in ``robocue run``,
+:mod:`pipeline.chain.following`; of the commanded setpoints on the 4 ms grid where no
+controller plays them, and beside the feedback's as the setpoints' figure), run through the
+same vestibular model at that rate, against the cue that was asked for and against the
+aircraft.
 
 Per channel (x, y, z specific force; roll, pitch, yaw rate): the sensed correlation of the
 delivered motion with the requested cue and with the aircraft, the RMS difference of the raw
@@ -57,6 +59,14 @@ class DeliveredMotion:
     specific_force_difference_rms_m_s2: float
     largest_position_deviation_m: float
     total_perceived_rms_error: float
+
+    def against_cue(self) -> str:
+        """Its sensed correlation with the cue per channel, and how far apart the two are, in
+        a phrase."""
+        return ("sensed correlation " + ", ".join(f"{a} {c.correlation_with_cue:.2f}"
+                                                  for a, c in self.channels.items())
+                + f"; specific force differs by {self.specific_force_difference_rms_m_s2:.3f} "
+                f"m/s² RMS, head by {self.largest_position_deviation_m * 1000:.1f} mm at most")
 
 
 def commanded_motion(model: RobotModel, commands: list[JointCommand]) -> HeadMotion:

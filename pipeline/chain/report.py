@@ -1,9 +1,13 @@
 """The HTML report of a run: the summary table and the figures, in one self-contained file
 (the figures are PNGs embedded as data URIs, so the file can be mailed or archived alone).
 
-Figures: aircraft against simulator sensed signals per channel; the head pose (displacement
-and rotation) against the workspace budget; every axis's setpoints against its limits with
-the controller's feedback; the latency histograms per stage and of the whole frame.
+The table: the verdict; what the robot delivered (the controller's feedback through the
+forward kinematics) and beside it what its setpoints asked for; how the robot followed them
+and every lapse; the cell's use; the controller's and the bridge's account. Figures: aircraft
+against simulator sensed signals per channel; the head pose (displacement and rotation)
+against the workspace budget; every axis's setpoints against its limits with the
+controller's feedback (on the setpoints' clock) and the lapses shaded; the latency histograms
+per stage and of the whole frame.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.chain.following import SPAN_MARGIN
 from pipeline.chain.motion_chain import STAGES
 from pipeline.cueing.vestibular import AXES
 from robot.cell import Cell
@@ -69,15 +74,22 @@ def _figures(outcome, cell: Cell) -> list[tuple[str, str]]:
     commands = np.vstack([f.motion.command.positions for f in frames])
     command_t = np.concatenate([f.motion.command.t + np.arange(len(f.motion.command))
                                 * f.motion.command.cycle for f in frames])
+    following = outcome.summary.following
     figure, axes = plt.subplots(7, 1, figsize=(12, 14), sharex=True)
     for k, ax in enumerate(axes):
         scale = 1.0 if k == 0 else 180 / math.pi
         ax.plot(command_t, commands[:, k] * scale, lw=0.8, label="setpoint")
         if outcome.feedback is not None and len(outcome.feedback):
-            feedback = outcome.feedback
-            start = feedback[0, 0] - command_t[0]
-            ax.plot(feedback[:, 0] - start, feedback[:, 1 + k] * scale, lw=0.6, alpha=0.7,
-                    label="controller feedback")
+            # On the flight's clock at its best-matching offset, over the setpoints' span.
+            t_feedback = outcome.feedback[:, 0] - following.offset_s
+            shown = ((t_feedback >= command_t[0] - SPAN_MARGIN)
+                     & (t_feedback <= command_t[-1] + SPAN_MARGIN))
+            ax.plot(t_feedback[shown], outcome.feedback[shown, 1 + k] * scale, lw=0.6,
+                    alpha=0.7, label="controller feedback")
+        for lapse in following.lapses:
+            ax.axvspan(lapse.start_s, lapse.start_s + lapse.duration_s, color="tab:red",
+                       alpha=0.15, lw=0, label="not following" if lapse is following.lapses[0]
+                       else None)
         for limit in (cell.lower[k], cell.upper[k]):
             ax.axhline(limit * scale, color="tab:red", lw=0.8, ls="--")
         ax.set_ylabel(_AXIS_NAMES[k], fontsize=8)
@@ -121,20 +133,33 @@ def _comparison_table(runs) -> str:
             + "</tr>" + "".join(body) + "</table>")
 
 
-def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
-    """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to
-    ``path``; ``comparison``, the runs of :func:`pipeline.chain.comparison.compare` on its
-    flight, as a table when given."""
-    summary = outcome.summary
+LAPSES_LISTED = 20
+"""Lapses of the robot's following listed one by one in the report (the rest counted)."""
+
+
+def _summary_rows(summary) -> list[tuple[str, str]]:
+    """The summary table of a :class:`pipeline.chain.run_summary.RunSummary`: what the robot
+    delivered is the controller's feedback; the setpoints' figure stands beside it."""
+    delivered, following = summary.delivered, summary.following
+    nothing = "nothing measured: the controller reported too little"
     rows = [
         ("scenario", summary.scenario), ("cueing", summary.algorithm),
         ("duration", f"{summary.duration_s:.1f} s, {summary.frames} frames"),
+        ("verdict", f"failed: {summary.failure}" if summary.failures else "passed"),
         ("total sensed error", f"{summary.total_perceived_rms_error:.3f} on the cue, "
-         f"{summary.delivered.total_perceived_rms_error:.3f} delivered (threshold units)"),
-        ("delivered vs cue", "sensed correlation " + ", ".join(
-            f"{k} {c.correlation_with_cue:.2f}" for k, c in summary.delivered.channels.items())
-         + f"; specific force {summary.delivered.specific_force_difference_rms_m_s2:.3f} m/s² "
-         "RMS apart"),
+         + (f"{delivered.total_perceived_rms_error:.3f} delivered, " if delivered else "")
+         + f"{summary.setpoints.total_perceived_rms_error:.3f} by the setpoints (threshold "
+         "units)"),
+        ("delivered vs cue (the controller's feedback)",
+         delivered.against_cue() if delivered else nothing),
+        ("setpoints vs cue", summary.setpoints.against_cue()),
+        ("robot following its setpoints", following.describe()),
+    ]
+    for lapse in following.lapses[:LAPSES_LISTED]:
+        rows.append(("", lapse.describe(following.to_end(lapse))))
+    if len(following.lapses) > LAPSES_LISTED:
+        rows.append(("", f"and {len(following.lapses) - LAPSES_LISTED} more"))
+    rows += [
         ("peak head displacement", ", ".join(f"{v:.3f}" for v in
                                              summary.workspace.peak_displacement_m) + " m"),
         ("closest approach to a limit",
@@ -144,10 +169,21 @@ def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
         ("limit violations", str(summary.limit_violations)),
         ("controller faults", str(summary.controller.faults)
          + (f"; {summary.controller.stopped}" if summary.controller.stopped else "")),
-        ("whole-frame cost p99", f"{summary.stage_latency['whole_frame'].p99_us:.0f} us"),
+        ("bridge", summary.bridge.describe()),
     ]
+    if summary.bridge.events:
+        rows.append(("bridge's last events", "; ".join(summary.bridge.events)))
+    rows.append(("whole-frame cost p99", f"{summary.stage_latency['whole_frame'].p99_us:.0f} us"))
+    return rows
+
+
+def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
+    """Writes the report of ``outcome`` (a :class:`pipeline.chain.run.RunOutcome`) to
+    ``path``; ``comparison``, the runs of :func:`pipeline.chain.comparison.compare` on its
+    flight, as a table when given."""
+    summary = outcome.summary
     table = "\n".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>"
-                      for k, v in rows)
+                      for k, v in _summary_rows(summary))
     figures = "\n".join(
         f'<figure><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
         f"<figcaption>{html.escape(title)}</figcaption></figure>"

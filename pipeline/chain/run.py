@@ -325,7 +325,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                              CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
                              np.array(loop.frame_costs), link.bridge_status,
                              link.controller_status, len(chain.robot.events),
-                             feedback.unreadable, stopped)
+                             feedback.unreadable, feedback.positions(),
+                             link.config.bridge.lead, stopped)
         summary = _judged(recorder, flown, config, cell, model)
     return RunOutcome(flown.run_id, out, summary, flown.frames, frame_costs=flown.frame_costs,
                       series=flown.series, feedback=feedback.positions())
@@ -333,8 +334,9 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
 
 def _judged(recorder: RunRecorder, flown: FlownRun, config: CueingConfig, cell: Cell,
             model: RobotModel) -> RunSummary:
-    """The summary of ``flown``, and the run's end recorded by it: a run whose summary names
-    failures is ``failed`` with them as its message (its flight recorded it completed). An
+    """The summary of ``flown``, and the run's end recorded by it: each time the robot
+    stopped following its commands an event (``following``), and a run whose summary names
+    failures ``failed`` with them as its message (its flight recorded it completed). An
     error or an interrupt while summarising is the run's end too."""
     try:
         summary = summarise(flown, config, cell, model)
@@ -344,6 +346,9 @@ def _judged(recorder: RunRecorder, flown: FlownRun, config: CueingConfig, cell: 
     except Exception as exc:
         recorder.finish("failed", f"summarising the run: {type(exc).__name__}: {exc}")
         raise
+    following = summary.following
+    for lapse in following.lapses:
+        recorder.event(lapse.start_s, "following", lapse.describe(following.to_end(lapse)))
     if summary.failures:
         recorder.finish("failed", summary.failure)
     return summary

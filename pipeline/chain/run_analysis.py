@@ -1,7 +1,8 @@
 """What a flown run amounts to: :func:`summarise` makes the :class:`RunSummary` of a
-:class:`FlownRun` (the frames through the chain and what the link reported), measuring the
-delivered setpoints against the working limits and the obstacles once more, independently
-of the layers that filtered them."""
+:class:`FlownRun` (the frames through the chain and what the link reported): what the robot
+delivered, from the controller's feedback (:mod:`pipeline.chain.following`), beside what its
+setpoints asked for; and the setpoints measured against the working limits and the obstacles
+once more, independently of the layers that filtered them."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.flight_model import FRAME_DT
-from pipeline.chain.delivered import commanded_motion, delivered_motion
+from pipeline.chain.delivered import DeliveredMotion, commanded_motion, delivered_motion
+from pipeline.chain.following import feedback_track, follow, played_motion
 from pipeline.chain.motion_chain import STAGES, ChainFrame
 from pipeline.chain.run_summary import (
     BridgeSummary,
@@ -28,14 +30,17 @@ from robot.cell import Cell
 from robot.link.messages import BridgeStatus, ControllerStatus
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.model.collision import CollisionFilter
+from robot.model.head_motion import HeadMotion
 from robot.model.kinematics import RobotModel
 
 
 @dataclass(frozen=True)
 class FlownRun:
     """A run as flown: its frames through the chain and the cues they make, the cost of each
-    whole frame [s] from the second on, the link's last statuses, the robot stage's events
-    and the controller messages that could not be read."""
+    whole frame [s] from the second on, the link's last statuses, the robot stage's events,
+    the controller messages that could not be read, the controller's feedback as taken (N,
+    8: controller time [s], track [m], q1..q6 [rad]; None if none came) and the playback's
+    lead [s] (the link's ``[bridge] lead_s``)."""
 
     scenario: str
     algorithm: str
@@ -48,6 +53,8 @@ class FlownRun:
     controller: ControllerStatus
     robot_events: int
     unreadable_feedback: int
+    feedback: np.ndarray | None
+    lead_s: float
     controller_stop: str = ""
     """Why the controller stopped playing the commands during the run ("" if it did not)."""
 
@@ -86,14 +93,21 @@ def near_obstacles(collision: CollisionFilter, levers: np.ndarray,
 
 
 def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotModel) -> RunSummary:
-    """The summary of ``flown``: sensed fidelity from its cues and of the motion its setpoints
-    deliver, workspace use, the delivered setpoints' approach to the limits of ``cell`` and to
-    the obstacles of ``model``, what the controller and the bridge counted, and the costs per
-    stage."""
+    """The summary of ``flown``: sensed fidelity from its cues; of the motion the robot
+    delivered (its feedback through the forward kinematics of ``model``), and beside it of
+    the one its setpoints asked for; how the robot followed them; workspace use, the
+    setpoints' approach to the limits of ``cell`` and to the obstacles of ``model``, what
+    the controller and the bridge counted, and the costs per stage."""
     frames = flown.frames
     metrics = evaluate(flown.series, config.vestibular.thresholds, config.budget,
                        config.tilt_rate_limit, FRAME_DT)
-    positions = np.vstack([f.motion.command.positions for f in frames])
+    commands = [f.motion.command for f in frames]
+    positions = np.vstack([c.positions for c in commands])
+    command_t = np.concatenate([c.t + np.arange(len(c)) * c.cycle for c in commands])
+    track = feedback_track(flown.feedback)
+    following = follow(track, command_t, positions, np.array([a.speed for a in cell.axes]),
+                       flown.lead_s)
+    played = played_motion(model, track, following, command_t[0], command_t[-1])
     span = cell.upper - cell.lower
     margin = np.minimum(positions - cell.lower, cell.upper - positions) / span
     inside_margin, closest_obstacle = near_obstacles(CollisionFilter(model), chain_levers(model),
@@ -105,8 +119,9 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
         frames=len(frames), duration_s=frames[-1].sample.t, realtime=flown.realtime,
         fidelity={axis: ChannelFidelity.of(c) for axis, c in metrics.channels.items()},
         total_perceived_rms_error=metrics.total_perceived_rms_error,
-        delivered=delivered_motion(commanded_motion(model, [f.motion.command for f in frames]),
-                                   flown.series, config),
+        delivered=_delivered(played, flown.series, config),
+        setpoints=delivered_motion(commanded_motion(model, commands), flown.series, config),
+        following=following,
         workspace=metrics.workspace,
         closest_to_a_limit=LimitApproach(int(np.argmin(margin.min(axis=0))),
                                          float(margin.min())),
@@ -119,9 +134,20 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
                                      flown.controller_stop or controller_stop(controller)),
         bridge=BridgeSummary(bridge.limit_stops, bridge.clearance_stops, bridge.watchdog_stops,
                              bridge.underruns, bridge.commands_refused, bridge.commands_late,
-                             bridge.commands_lost, bridge.internal_errors, bridge.fault,
-                             bridge.reply_p99_us),
+                             bridge.commands_lost, getattr(bridge, "commands_foreign", 0),
+                             bridge.internal_errors, bridge.fault, bridge.reply_p99_us,
+                             tuple(bridge.events)),
         stage_latency={name: Cost.of(costs[:, k]) for k, name in enumerate(STAGES)}
         | {"whole_frame": Cost.of(flown.frame_costs)},
         robot_events=flown.robot_events,
     )
+
+
+def _delivered(played: HeadMotion | None, series: CueSeries,
+               config: CueingConfig) -> DeliveredMotion | None:
+    """What the robot's own motion ``played`` delivered against ``series`` (None without
+    feedback over at least two of its frames)."""
+    if played is None or np.count_nonzero((series.t >= played.t[0])
+                                          & (series.t <= played.t[-1])) < 2:
+        return None
+    return delivered_motion(played, series, config)

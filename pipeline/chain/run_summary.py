@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from pipeline.chain.delivered import DeliveredMotion
+from pipeline.chain.following import Following
 from pipeline.cueing.metrics import WorkspaceUse
 
 
@@ -60,7 +61,11 @@ class ControllerSummary:
 
 @dataclass(frozen=True, slots=True)
 class BridgeSummary:
-    """The bridge's counters at the end of the run, its fault, and its reply latency p99 [us]."""
+    """The bridge's counters at the end of the run: its stops (limit guard, clearance guard,
+    watchdog on stale commands, setpoint buffer run dry: the last command's end is one),
+    commands refused, late (dropped), lost on the way, from a second source (refused while
+    the run's stream was followed), internal errors and the last fault; its reply latency
+    p99 [us]; its most recent events, newest last."""
 
     limit_stops: int
     clearance_stops: int
@@ -69,9 +74,20 @@ class BridgeSummary:
     commands_refused: int
     commands_late: int
     commands_lost: int
+    commands_foreign: int
     internal_errors: int
     fault: str
     reply_p99_us: float
+    events: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        """Its stops and commands in a phrase."""
+        return (f"{self.limit_stops} limit, {self.clearance_stops} clearance, "
+                f"{self.watchdog_stops} watchdog and {self.underruns} dry-buffer stops (the "
+                f"last command's end makes one); commands {self.commands_refused} refused, "
+                f"{self.commands_late} late, {self.commands_lost} lost, "
+                f"{self.commands_foreign} from a second source; "
+                f"{self.internal_errors} internal errors")
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,9 +110,10 @@ class Cost:
 @dataclass(frozen=True, slots=True)
 class RunSummary:
     """A run through the whole chain: what was flown, what the pilot would sense of the cue
-    and of the motion the robot delivers (the commanded setpoints' forward kinematics), how
-    the cell was used, and what the controller and the bridge saw; costs per stage and of
-    the whole frame."""
+    and of the motion the robot delivered (``delivered``: the controller's feedback through
+    the forward kinematics; None when it reported too little), beside it of the motion its
+    setpoints asked for (``setpoints``), how the robot followed them, how the cell was used,
+    and what the controller and the bridge saw; costs per stage and of the whole frame."""
 
     scenario: str
     algorithm: str
@@ -106,7 +123,9 @@ class RunSummary:
     realtime: bool
     fidelity: dict[str, ChannelFidelity]
     total_perceived_rms_error: float
-    delivered: DeliveredMotion
+    delivered: DeliveredMotion | None
+    setpoints: DeliveredMotion
+    following: Following
     workspace: WorkspaceUse
     closest_to_a_limit: LimitApproach
     closest_to_an_obstacle_m: float
@@ -123,8 +142,12 @@ class RunSummary:
 
     @property
     def failures(self) -> list[str]:
-        """Why the run failed, one phrase each (empty: it passed). The bridge's own guards
-        stopping the robot or refusing a command mean the chain sent what it should not."""
+        """Why the run failed, one phrase each (empty: it passed): the controller stopped
+        playing the commands, the robot stopped following them for longer than the lead, or
+        a count that should be 0 is not. The bridge's own guards stopping the robot or
+        refusing a command mean the chain sent what it should not, and a command from a
+        second source, that something else tried to move the robot; its watchdog stops and
+        dry buffers fail a run only where the robot then stopped following."""
         bridge = self.bridge
         counts = ((self.controller.faults, "controller faults"),
                   (self.limit_violations, "setpoints beyond a working limit"),
@@ -132,11 +155,13 @@ class RunSummary:
                   (bridge.limit_stops, "stops by the bridge's limit guard"),
                   (bridge.clearance_stops, "stops by the bridge's clearance guard"),
                   (bridge.commands_refused, "joint commands refused by the bridge"),
+                  (bridge.commands_foreign,
+                   "joint commands from a second source refused by the bridge"),
                   (bridge.internal_errors, "internal errors in the bridge"),
                   (self.controller.unreadable_feedback,
                    "controller state messages that could not be read"))
-        stopped = [self.controller.stopped] if self.controller.stopped else []
-        return stopped + [f"{n} {what}" for n, what in counts if n]
+        named = [self.controller.stopped, self.following.failure]
+        return [why for why in named if why] + [f"{n} {what}" for n, what in counts if n]
 
     @property
     def failure(self) -> str:

@@ -78,12 +78,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
           + " episodes (" + ", ".join(f"{c.false_cue_s + c.missing_cue_s + c.reversed_cue_s:.1f}"
                                       for c in s.fidelity.values()) + " s)")
     d = s.delivered
-    print("  delivered vs cue     sensed correlation " + ", ".join(
-        f"{a} {c.correlation_with_cue:.2f}" for a, c in d.channels.items())
-          + f"; specific force differs by {d.specific_force_difference_rms_m_s2:.3f} m/s² RMS, "
-          f"head by {d.largest_position_deviation_m * 1000:.1f} mm at most")
-    print("  delivered vs aircraft false/missed/reversed " + ", ".join(
-        f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in d.channels.items()))
+    print("  delivered vs cue     " + (d.against_cue() if d is not None else
+                                       "nothing measured: the controller reported too little")
+          + " (the controller's feedback)")
+    print("  setpoints vs cue     " + s.setpoints.against_cue())
+    if d is not None:
+        print("  delivered vs aircraft false/missed/reversed " + ", ".join(
+            f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in d.channels.items()))
+    print(f"  following            {s.following.describe()}")
     print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s.workspace.peak_displacement_m)
           + " m; inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
     print(f"  closest to a limit   axis {s.closest_to_a_limit.axis} at "
@@ -94,11 +96,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  controller           {s.controller.faults} faults, "
           f"{s.controller.missed_replies} cycles without a reply of {s.controller.cycles}"
           + (f"; {s.controller.stopped}" if s.controller.stopped else ""))
-    bridge = s.bridge
-    print(f"  bridge               {bridge.limit_stops} limit and {bridge.clearance_stops} "
-          f"clearance stops, {bridge.commands_refused} commands refused, "
-          f"{bridge.commands_late} late, {bridge.commands_lost} lost, "
-          f"{bridge.internal_errors} internal errors")
+    print(f"  bridge               {s.bridge.describe()}")
     print("  cost per frame p99   " + ", ".join(f"{name.replace('_', ' ')} {v.p99_us:.0f} us"
                                                for name, v in s.stage_latency.items()))
     for r in comparison or ():

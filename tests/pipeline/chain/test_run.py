@@ -17,11 +17,13 @@ from pathlib import Path
 import pytest
 
 from aircraft.recording import list_runs, read_events
+from pipeline.chain.feedback import ControllerFeedback
 from pipeline.chain.run import run
 from pipeline.cli.main import main
 from pipeline.cueing.config import load_config
 from pipeline.errors import RunError
 from robot.cell import DEFAULT_CELL, load_cell
+from robot.link.messages import JointState, decode
 
 pytestmark = [pytest.mark.jsbsim, pytest.mark.hil]
 
@@ -188,6 +190,54 @@ def test_egm_lost_beyond_the_controllers_timeout_ends_and_fails_the_run(tmp_path
     assert f"the controller stopped playing the commands: {cause}" in captured.out
     if realtime:
         assert info.frames < 6 * 60 + 1  # the flight ended when the controller stopped
+
+
+class _FrozenFeedback(ControllerFeedback):
+    """The controller's feedback as it would be of a robot that stopped at controller time
+    ``FROZEN_AT`` [s] and stood there: every state after it reports the last position
+    before it (what the bridge relayed when its clearance guard held the robot)."""
+
+    FROZEN_AT = 1.0
+
+    def __init__(self, motion):
+        super().__init__(motion)
+        self._held = None
+
+    def take(self, data: bytes) -> None:
+        state = decode(JointState, data)
+        if state.controller_time < self.FROZEN_AT:
+            self._held = list(state.positions)
+        elif self._held is not None:
+            del state.positions[:]
+            state.positions.extend(self._held)
+        super().take(state.SerializeToString())
+
+
+def test_a_robot_that_stops_following_fails_the_run_and_is_named(tmp_path, monkeypatch, capsys):
+    """Three seconds of a final whose controller reports the robot standing still from 1 s
+    while its setpoints move on: what the summary and the report call delivered is the
+    feedback's (the head falls behind), the setpoints' figure beside it; the lapse is an
+    event, named in the summary and the report, and fails the run (one line, recorded)."""
+    monkeypatch.setattr("pipeline.chain.run.ControllerFeedback", _FrozenFeedback)
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    out = tmp_path / "frozen.db"
+    assert main(["run", str(scenario), "--out", str(out)]) == 1
+    captured = capsys.readouterr()
+    error = captured.err.strip()
+    assert error.count("\n") == 0 and error.startswith("robocue: error: run 1 failed: ")
+    named = "the robot stopped following its commands for longer than the 50 ms lead 1 time(s)"
+    assert named in error and named in captured.out
+    (info,) = list_runs(out)
+    assert info.status == "failed" and named in info.message
+    ((t, message),) = [(t, m) for t, kind, m in read_events(out, info.id) if kind == "following"]
+    assert 1.0 < t < 1.2 and "(to the end of the run)" in message
+    report = out.with_suffix(".html").read_text()
+    assert named in report and message in report
+    delivered, setpoints = (
+        float(line.split("head by ")[1].split(" mm")[0]) for line in captured.out.splitlines()
+        if line.startswith(("  delivered vs cue ", "  setpoints vs cue ")))
+    assert delivered > 10 * setpoints
 
 
 def _count(database: Path, table: str) -> int:
