@@ -8,10 +8,12 @@ the latest unless told otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 import socket
 import sqlite3
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from importlib import metadata
 from pathlib import Path
@@ -97,7 +99,9 @@ def check_run_database(path: Path) -> None:
     of robocue (missing, empty and robocue's own are fine). Every writer of run databases calls
     this first: opening another program's SQLite file would switch it to WAL and add tables.
     A database is robocue's when it holds no table at all or robocue's ``meta`` table with its
-    schema version (the motion tables of a run sit next to it)."""
+    schema version (the motion tables of a run sit next to it). One of robocue's whose pages
+    do not read back (SQLite's quick check) is refused too: writing into a damaged file could
+    lose what it still holds."""
     path = Path(path)
     if not path.exists() or (path.is_file() and path.stat().st_size == 0):
         return
@@ -115,13 +119,24 @@ def check_run_database(path: Path) -> None:
             tables = {row[0] for row in db.execute(
                 "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")}
             ours = "meta" in tables and _has_schema_version(db)
+            problems = [row[0] for row in db.execute("PRAGMA quick_check(1)")] if ours else []
         finally:
             db.close()
     except sqlite3.Error as exc:
+        if "malformed" in str(exc):
+            raise RecordingError(_damaged(path, exc) + "; refusing to write into it") from None
         raise RecordingError(f"{path}: cannot open as a run database: {exc}") from None
     if tables and not ours:
         raise RecordingError(f"{path}: a SQLite database of another program (tables: "
                              f"{', '.join(sorted(tables))}); refusing to write into it")
+    if ours and problems != ["ok"]:
+        raise RecordingError(_damaged(path, problems[0]) + "; refusing to write into it")
+
+
+def _damaged(path: Path, why) -> str:
+    """The one line for a run database whose pages do not read back (``why``: SQLite's
+    account, on one line)."""
+    return f"{path}: the run database is damaged ({' '.join(str(why).split())})"
 
 
 def _connect(path: Path) -> sqlite3.Connection:
@@ -329,20 +344,37 @@ def _open_existing(path: Path) -> sqlite3.Connection:
     try:
         db.execute("SELECT id FROM runs LIMIT 1")
         db.execute("SELECT frame FROM samples LIMIT 1")
-    except sqlite3.Error:
+    except sqlite3.Error as exc:
         db.close()
+        if "malformed" in str(exc):
+            raise RecordingError(_damaged(path, exc)) from None
         raise RecordingError(f"{path}: not a robocue run database") from None
     return db
 
 
-def list_runs(path: Path) -> list[RunInfo]:
+@contextlib.contextmanager
+def reading(path: Path) -> Iterator[sqlite3.Connection]:
+    """The run database at ``path`` open read-only for the block, closed after it; a page
+    that does not read back (a damaged file) is a :class:`RecordingError` naming the file.
+    A missing table (an older schema) is the block's to handle."""
     db = _open_existing(path)
     try:
+        yield db
+    except sqlite3.OperationalError as exc:
+        if "malformed" in str(exc):
+            raise RecordingError(_damaged(path, exc)) from None
+        raise
+    except sqlite3.DatabaseError as exc:
+        raise RecordingError(_damaged(path, exc)) from None
+    finally:
+        db.close()
+
+
+def list_runs(path: Path) -> list[RunInfo]:
+    with reading(path) as db:
         present = _run_columns(db)
         columns = ", ".join(c if c in present else "NULL" for c in RunInfo.__slots__)
         rows = db.execute(f"SELECT {columns} FROM runs ORDER BY id").fetchall()
-    finally:
-        db.close()
     return [_as_read(RunInfo(*row[:7], bool(row[7]), *row[8:])) for row in rows]
 
 
@@ -363,12 +395,9 @@ def pick_run(path: Path, run_id: int | None = None) -> RunInfo:
 def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[AircraftSample]]:
     """The run ``run_id`` (the latest when None) and its samples in frame order."""
     info = pick_run(path, run_id)
-    db = _open_existing(path)
-    try:
+    with reading(path) as db:
         rows = db.execute(f"SELECT {', '.join(SAMPLE_FIELDS)} FROM samples WHERE run_id = ? "
                           "ORDER BY frame", (info.id,)).fetchall()
-    finally:
-        db.close()
     wow = SAMPLE_FIELDS.index("wow")
     samples = [AircraftSample(*row[:wow], bool(row[wow]), FlightPhase(row[wow + 1])) for row in rows]
     return info, samples
@@ -376,25 +405,23 @@ def read_run(path: Path, run_id: int | None = None) -> tuple[RunInfo, list[Aircr
 
 def read_events(path: Path, run_id: int) -> list[tuple[float, str, str]]:
     """(t [s], kind, message) of the run's events in time order."""
-    db = _open_existing(path)
-    try:
+    with reading(path) as db:
         return db.execute("SELECT t, kind, message FROM events WHERE run_id = ? ORDER BY t, rowid",
                           (run_id,)).fetchall()
-    finally:
-        db.close()
 
 
 def read_controls(path: Path, run_id: int) -> list[tuple[int, Controls]]:
     """(frame, the controls flown into it) of the run's controls, in frame order."""
-    db = _open_existing(path)
-    try:
-        rows = db.execute("SELECT frame, elevator, aileron, rudder, steer, throttle1, throttle2,"
-                          " throttle3, throttle4, flaps, gear_down, brakes FROM controls"
-                          " WHERE run_id = ? ORDER BY frame", (run_id,)).fetchall()
-    except sqlite3.OperationalError:  # written before robocue recorded controls
-        rows = []
-    finally:
-        db.close()
+    with reading(path) as db:
+        try:
+            rows = db.execute("SELECT frame, elevator, aileron, rudder, steer, throttle1,"
+                              " throttle2, throttle3, throttle4, flaps, gear_down, brakes"
+                              " FROM controls WHERE run_id = ? ORDER BY frame",
+                              (run_id,)).fetchall()
+        except sqlite3.OperationalError as exc:
+            if "no such table" not in str(exc):
+                raise
+            rows = []  # written before robocue recorded controls
     return [(frame, Controls(elevator=e, aileron=a, rudder=r, steer=st,
                              throttle=tuple(v for v in throttle if v is not None),
                              flaps=fl, gear_down=bool(gear), brakes=b))

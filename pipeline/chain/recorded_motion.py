@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.errors import RecordingError
-from aircraft.recording import RunInfo, pick_run, read_events
+from aircraft.recording import RunInfo, pick_run, read_events, reading
 
 
 @dataclass(frozen=True)
@@ -39,8 +39,7 @@ def read_motion(path: Path, run_id: int | None = None) -> RecordedMotion:
     :class:`RecordingError` if the run has none (a flight recorded by ``robocue fly``)."""
     path = Path(path)
     info = pick_run(path, run_id)
-    db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-    try:
+    with reading(path) as db:
         try:
             cues = db.execute(
                 "SELECT t, ac_x, ac_y, ac_z, ac_roll, ac_pitch, ac_yaw, sim_x, sim_y, sim_z, "
@@ -49,10 +48,10 @@ def read_motion(path: Path, run_id: int | None = None) -> RecordedMotion:
             commands = db.execute(
                 "SELECT t, track, q1, q2, q3, q4, q5, q6 FROM joint_commands WHERE run_id = ? "
                 "ORDER BY t, rowid", (info.id,)).fetchall()
-        except sqlite3.OperationalError:
-            cues, commands = [], []
-    finally:
-        db.close()
+        except sqlite3.OperationalError as exc:
+            if "no such table" not in str(exc):
+                raise
+            cues, commands = [], []  # a flight recorded without its motion
     if not cues or not commands:
         raise RecordingError(f"{path}: run {info.id} ({info.scenario}) holds no robot motion; "
                              "robocue run and robocue live --out record it")
