@@ -74,21 +74,33 @@ def open_live(args: argparse.Namespace, cell, title: str):
         yield view
 
 
-def follower(view):
+class ViewFollower:
     """The ``on_frame`` of a live flight or a run that feeds ``view`` (a
     :class:`~pipeline.view.live_feed.LiveView`, or anything with its ``append``): the
     frame's time, the setpoint in force then (as a replay takes it:
-    :func:`robot.joint_command.in_force`) and the sensed signals."""
-    previous = []
+    :func:`robot.joint_command.in_force`) and the sensed signals. :meth:`events` says what
+    became of the view for the recording (its process gone mid-flight)."""
 
-    def on_frame(frame) -> None:
+    def __init__(self, view):
+        self._view = view
+        self._previous: list = []
+
+    def __call__(self, frame) -> None:
         chain = getattr(frame, "chain", frame)  # a live frame, or a run's chain frame
         cue, command = chain.cue, chain.motion.command
-        view.append(chain.sample.t, in_force(chain.sample.t, [*previous, command]),
-                    cue.sensed_aircraft, cue.sensed_simulator)
-        previous[:] = [command]
+        self._view.append(chain.sample.t, in_force(chain.sample.t, [*self._previous, command]),
+                          cue.sensed_aircraft, cue.sensed_simulator)
+        self._previous[:] = [command]
 
-    return on_frame
+    def events(self) -> list[tuple[float, str, str]]:
+        """(t [s], kind, message) of each event of the view: its process seen gone."""
+        lost = getattr(self._view, "lost", None)
+        return [] if lost is None else [(self._view.lost_at, "view", lost)]
+
+
+def follower(view) -> ViewFollower:
+    """The :class:`ViewFollower` of ``view``."""
+    return ViewFollower(view)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 import time
 from multiprocessing import shared_memory
 
@@ -24,6 +25,8 @@ ROW = 20
 """Numbers a frame: t [s], axes (7), sensed aircraft (6), sensed simulator (6)."""
 CAPACITY = 36_000
 """Frames the ring holds (10 minutes at 60 Hz); a reader further behind skips ahead."""
+CHECK_EVERY = 60
+"""Frames between two looks at whether the view's process still runs (a second at 60 Hz)."""
 START_TIMEOUT = 60.0
 """Longest [s] the view's process may take to serve its page."""
 
@@ -115,8 +118,24 @@ class LiveView:
             raise ViewError(text)
         self.url = text
         self._written = 0
+        self.lost: str | None = None
+        """Why the view's process is gone, once :meth:`append` has seen it (None while it
+        serves)."""
+        self.lost_at = 0.0
+        """The flight's time [s] when it was seen gone."""
 
     def append(self, t: float, axes, sensed_aircraft, sensed_simulator) -> None:
+        """Writes a frame at ``t`` [s] for the view's process; once a second of frames it
+        looks whether that process still runs: one that ended (killed, crashed) is said once
+        on stderr and kept in :attr:`lost`, and the flight goes on without the view."""
+        if self.lost is not None:
+            return
+        if self._written % CHECK_EVERY == 0 and not self._process.is_alive():
+            self.lost = (f"the 3-D view's process ended (exit {self._process.exitcode}) at "
+                         f"t = {t:.1f} s: the flight goes on without the view")
+            self.lost_at = t
+            print(f"robocue: {self.lost}", file=sys.stderr, flush=True)
+            return
         row = self._ring.rows[self._written % self._capacity]
         row[0] = t
         row[1:8], row[8:14], row[14:20] = axes, sensed_aircraft, sensed_simulator

@@ -5,6 +5,7 @@ the view's process ends with the view."""
 from __future__ import annotations
 
 import threading
+import types
 
 import numpy as np
 import pytest
@@ -22,7 +23,8 @@ def test_the_ring_wraps_and_a_slow_reader_skips_ahead():
     from multiprocessing import shared_memory
 
     view = LiveView.__new__(LiveView)  # the writer's side alone, no process
-    view._capacity = 5
+    view._capacity, view.lost = 5, None
+    view._process = types.SimpleNamespace(is_alive=lambda: True)
     shm = shared_memory.SharedMemory(create=True, size=16 + 8 * 20 * 5)
     try:
         view._ring, view._written = _Ring(shm, 5), 0
@@ -45,6 +47,27 @@ def test_the_ring_wraps_and_a_slow_reader_skips_ahead():
     finally:
         shm.close()
         shm.unlink()
+
+
+def test_a_view_whose_process_is_killed_mid_flight_is_said_once_and_left(capsys):
+    """The view's process killed while frames are written: within a second of frames the
+    flight's side sees it, says so on one line of stderr, keeps the reason as an event for
+    the recording and writes no more; the flight's frames go on being taken."""
+    from pipeline.cli.view import follower
+
+    cell = load_cell()
+    with LiveView(cell, "127.0.0.1", free_port(), "live") as view:
+        feed = follower(view)
+        view._process.kill()
+        view._process.join(timeout=10)
+        for k in range(130):
+            view.append(k / 60, cell.neutral, np.zeros(6), np.zeros(6))
+        written = int(view._ring.header[0])
+        events = feed.events()
+    lines = [line for line in capsys.readouterr().err.splitlines() if "view" in line]
+    assert len(lines) == 1 and "3-D view's process ended (exit -9)" in lines[0]
+    assert written <= 61  # nothing written for a process that is gone
+    assert len(events) == 1 and events[0][1] == "view" and "exit -9" in events[0][2]
 
 
 def test_an_address_the_view_cannot_serve_is_a_view_error():
