@@ -20,7 +20,6 @@ bridge's guards had to stop the robot or refuse a command.
 from __future__ import annotations
 
 import contextlib
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,6 +38,7 @@ from pipeline.chain.feedback import ControllerFeedback
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.chain.recording import MotionRecorder
 from pipeline.chain.run_analysis import FlownRun, controller_stop, summarise
+from pipeline.chain.run_directory import run_directory
 from pipeline.chain.run_summary import RunSummary
 from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.stage import CueSeries
@@ -48,6 +48,7 @@ from robot.cell import Cell
 from robot.errors import LinkProcessError, LinkTimeout
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
+from robot.link.messages import BridgeStatus
 from robot.link.realtime import link_split, pinned
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
@@ -225,10 +226,29 @@ def _drain(link: LinkProcesses, loop: _FrameLoop, recorder: RunRecorder, realtim
         raise RunError(f"{exc} while the controller played the last commands (the "
                        "recording is kept)") from None
     time.sleep(0.3)  # the last statuses and feedback
-    missing = frames - link.bridge_status.commands
-    if missing > 0:  # real time only: its commands are sent best effort
-        recorder.event(loop.t, "run", f"{missing} of {frames} joint commands never reached "
-                       "the bridge")
+    untaken = untaken_commands(link.bridge_status, frames)
+    if untaken:  # real time only: its commands are sent best effort
+        recorder.event(loop.t, "run", untaken)
+
+
+def untaken_commands(status: BridgeStatus, sent: int) -> str:
+    """What became of the run's ``sent`` joint commands that the bridge (its ``status``) did
+    not take, in a phrase ("" if it took them all): those that reached it late and were
+    dropped (numbered below one already taken), those refused, and the rest, which never
+    reached it. The bridge counts every source: commands from a second one are named apart."""
+    missing = sent - status.commands
+    if missing <= 0:
+        return ""
+    late = min(status.commands_late, missing)
+    refused = min(status.commands_refused, missing - late)
+    never = missing - late - refused
+    parts = [f"{late} reached it late (dropped)" if late else "",
+             f"{refused} refused" if refused else "",
+             f"{never} never reached it" if never else ""]
+    foreign = getattr(status, "commands_foreign", 0)
+    also = f" (it refused {foreign} from a second source besides)" if foreign else ""
+    return (f"{missing} of {sent} joint commands were not taken by the bridge: "
+            + ", ".join(p for p in parts if p) + also)
 
 
 def _link_state(link: LinkProcesses, frames: int) -> str:
@@ -289,8 +309,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     settings = LaunchSettings(link=link_file, lockstep=not realtime,
                               link_cpu=None if split is None else split[0])
     with contextlib.ExitStack() as stack:
-        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="robocue-run-"))
-        with LinkProcesses(Path(directory), settings) as link:
+        directory = stack.enter_context(run_directory("robocue-run-"))
+        with LinkProcesses(directory, settings) as link:
             # Closed after the link's processes: the run is judged, and its end recorded,
             # once they have stopped.
             recorder = stack.enter_context(RunRecorder(out))

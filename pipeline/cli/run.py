@@ -112,13 +112,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_live(args: argparse.Namespace) -> int:
-    import tempfile
-
     from aircraft.catalog import aircraft_profile
     from aircraft.runway import runway
     from pipeline.chain.algorithms import make_cueing
     from pipeline.chain.live import live
     from pipeline.chain.motion_chain import MotionChain
+    from pipeline.chain.run_directory import run_directory
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
@@ -171,9 +170,9 @@ def _cmd_live(args: argparse.Namespace) -> int:
             for sink in sinks:
                 sink(frame)
 
-        directory = stack.enter_context(tempfile.TemporaryDirectory(prefix="robocue-live-"))
+        directory = stack.enter_context(run_directory("robocue-live-"))
         outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,
-                       Path(directory), stop, source, on_frame=on_frame if sinks else None,
+                       directory, stop, source, on_frame=on_frame if sinks else None,
                        link_file=link, recording=recording)
     result = dict(outcome.__dict__)
     if recording is not None:

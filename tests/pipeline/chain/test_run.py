@@ -402,3 +402,53 @@ def test_a_real_time_run_is_played_out_when_its_bridge_rests_without_commands():
     assert not drained(status("following", 99, QUIET_AFTER * 1.5), 100, realtime=True)
     assert not drained(status("following", 100, 0.0), 100, realtime=False)
     assert not drained(None, 100, realtime=True)
+
+
+def test_commands_the_bridge_did_not_take_say_what_became_of_them():
+    """A real-time run's commands go best effort: those the bridge dropped as late reached
+    it; only the rest never did."""
+    from pipeline.chain.run import untaken_commands
+    from robot.link.messages import BridgeStatus
+
+    assert untaken_commands(BridgeStatus(commands=90, commands_late=7, commands_refused=1),
+                            100) == ("10 of 100 joint commands were not taken by the bridge: "
+                                     "7 reached it late (dropped), 1 refused, 2 never reached it")
+    assert untaken_commands(BridgeStatus(commands=95, commands_late=5), 100) == (
+        "5 of 100 joint commands were not taken by the bridge: 5 reached it late (dropped)")
+    assert untaken_commands(BridgeStatus(commands=100, commands_late=3), 100) == ""
+
+
+def test_a_run_clears_the_folders_left_by_runs_that_were_killed(tmp_path, monkeypatch):
+    """A run's folder in the temporary directory holds its owner's pid: the next run (here
+    one whose link does not start) removes those of processes that are gone, and leaves a
+    live one's, one without an owner and anything that is not a folder."""
+    import tempfile
+
+    from robot.errors import LinkProcessError
+    from robot.link.launcher import LinkProcesses
+
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    folders = {}
+    for name, owner in (("killed", gone.pid), ("running", os.getpid()), ("unowned", None)):
+        folders[name] = tmp_path / f"robocue-run-{name}"
+        (folders[name] / "credentials").mkdir(parents=True)
+        if owner is not None:
+            (folders[name] / "pid").write_text(f"{owner}\n")
+    (tmp_path / "robocue-run-file").write_text("not a folder")
+
+    def refused(self):
+        raise LinkProcessError("the bridge did not start: deliberately")
+
+    monkeypatch.setattr(LinkProcesses, "start", refused)
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    with pytest.raises(LinkProcessError, match="deliberately"):
+        run(str(scenario), load_config(), load_cell(), tmp_path / "never.db")
+    assert not folders["killed"].exists()
+    assert folders["running"].is_dir() and folders["unowned"].is_dir()
+    assert (tmp_path / "robocue-run-file").is_file()
+    assert sorted(p.name for p in tmp_path.glob("robocue-run-*")) == [
+        "robocue-run-file", "robocue-run-running", "robocue-run-unowned"]
+
