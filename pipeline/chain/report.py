@@ -13,6 +13,7 @@ per stage and of the whole frame.
 from __future__ import annotations
 
 import base64
+import collections
 import html
 import io
 import json
@@ -172,9 +173,15 @@ def _summary_rows(summary) -> list[tuple[str, str]]:
         ("bridge", summary.bridge.describe()),
     ]
     if summary.bridge.events:
-        rows.append(("bridge's last events", "; ".join(summary.bridge.events)))
+        rows.append(("bridge's last events", _counted(summary.bridge.events)))
     rows.append(("whole-frame cost p99", f"{summary.stage_latency['whole_frame'].p99_us:.0f} us"))
     return rows
+
+
+def _counted(events: tuple[str, ...]) -> str:
+    """``events`` each once, in the order first seen, with how many times when more."""
+    counts = collections.Counter(events)
+    return "; ".join(f"{e} (×{counts[e]})" if counts[e] > 1 else e for e in dict.fromkeys(events))
 
 
 def write_run_report(path: Path, outcome, cell: Cell, comparison=None) -> Path:
