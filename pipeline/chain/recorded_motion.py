@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.errors import RecordingError
-from aircraft.recording import RunInfo, pick_run, read_events, reading
+from aircraft.recording import RunInfo, pick_run, read_events
+from aircraft.run_database import reading
 
 
 @dataclass(frozen=True)
