@@ -11,8 +11,9 @@ feedback starting before the first setpoint, as the controller reports from its 
 moved to where, nearby, the most setpoints were played: the offset between the two clocks,
 with the playback's and the servo's lag in it.
 
-A setpoint is played when, within the playback's lead of its time, the robot reported a
-position within :data:`FOLLOWING_TOLERANCE` of it on every axis; setpoints not played for
+A setpoint is played when, within the playback's lead of its time (in real time, within its
+band: the bridge's ``max_lead_s``), the robot reported a position within
+:data:`FOLLOWING_TOLERANCE` (:data:`REALTIME_TOLERANCE`) of it on every axis; setpoints not played for
 longer than the lead make a lapse (the robot stopped, was held or went elsewhere, or the
 controller reported nothing). A robot at rest where its commands rest is following them.
 """
@@ -32,6 +33,13 @@ FOLLOWING_TOLERANCE = 1e-3
 """How far [m on the track, rad on a joint] the robot may be from a setpoint and still have
 played it. Offline the aligned feedback of the shipped servo stays within 0.17 mrad of the
 setpoints (landing-2a); a stopped robot leaves this within a few cycles of a moving command."""
+REALTIME_TOLERANCE = 5e-3
+"""The same in real time [m, rad], where the bridge joins the stream with a jerk-limited
+motion at the start and after a dry buffer and its playback wanders within the lead band:
+within the bridge's ``max_lead_s`` of their time, landing-2a, takeoff-rotation and
+manoeuvre-turn-30 flown in real time came within 1 to 4.8 mrad of their setpoints for up to
+0.55 s (2026-12-22, this 2-core machine), never further than 3 mrad for longer than the lead;
+with the 1 mrad of offline runs every one of them failed."""
 GAP_CYCLES = 2.5
 """A step of the controller's clock longer than this many cycles is a gap in the feedback
 (states missing, not one sent late): the grid gets the cycles it missed, unknown."""
@@ -150,10 +158,13 @@ class Following:
 
 
 def follow(track: FeedbackTrack | None, t: np.ndarray, q: np.ndarray, speeds: np.ndarray,
-           lead: float, tolerance: float = FOLLOWING_TOLERANCE) -> Following:
+           lead: float, tolerance: float = FOLLOWING_TOLERANCE,
+           window: float | None = None) -> Following:
     """How the robot of ``track`` followed the setpoints ``q`` (M, 7) at times ``t`` (M,)
     [s, evenly spaced], ``speeds`` (7,) the axes' speed limits [m/s, rad/s], ``lead`` the
-    playback's lead [s]."""
+    playback's lead [s] (a lapse lasts longer); ``window`` [s]: how far from its aligned
+    time the robot may have played a setpoint (None: ``lead``; a run passes the playback's
+    ``max_lead``, the furthest the bridge lets it wander behind the stream)."""
     t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
     dt = float(t[1] - t[0]) if len(t) > 1 else SETPOINT_CYCLE
     if track is None:
@@ -165,7 +176,7 @@ def follow(track: FeedbackTrack | None, t: np.ndarray, q: np.ndarray, speeds: np
     nearest = np.clip(np.rint((grid - track.t[0]) / track.cycle).astype(int), 0,
                       len(track.t) - 1)
     known = track.known[nearest]
-    window = int(round(lead / dt))
+    window = int(round((lead if window is None else max(window, lead)) / dt))
     coarse = _best_shift(positions, q, np.asarray(speeds, dtype=float), window)
     shift = _refined_shift(positions, q, coarse, window, int(round(REFINE_S / dt)), tolerance)
     offset = float(grid[0] + shift * dt - t[0])

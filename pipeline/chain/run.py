@@ -346,7 +346,7 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                              np.array(loop.frame_costs), link.bridge_status,
                              link.controller_status, len(chain.robot.events),
                              feedback.unreadable, feedback.positions(),
-                             link.config.bridge.lead, stopped)
+                             link.config.bridge.lead, stopped, link.config.bridge.max_lead)
         summary = _judged(recorder, flown, config, cell, model)
     return RunOutcome(flown.run_id, out, summary, flown.frames, frame_costs=flown.frame_costs,
                       series=flown.series, feedback=feedback.positions())

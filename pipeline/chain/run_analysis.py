@@ -13,7 +13,7 @@ import numpy as np
 
 from aircraft.flight_model import FRAME_DT
 from pipeline.chain.delivered import DeliveredMotion, commanded_motion, delivered_motion
-from pipeline.chain.following import feedback_track, follow, played_motion
+from pipeline.chain.following import REALTIME_TOLERANCE, feedback_track, follow, played_motion
 from pipeline.chain.motion_chain import STAGES, ChainFrame
 from pipeline.chain.run_summary import (
     BridgeSummary,
@@ -40,7 +40,8 @@ class FlownRun:
     whole frame [s] from the second on, the link's last statuses, the robot stage's events,
     the controller messages that could not be read, the controller's feedback as taken (N,
     8: controller time [s], track [m], q1..q6 [rad]; None if none came) and the playback's
-    lead [s] (the link's ``[bridge] lead_s``)."""
+    lead [s] (the link's ``[bridge] lead_s``) and the furthest behind the stream it may play
+    (``max_lead_s``) [s]."""
 
     scenario: str
     algorithm: str
@@ -57,6 +58,7 @@ class FlownRun:
     lead_s: float
     controller_stop: str = ""
     """Why the controller stopped playing the commands during the run ("" if it did not)."""
+    max_lead_s: float | None = None
 
 
 def controller_stop(status: ControllerStatus | None) -> str:
@@ -105,8 +107,10 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
     positions = np.vstack([c.positions for c in commands])
     command_t = np.concatenate([c.t + np.arange(len(c)) * c.cycle for c in commands])
     track = feedback_track(flown.feedback)
-    following = follow(track, command_t, positions, np.array([a.speed for a in cell.axes]),
-                       flown.lead_s)
+    speeds = np.array([a.speed for a in cell.axes])
+    following = (follow(track, command_t, positions, speeds, flown.lead_s, REALTIME_TOLERANCE,
+                        window=flown.max_lead_s) if flown.realtime
+                 else follow(track, command_t, positions, speeds, flown.lead_s))
     played = played_motion(model, track, following, command_t[0], command_t[-1])
     span = cell.upper - cell.lower
     margin = np.minimum(positions - cell.lower, cell.upper - positions) / span

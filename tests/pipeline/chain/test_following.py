@@ -128,13 +128,21 @@ def test_a_summary_calls_delivered_what_the_feedback_did():
     rows = np.column_stack([t + 5 * CYCLE, q])
     rows[rows[:, 0] > 1.5, 1:] = rows[np.searchsorted(rows[:, 0], 1.5), 1:]
 
-    def summary(feedback):
-        flown = FlownRun("landing-2a", "optimal", 1, False, frames,
+    def summary(feedback, realtime=False):
+        flown = FlownRun("landing-2a", "optimal", 1, realtime, frames,
                          CueSeries.of([f.cue for f in frames], chain.cueing.events),
                          np.full(len(frames) - 1, 1e-3), BridgeStatus(),
                          ControllerStatus(mci_state="running", motors_on=True), 0, 0, feedback,
-                         LEAD)
+                         LEAD, max_lead_s=0.25)
         return summarise(flown, config, cell, model)
+
+    # Played as a real-time playback does, its lag wandering in the lead band (20-180 ms):
+    # followed in a real-time run; offline, where the lag holds, that is a lapse.
+    s = np.arange(t[0], t[-1], CYCLE)
+    lag = 0.1 + 0.08 * np.sin(2 * np.pi * 0.5 * s)
+    wandering = np.column_stack([s, *(np.interp(s - lag, t, q[:, a]) for a in range(7))])
+    assert summary(wandering, realtime=True).failures == []
+    assert summary(wandering).following.lapses != ()
 
     frozen, followed = summary(rows), summary(np.column_stack([t + 5 * CYCLE, q]))
     assert followed.failures == [] and followed.following.lapses == ()
@@ -145,3 +153,26 @@ def test_a_summary_calls_delivered_what_the_feedback_did():
     assert frozen.setpoints == followed.setpoints
     assert (frozen.delivered.largest_position_deviation_m
             > 10 * frozen.setpoints.largest_position_deviation_m)
+
+
+def test_a_real_time_playback_that_wanders_in_its_band_follows_and_a_stop_does_not():
+    """The robot plays its setpoints with a lag that wanders between 20 and 180 ms (the
+    band a real-time playback keeps to) and cuts a 3 mrad corner for 0.3 s: in real time's
+    band and tolerance it followed; offline's lead and tolerance call it lapses. A robot
+    stopped from 2 s is a lapse either way."""
+    from pipeline.chain.following import REALTIME_TOLERANCE
+
+    t, q = _setpoints()
+    s = np.arange(t[0] - 0.5, t[-1] + 0.5, CYCLE)
+    lag = 0.1 + 0.08 * np.sin(2 * math.pi * 0.3 * s)
+    positions = np.column_stack([np.interp(s - lag, t, q[:, a]) for a in range(7)])
+    positions[(s > 3.0) & (s < 3.3), 2] += 0.003
+    rows = np.column_stack([s + CLOCKS_APART, positions])
+    wandering = follow(feedback_track(rows), t, q, SPEEDS, LEAD, REALTIME_TOLERANCE,
+                       window=0.25)
+    assert wandering.lapses == ()
+    assert follow(feedback_track(rows), t, q, SPEEDS, LEAD).lapses != ()
+    rows = _feedback(t, q, frozen_from=2.0)
+    stopped = follow(feedback_track(rows), t, q, SPEEDS, LEAD, REALTIME_TOLERANCE, window=0.25)
+    (lapse,) = stopped.lapses
+    assert 2.0 < lapse.start_s < 2.5 and stopped.to_end(lapse)
