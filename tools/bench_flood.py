@@ -3,9 +3,10 @@
 A ``robocue bridge`` process serves EGM on loopback; this process plays the controller (an
 EgmRobot every 4 ms, the bridge's reply timed from send to receipt) while another process
 sends ``--flood`` datagrams (half well-formed EgmRobot, half garbage) from a port of the
-controller's address as fast as it can, ``--rounds`` times over. Printed: round-trip p50/p99/max per mode, the cycles
-without a reply within the 4 ms cycle, the ratio of the flood's p99 to the quiet one's, and
-the bridge's own counters (its reply latency is from the kernel's receipt to the reply).
+controller's address as fast as it can, ``--rounds`` times over. Printed: round-trip
+p50/p99/max per mode, the cycles without a reply within the 4 ms cycle, the ratio of the
+flood's p99 to the quiet one's, and the bridge's own counters (its reply latency is from
+the kernel's receipt to the reply).
 
     .venv/bin/python tools/bench_flood.py [--flood N] [--rounds R] [--seconds S]
 """

@@ -3,15 +3,12 @@
 The bridge is EGM's "sensor": a UDP server that answers every ``EgmRobot`` the controller
 sends (every 4 ms) with an ``EgmSensor`` at once, from the reference player's buffer; Zenoh
 arrivals only fill that buffer, on their own thread, so no reply ever waits on the network.
-Only the controller's datagrams are served (:mod:`robot.link.egm_session` says which, and
-when a session starts anew); malformed, foreign or stale ones are dropped and counted, and
-so is one whose feedback the robot cannot have reached (an axis further from its last
-verified position than full speed could take it, or, after the controller's timeout, away
-from where the last session left the robot): nothing unverified is answered, taken as
-feedback or published. Joint commands come from one source at a time (a second one is
-refused and counted until the first has been silent beyond the watchdog); those outside
-the cell's working or speed limits are refused whole; every reference passes the player's
-limit guard and the clearance guard (the cell's collision model).
+Only datagrams the bridge believes are served (:mod:`robot.link.egm_admission`: the
+controller's, in its session, with feedback its robot can have reached; the others dropped
+and counted), heard on sockets that keep a flood from queueing ahead of them
+(:mod:`robot.link.egm_sockets`). Joint commands come from one source at a time
+(:mod:`robot.link.command_source`); those outside the cell's working or speed limits are
+refused whole; every reference passes the player's limit guard and clearance guard.
 
 No thread of the bridge dies of an exception unseen: one caught while serving a datagram or
 a command is an event, a counted internal error, the reason in the status's ``fault``, and a
@@ -27,9 +24,7 @@ to the reply leaving) a few times a second.
 from __future__ import annotations
 
 import math
-import select
 import socket
-import struct
 import threading
 import time
 
@@ -37,11 +32,13 @@ import numpy as np
 import zenoh
 
 from robot.cell import Cell
-from robot.errors import MessageError, RefusedCommand, RobotError
+from robot.errors import MessageError, RefusedCommand
+from robot.link.command_source import CommandSource
 from robot.link.config import LinkConfig
-from robot.link.egm import ROBOT, TRACK, ControllerMessage, decode_robot, robot_values, sensor_bytes
-from robot.link import egm_session
-from robot.link.egm_session import NEW_PORT, RESTARTED, SAME, STALE, ControllerSessions
+from robot.link.egm import ROBOT, TRACK, ControllerMessage, sensor_bytes
+from robot.link.egm_admission import Admission
+from robot.link.egm_session import NEW_PORT, RESTARTED
+from robot.link.egm_sockets import FOREIGN_BATCH, ChannelSockets, receive
 from robot.link.latency import LatencyHistogram
 from robot.link.messages import BridgeStatus, JointState, Stamper, decode_joint_command
 from robot.link.realtime import request_realtime
@@ -50,22 +47,11 @@ from robot.link.service import LinkService
 from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
 
-SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
-_TIMESPEC = struct.Struct("@qq")
 LOCKSTEP_WAIT = 0.5
 """Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
-POSITION_SLACK = 1e-3
-"""What a reported axis may be off the reach of full speed [m, rad] (rounding, the clock's
-jitter)."""
-NEW_SESSION_SLACK = 0.02
-"""How far [m, rad] a new session's first feedback may be from where the last session left
-the robot (between its last feedback and the last reference)."""
 STOP_TIMEOUT = 5.0
 """Longest the bridge waits for the robot to come to rest when asked to stop [s] (a stop
 from full speed takes under two)."""
-FOREIGN_BATCH = 16
-"""Datagrams read from the shared socket (anyone but the bound controller) between two looks
-at the controller's own."""
 QUIET = 0.1
 """A controller not heard for this long [s] is not being served: a stop waits no longer."""
 FAILURES_TO_END = 250
@@ -76,24 +62,6 @@ end it: the fault is not passing, and ``robocue bridge`` exits on it."""
 def _zero_unknown(values: list[float]) -> list[float]:
     """An axis not reported yet (NaN) as 0; every value the controller sent is finite."""
     return [v if v == v else 0.0 for v in values]
-
-
-def _udp_server(address: str, port: int, peer: tuple[str, int] | None = None) -> socket.socket:
-    """A UDP socket on ``address``:``port``; with ``peer``, connected to it, so that the kernel
-    hands it that peer's datagrams only (the port is shared, SO_REUSEPORT, with the socket
-    that hears everyone else: the same user's sockets only)."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
-        sock.bind((address, port))
-        if peer is not None:
-            sock.connect(peer)
-    except OSError as exc:
-        sock.close()
-        raise RobotError(f"cannot listen for EGM on {address}:{port}: {exc.strerror}") from None
-    sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
-    sock.setblocking(False)
-    return sock
 
 
 class EgmBridge(LinkService):
@@ -119,9 +87,9 @@ class EgmBridge(LinkService):
                        "commands_refused": 0, "commands_foreign": 0, "internal_errors": 0}
         self.fault = ""
         """The last exception caught on one of the bridge's threads ("" if none)."""
-        self._sessions = ControllerSessions(config.egm.controller_address,
-                                            config.egm.controller_port)
-        self._v_reach = np.array([a.speed for a in cell.axes]) * config.bridge.speed_tolerance
+        self._admission = Admission(config.egm, cell, config.bridge.speed_tolerance)
+        self._channels = ChannelSockets(config.egm.cycle)
+        self._source = CommandSource(config.bridge.watchdog)
         self._lock = threading.Lock()
         self._arrived = threading.Condition(self._lock)
         self._seq = {ROBOT: 0, TRACK: 0}
@@ -132,12 +100,6 @@ class EgmBridge(LinkService):
         self._sent: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         """Per channel, the reference of the last reply sent."""
         self._winding_down = False
-        self._bound: dict[str, socket.socket] = {}
-        """Per channel, a socket connected to the controller's port (its datagrams only)."""
-        self._bound_to: dict[str, tuple[str, int]] = {}
-        self._source: str | None = None
-        """The command source followed (None before the first command)."""
-        self._foreign_sources: set[str] = set()
         self._publishers: dict[str, object] = {}
         self._stampers = {"state": Stamper(), "status": Stamper()}
         self._t0 = time.monotonic()
@@ -146,9 +108,9 @@ class EgmBridge(LinkService):
 
     def _open(self) -> None:
         egm = self.config.egm
-        self._sockets[ROBOT] = _udp_server(egm.bridge_address, egm.bridge_port)
+        self._channels.open(ROBOT, egm.bridge_address, egm.bridge_port)
         if egm.track == "own":
-            self._sockets[TRACK] = _udp_server(egm.bridge_address, egm.track_port)
+            self._channels.open(TRACK, egm.bridge_address, egm.track_port)
         self._session = session = open_session(self.config, listen=True)
         drop = zenoh.CongestionControl.DROP
         self._publishers = {
@@ -181,7 +143,13 @@ class EgmBridge(LinkService):
             self._refuse(f"JointCommand #{received.seq}: the bridge is stopping",
                          received.source, received.seq)
             return
-        if not self._from_followed_source(received):
+        with self._lock:  # one source at a time (robot.link.command_source)
+            taken, event = self._source.admits(received.source,
+                                               time.monotonic() - self.player.last_arrival)
+            self.counts["commands_foreign"] = self._source.refused
+            if event is not None:
+                self.player.events.append(event)
+        if not taken:
             return
         problem = self.player.guard.admits(command.positions, command.velocities)
         if problem is not None:
@@ -194,33 +162,10 @@ class EgmBridge(LinkService):
                 player.add(received, now)
             self._arrived.notify_all()
 
-    def _from_followed_source(self, received) -> bool:
-        """Whether a command comes from the one source the bridge follows. The first source
-        is followed; another is refused and counted (``commands_foreign``, an event for each
-        new one) until the followed one has been silent beyond the watchdog: a hand-over is
-        a publisher that starts after the watchdog stopped the last."""
-        with self._lock:
-            source, now = received.source, time.monotonic()
-            if self._source is None or source == self._source or (
-                    now - self.player.last_arrival > self.config.bridge.watchdog):
-                if self._source is not None and source != self._source:
-                    self.player.events.append(f"commands handed over from {self._source} to "
-                                              f"{source or '?'} after its silence")
-                self._source = source
-                return True
-            self.counts["commands_foreign"] += 1
-            if source not in self._foreign_sources:
-                self._foreign_sources.add(source)
-                self.player.events.append(
-                    f"refused joint commands from a second source {source or '?'} while "
-                    f"following {self._source or '?'}")
-            return False
-
     def wind_down(self, timeout: float = STOP_TIMEOUT) -> bool:
-        """Brings the robot to rest before the bridge goes away: no command is taken any
-        more, every player stops on a jerk-limited stop, and this returns once each holds
-        (True), or when the controller is not being served (nothing moves it) or after
-        ``timeout`` [s] (False)."""
+        """Brings the robot to rest before the bridge goes away (no more commands taken, a
+        jerk-limited stop): True once every player holds; False if the controller is not
+        served (nothing moves it) or after ``timeout`` [s]."""
         with self._lock:
             self._winding_down = True
             for player in self.players.values():
@@ -230,8 +175,8 @@ class EgmBridge(LinkService):
             with self._lock:
                 if all(p.state in (HOLDING, WAITING) for p in self.players.values()):
                     return True
-            last = self._sessions.last(ROBOT)
-            if last is None or time.monotonic() - last[0] > QUIET:
+            heard = self._admission.last_heard(ROBOT)
+            if heard is None or time.monotonic() - heard > QUIET:
                 return False
             time.sleep(self.config.egm.cycle)
         return False
@@ -272,25 +217,14 @@ class EgmBridge(LinkService):
         period = 1.0 / self.config.bridge.status_hz
         next_status = time.monotonic()
         failures = 0
-        listen_after = 0.0
         while not self._stop.is_set():
             try:
-                # The controller's own socket first, then at most FOREIGN_BATCH of the others;
-                # after a full batch the others wait half a cycle: a flood of foreign
-                # datagrams neither delays a reply by more than a batch nor takes the CPU
-                # (the kernel drops what overflows the shared socket's buffer).
-                bound = {sock: channel for channel, sock in self._bound.items()}
-                now = time.monotonic()
-                listeners = ({sock: channel for channel, sock in self._sockets.items()}
-                             if now >= listen_after else {})
-                wait = 0.02 if listeners else max(min(listen_after - now, 0.02), 0.0)
-                readable, _, _ = select.select([*bound, *listeners], [], [], wait)
-                for sock in readable:
-                    if sock in bound:
-                        self._drain(sock, bound[sock])
-                for sock in readable:
-                    if sock in listeners and self._drain(sock, listeners[sock], FOREIGN_BATCH):
-                        listen_after = time.monotonic() + self.config.egm.cycle / 2
+                bound, shared = self._channels.wait(0.02)
+                for sock, channel in bound:
+                    self._drain(sock, channel)
+                for sock, channel in shared:
+                    if self._drain(sock, channel, FOREIGN_BATCH):
+                        self._channels.pause_shared()
                 now = time.monotonic()
                 if now >= next_status:
                     next_status = now + period
@@ -311,54 +245,28 @@ class EgmBridge(LinkService):
         count = 0
         while limit is None or count < limit:
             count += 1
-            try:
-                data, ancillary, _, address = sock.recvmsg(65535, 64)
-            except (BlockingIOError, InterruptedError):
+            datagram = receive(sock)
+            if datagram is None:
                 return False
-            except OSError:
-                return False
-            received_ns = None
-            for level, kind, payload in ancillary:
-                if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
-                    seconds, nanoseconds = _TIMESPEC.unpack_from(payload)
-                    received_ns = seconds * 1_000_000_000 + nanoseconds
-            self._handle(sock, channel, data, address, received_ns or time.time_ns())
+            data, address, received_ns = datagram
+            self._handle(sock, channel, data, address, received_ns)
         return True
 
     def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
                 received_ns: int) -> None:
         """Answers one datagram. The reply was prepared when the previous one was answered, so
         the answer costs a decode and a send; the bookkeeping and the next reply follow."""
-        if not self._sessions.belongs(channel, address):
-            self.counts["dropped_foreign"] += 1
+        judged = self._admission.judge(channel, address, data, self._feedback,
+                                       self._sent.get(channel, (None,))[0])
+        self.counts["controller_messages"] += judged.controller
+        if judged.dropped:
+            self.counts[judged.dropped] += 1
+            if judged.event:
+                self.player.events.append(judged.event)
             return
-        try:
-            decoded = decode_robot(data)
-        except MessageError:
-            self.counts["dropped_malformed"] += 1
-            return
-        seqno = decoded.header.seqno
-        verdict = self._sessions.classify(channel, address, seqno)
-        self.counts["controller_messages"] += 1
-        if verdict == STALE:
-            self.counts["dropped_stale"] += 1
-            return
-        # Nothing unverified is answered, taken or published: the values first.
-        try:
-            message = robot_values(decoded)
-        except MessageError:
-            self.counts["dropped_malformed"] += 1
-            return
-        silent = self._silent(channel)
-        problem = self._implausible(channel, message, silent)
-        if problem is not None:
-            self.counts["dropped_implausible"] += 1
-            if self.counts["dropped_implausible"] == 1 or verdict != SAME:
-                self.player.events.append(f"EGM from port {address[1]} on {channel} not "
-                                          f"believed ({verdict}): {problem}")
-            return
-        self._sessions.accept(channel, address, seqno)
-        self._bind(channel, address)
+        self._admission.accept(channel, address, judged)
+        self._channels.bind(channel, address)
+        verdict, message, silent, seqno = judged.kind, judged.message, judged.silent, judged.seqno
         if verdict == NEW_PORT:
             self.player.events.append(f"controller now at port {address[1]} on {channel}: "
                                       "a new session")
@@ -390,9 +298,7 @@ class EgmBridge(LinkService):
         else:
             message_taken = False
         data, positions, speeds = reply
-        try:
-            self._sockets[channel].sendto(data, address)
-        except OSError:
+        if not self._channels.send(channel, data, address):
             return
         self._sent[channel] = (positions, speeds)
         self.counts["replies"] += 1
@@ -407,66 +313,9 @@ class EgmBridge(LinkService):
             self._advance(channel)
         self._prepared[channel] = self._prepare(channel)
 
-    def _bind(self, channel: str, address: tuple[str, int]) -> None:
-        """The channel's controller heard on a socket connected to it (made, or moved to a
-        new port), so that its datagrams do not queue behind anyone else's."""
-        bound = self._bound.get(channel)
-        if bound is not None and self._bound_to.get(channel) == address:
-            return
-        if bound is not None:
-            bound.close()
-        own = self._sockets[channel].getsockname()
-        self._bound[channel] = _udp_server(own[0], own[1], address)
-        self._bound_to[channel] = address
-
     def close(self) -> None:
         super().close()
-        for sock in self._bound.values():
-            sock.close()
-        self._bound.clear()
-
-    def _silent(self, channel: str) -> bool:
-        """Whether the channel has taken nothing for the controller's timeout (or ever)."""
-        last = self._sessions.last(channel)
-        return last is None or time.monotonic() - last[0] > egm_session.PEER_SILENCE
-
-    def _implausible(self, channel: str, message: ControllerMessage, silent: bool) -> str | None:
-        """Why the robot cannot have sent ``message`` (None if it can). Within a session, or
-        renumbered while streaming, each axis it reports is within what the axis can travel
-        at full speed since the last message taken (a cycle at least; never by its own
-        numbering, which a sender chooses); after the controller's timeout (a new session, or
-        the old one resumed) it starts where the last one left the robot: between its last
-        feedback and the last reference, within NEW_SESSION_SLACK. Before anything is known,
-        anything is."""
-        known = self._feedback
-        if channel == ROBOT and message.joints is not None:
-            reported = np.full(7, math.nan)
-            reported[1:] = message.joints
-        else:
-            reported = np.full(7, math.nan)
-        if message.track is not None:
-            reported[0] = message.track
-        both = np.isfinite(reported) & np.isfinite(known)
-        if not both.any():
-            return None
-        last = self._sessions.last(channel)
-        if silent:
-            sent = self._sent.get(channel, (known, None))[0]
-            low, high = np.fmin(known, sent), np.fmax(known, sent)
-            off = np.maximum(np.maximum(low - reported, reported - high), 0.0)
-            reach = np.full(7, NEW_SESSION_SLACK)
-        else:
-            # A cycle at least: in lockstep a controller cycle takes less than its own time.
-            elapsed = 0.0 if last is None else time.monotonic() - last[0]
-            off = np.abs(reported - known)
-            reach = self._v_reach * max(elapsed, self.config.egm.cycle) + POSITION_SLACK
-        beyond = both & (off > reach)
-        if not beyond.any():
-            return None
-        axis = int(np.argmax(np.where(beyond, off - reach, -np.inf)))
-        name = "track" if axis == 0 else f"joint {axis}"
-        return (f"{name} at {reported[axis]:.4f}, {off[axis]:.4f} from where the robot can be "
-                f"(at most {reach[axis]:.4f})")
+        self._channels.close()
 
     def _restart(self) -> None:
         self._prepared.clear()
@@ -536,7 +385,7 @@ class EgmBridge(LinkService):
             for key in ("limit_stops", "watchdog_stops", "underruns", "clearance_stops"):
                 setattr(status, key, sum(p.counts[key] for p in self.players.values()))
             status.fault = self.fault
-            status.source = self._source or ""
+            status.source = self._source.followed or ""
             age = time.monotonic() - player.last_arrival
             status.command_age_ms = age * 1000 if math.isfinite(age) else -1.0
             status.events.extend(player.events)

@@ -36,9 +36,9 @@ from robot.link.messages import (
     Stamper,
     decode,
 )
-from robot.link.udp_impairment import Impairment, UdpImpairment
 from robot.link.security import ROLES, RunCredentials
-from robot.link.zenoh_session import Keys, file_keys, close_session, open_session
+from robot.link.udp_impairment import Impairment, UdpImpairment
+from robot.link.zenoh_session import Keys, close_session, file_keys, open_session
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -13,9 +13,8 @@ States:
 - resuming: a stream (new, or back after a stop) is joined by a jerk-limited Ruckig motion
   from where the reference is to the moving setpoint; following once it has caught up.
 - following: the reference is the stream.
-- stopping: commands are stale (older than the watchdog), the buffer ran dry, a reference
-  failed the limit guard or the clearance guard, or the bridge failed: a jerk-limited stop
-  to rest.
+- stopping: commands stale (older than the watchdog), the buffer dry, a reference failing
+  a guard, the bridge failing or going away: a jerk-limited stop to rest.
 - holding: at rest, until fresh commands arrive.
 
 Commands are taken in their publisher's numbering: one numbered below the newest taken is
@@ -27,8 +26,7 @@ Every reference passes :class:`robot.link.limit_guard.LimitGuard` (and, when the
 :class:`robot.link.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
 replaced by the start of a stop from the last good one. A stop itself is the last resort:
 it is sent clipped to the working limits even if the limit guard finds fault with it
-(counted as ``braking_faults``; the checks on the references before it keep this from
-happening).
+(``braking_faults``; the checks on the references before it keep this from happening).
 """
 
 from __future__ import annotations
@@ -229,8 +227,7 @@ class ReferencePlayer:
         self._stream.clear()
 
     def halt(self, why: str) -> None:
-        """A stop from the last reference that no stream follows (the bridge is going away):
-        the buffer emptied, counted as a halt."""
+        """A stop from the last reference, no stream after it (the bridge going away)."""
         self._start_stop(why, "halts")
         self._stream.clear()
 

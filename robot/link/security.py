@@ -54,7 +54,7 @@ def access_control(keys: Keys, subjects: dict[str, dict]) -> dict:
     subject's matching fields, e.g. ``{"usernames": ["motion"]}`` or
     ``{"cert_common_names": ["motion"]}``): every message denied unless a rule allows it."""
     rules, policies = [], []
-    for name, match in subjects.items():
+    for name in subjects:
         role = ROLES[name]
         ids = []
         if role.puts:

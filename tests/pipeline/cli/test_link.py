@@ -14,6 +14,7 @@ class _Service:
     def __init__(self, lives: int):
         self.lives = lives
         self.closed = False
+        self.wound_down = False
 
     @property
     def serving(self) -> bool:
@@ -23,6 +24,10 @@ class _Service:
     def status(self):
         return BridgeStatus(state="holding")
 
+    def wind_down(self) -> bool:
+        self.wound_down = True
+        return True
+
     def close(self) -> None:
         self.closed = True
 
@@ -30,6 +35,7 @@ class _Service:
 def test_a_service_whose_thread_ended_exits_1_with_one_line(capsys):
     service = _Service(lives=3)
     assert _serve_until_stopped(service, threading.Event()) == 1
+    assert not service.wound_down  # nothing to wind down: its thread had ended
     out, err = capsys.readouterr()
     assert service.closed and '"state": "holding"' in out
     assert err.count("\n") == 1 and "serving thread ended" in err
@@ -41,6 +47,7 @@ def test_a_signal_stops_a_serving_service_with_exit_0(capsys):
     service = _Service(lives=1000)
     assert _serve_until_stopped(service, stop) == 0
     assert service.closed and capsys.readouterr().err == ""
+    assert service.wound_down  # before it was closed: the bridge brings the robot to rest
 
 
 @pytest.mark.parametrize("value, message", [("4096", "this machine's CPUs are 0 to"),

@@ -59,7 +59,8 @@ def test_a_process_without_the_runs_credentials_cannot_connect_nor_move_the_robo
                 _client(port, user, password).close()
         flight = link.open_session("flight")
         seen: list[str] = []
-        spy = link.open_session("flight").declare_subscriber(f"{link.keys.root}/**", lambda s: seen.append(str(s.key_expr)))
+        spy = link.open_session("flight").declare_subscriber(
+            f"{link.keys.root}/**", lambda s: seen.append(str(s.key_expr)))
         intruder = JointCommandPublisher(flight, link.keys, "intruder")
         for k in range(20):
             intruder.put(_command(cell, k * 0.004, 0.3))
