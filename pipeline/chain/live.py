@@ -46,7 +46,7 @@ from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.runway import runway
 from aircraft.sample import AircraftSample
 from pipeline.chain.control_sources import ZenohControls
-from pipeline.chain.motion_chain import ChainFrame, MotionChain
+from pipeline.chain.motion_chain import ChainFrame, MotionChain, observer_events
 from pipeline.cueing.head_cue import HeadCue
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.launcher import LaunchSettings, LinkProcesses
@@ -248,5 +248,5 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
                               link.bridge_status.state if link.bridge_status else "?",
                               state.divergences, state.diverged)
         if recording is not None:
-            recording.finish(outcome, chain.robot.events)
+            recording.finish(outcome, chain.robot.events, observer_events(on_frame))
         return outcome

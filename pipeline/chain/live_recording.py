@@ -80,14 +80,17 @@ class LiveRecording:
                 self.runs.event(t, "live", why)
                 self.runs.finish("failed", why)
 
-    def finish(self, outcome, robot_events) -> None:
-        """The flight ended as planned: its last events and its end recorded."""
+    def finish(self, outcome, robot_events, other_events=()) -> None:
+        """The flight ended as planned: its last events (the robot stage's; ``other_events``
+        as (t [s], kind, message)) and its end recorded."""
         if self._finished or self.run_id is None:
             return
         self._stop_feedback()
         t = max(outcome.frames - 1, 0) / FRAME_RATE
         for event in robot_events:
             self.runs.event(event.t, f"robot-{event.layer}", event.message)
+        for at, kind, message in other_events:
+            self.runs.event(at, kind, message)
         if outcome.controls_refused:
             self.runs.event(t, "controls", f"{outcome.controls_refused} controls messages "
                             "refused (did not decode or out of range)")

@@ -99,3 +99,10 @@ class MotionChain:
         if self.publish is not None:
             self.publish(motion.command)
         return ChainFrame(sample, cue, motion, (*before, moved - robot_start, clock() - moved))
+
+
+def observer_events(on_frame) -> list[tuple[float, str, str]]:
+    """What an ``on_frame`` observer of a flight has to record (t [s], kind, message), if it
+    says (its ``events()``: the 3-D view's process gone, say); none otherwise."""
+    events = getattr(on_frame, "events", None)
+    return list(events()) if callable(events) else []

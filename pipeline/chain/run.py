@@ -35,7 +35,7 @@ from aircraft.recording import RunRecorder
 from aircraft.scenario import Scenario, load_scenario
 from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.feedback import ControllerFeedback
-from pipeline.chain.motion_chain import MotionChain
+from pipeline.chain.motion_chain import MotionChain, observer_events
 from pipeline.chain.recording import MotionRecorder
 from pipeline.chain.run_analysis import FlownRun, controller_stop, summarise
 from pipeline.chain.run_directory import run_directory
@@ -340,6 +340,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                     _record_unreadable(recorder, feedback, loop.t)
                     for event in chain.robot.events:
                         recorder.event(event.t, f"robot-{event.layer}", event.message)
+                    for t, kind, message in observer_events(on_frame):
+                        recorder.event(t, kind, message)
             label = f"{algo}+future" if known_future else algo
             flown = FlownRun(scenario_name, label, recorder.run_id, realtime, loop.frames,
                              CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),

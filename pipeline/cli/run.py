@@ -11,6 +11,7 @@ from pathlib import Path
 from aircraft.output_path import check_outputs
 from aircraft.recording import check_run_database
 from aircraft.scenario import load_scenario
+from pipeline.chain.motion_chain import observer_events
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import (
     add_algorithm,
@@ -169,6 +170,8 @@ def _cmd_live(args: argparse.Namespace) -> int:
         def on_frame(frame) -> None:
             for sink in sinks:
                 sink(frame)
+
+        on_frame.events = lambda: [e for sink in sinks for e in observer_events(sink)]
 
         directory = stack.enter_context(run_directory("robocue-live-"))
         outcome = live(chain, args.aircraft, f"{args.airport}/{args.runway}", args.seconds,

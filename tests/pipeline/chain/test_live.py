@@ -37,14 +37,21 @@ def test_a_live_flight_with_a_scripted_pilot(tmp_path):
     paused = seconds / 10 * 60  # frames
     chain = MotionChain(make_stage("optimal", load_config()),
                         RobotMotionStage(RobotModel(load_cell())))
-    pilots, frames = [], []
+    class Frames(list):  # the frames handed on, and an observer's event to record
+        def __call__(self, frame) -> None:
+            self.append(frame)
+
+        def events(self):
+            return [(1.0, "view", "the 3-D view's process ended (exit -9) at t = 1.0 s")]
+
+    pilots, frames = [], Frames()
     database = tmp_path / "live.db"
     with tempfile.TemporaryDirectory() as directory, LiveRecording(database) as recording:
         try:
             outcome = live(chain, "c172p", "LROP/08R", seconds, Path(directory), threading.Event(),
                            on_started=lambda link: pilots.append(
                                ScriptedPilot(link, commands=pause).start()),
-                           on_frame=frames.append, recording=recording)
+                           on_frame=frames, recording=recording)
         finally:
             for pilot in pilots:
                 pilot.stop()  # its Zenoh session closed before the test ends
@@ -69,6 +76,7 @@ def test_a_live_flight_with_a_scripted_pilot(tmp_path):
     assert len(flown) == outcome.frames - 1 - sum(paused_frames)
     events = [(kind, message) for _, kind, message in read_events(database, info.id)]
     assert ("pilot", "pause") in events and ("pilot", "resume") in events
+    assert ("view", "the 3-D view's process ended (exit -9) at t = 1.0 s") in events
     db = sqlite3.connect(database)
     try:
         cues = db.execute("SELECT frame, x, roll, sim_x FROM cues ORDER BY frame").fetchall()

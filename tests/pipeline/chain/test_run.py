@@ -337,8 +337,9 @@ def test_sigkill_of_a_run_ends_its_children_and_the_run_reads_vanished(tmp_path)
 
 def test_a_fault_of_the_chain_itself_is_recorded_as_the_runs_end(tmp_path, monkeypatch):
     """An error that is not the run's own (here the robot stage's, raised at frame 30): the
-    run is recorded as failed with the error as its event, the motion recorded so far is
-    kept, and the error itself reaches the caller."""
+    run is recorded as failed with the error as its event, the motion recorded so far and
+    what an observer of the frames had to record are kept, and the error itself reaches the
+    caller."""
     from robot.errors import RobotError
     from robot.motion.stage import RobotMotionStage
 
@@ -354,8 +355,16 @@ def test_a_fault_of_the_chain_itself_is_recorded_as_the_runs_end(tmp_path, monke
     scenario = tmp_path / "short-final.toml"
     scenario.write_text(SHORT_FINAL)
     out = tmp_path / "fault.db"
+
+    class Watcher:  # an observer of the frames with something to record (the 3-D view's)
+        def __call__(self, frame) -> None:
+            pass
+
+        def events(self):
+            return [(0.25, "view", "the 3-D view's process ended (exit -9) at t = 0.2 s")]
+
     with pytest.raises(RobotError, match="deliberately"):
-        run(str(scenario), load_config(), load_cell(), out)
+        run(str(scenario), load_config(), load_cell(), out, on_frame=Watcher())
     counts, status = _tables(out)
     assert status == [("failed",)]
     assert counts["cues"] == 29 and counts["samples"] >= 29
@@ -363,6 +372,7 @@ def test_a_fault_of_the_chain_itself_is_recorded_as_the_runs_end(tmp_path, monke
     events = db.execute("SELECT kind, message FROM events").fetchall()
     db.close()
     assert ("run", "RobotError: Ruckig failed at t=0.483 s: deliberately") in events
+    assert ("view", "the 3-D view's process ended (exit -9) at t = 0.2 s") in events
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one CPU: nothing to share out")
