@@ -104,6 +104,10 @@ def cmd_bridge(args: argparse.Namespace) -> int:
     _realtime_process()
     bridge.start()
     egm = config.egm
+    if not egm.controller_port and egm.controller_address.startswith("127."):
+        print(f"robocue: warning: {config.source}: [egm] controller_port = 0 on loopback: EGM "
+              "is taken from any local port; name the controller's port", file=sys.stderr,
+              flush=True)
     print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
           + (f" and {egm.track_port} (track)" if egm.track == "own" else "")
           + f", commands on {bridge.keys.joint_command}", flush=True)

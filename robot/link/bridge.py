@@ -32,7 +32,7 @@ import numpy as np
 import zenoh
 
 from robot.cell import Cell
-from robot.errors import MessageError, RefusedCommand
+from robot.errors import MessageError
 from robot.link.command_source import CommandSource
 from robot.link.config import LinkConfig
 from robot.link.egm import ROBOT, TRACK, ControllerMessage, sensor_bytes
@@ -50,8 +50,7 @@ from robot.model.kinematics import RobotModel
 LOCKSTEP_WAIT = 0.5
 """Longest a lockstep reply waits for the commands to cover its cycle [s, wall clock]."""
 STOP_TIMEOUT = 5.0
-"""Longest the bridge waits for the robot to come to rest when asked to stop [s] (a stop
-from full speed takes under two)."""
+"""Longest the bridge waits for the robot to come to rest when asked to stop [s]."""
 QUIET = 0.1
 """A controller not heard for this long [s] is not being served: a stop waits no longer."""
 FAILURES_TO_END = 250
@@ -132,17 +131,10 @@ class EgmBridge(LinkService):
     def _take_command(self, data: bytes) -> None:
         try:
             received = decode_joint_command(data)
-        except RefusedCommand as exc:
-            self._refuse(str(exc), exc.source, exc.seq)
-            return
-        except MessageError as exc:
-            self._refuse(str(exc))
+        except MessageError as exc:  # a RefusedCommand names its publisher and number
+            self._refuse(str(exc), getattr(exc, "source", ""), getattr(exc, "seq", 0))
             return
         command = received.command
-        if self._winding_down:
-            self._refuse(f"JointCommand #{received.seq}: the bridge is stopping",
-                         received.source, received.seq)
-            return
         with self._lock:  # one source at a time (robot.link.command_source)
             taken, event = self._source.admits(received.source,
                                                time.monotonic() - self.player.last_arrival)
@@ -156,11 +148,14 @@ class EgmBridge(LinkService):
             self._refuse(f"JointCommand #{received.seq} from {received.source or '?'}: {problem}",
                          received.source, received.seq)
             return
-        with self._lock:
-            now = time.monotonic()
-            for player in self.players.values():
-                player.add(received, now)
+        with self._lock:  # no command taken once the bridge is stopping
+            stopping = self._winding_down
+            for player in () if stopping else self.players.values():
+                player.add(received, time.monotonic())
             self._arrived.notify_all()
+        if stopping:
+            self._refuse(f"JointCommand #{received.seq}: the bridge is stopping",
+                         received.source, received.seq)
 
     def wind_down(self, timeout: float = STOP_TIMEOUT) -> bool:
         """Brings the robot to rest before the bridge goes away (no more commands taken, a
@@ -254,8 +249,9 @@ class EgmBridge(LinkService):
 
     def _handle(self, sock: socket.socket, channel: str, data: bytes, address,
                 received_ns: int) -> None:
-        """Answers one datagram. The reply was prepared when the previous one was answered, so
-        the answer costs a decode and a send; the bookkeeping and the next reply follow."""
+        """Answers one datagram it believes. The reply was prepared when the previous one was
+        answered: the answer costs the judgement (a decode, its values, the check) and a send;
+        the bookkeeping and the next reply follow."""
         judged = self._admission.judge(channel, address, data, self._feedback,
                                        self._sent.get(channel, (None,))[0])
         self.counts["controller_messages"] += judged.controller
@@ -270,6 +266,10 @@ class EgmBridge(LinkService):
         if verdict == NEW_PORT:
             self.player.events.append(f"controller now at port {address[1]} on {channel}: "
                                       "a new session")
+        if self._admission.moved() is not None:
+            verdict = RESTARTED  # a new session from where the robot was moved to
+            self.player.events.append(f"controller on {channel} back with the robot moved: "
+                                      "believed after steady feedback")
         if verdict in (NEW_PORT, RESTARTED):
             if silent:
                 # A new session after the controller's timeout: it has ended the last one and

@@ -73,9 +73,10 @@ class Authority:
     def key_pem(self) -> bytes:
         return _key_pem(self._key)
 
-    def issue(self, common_name: str, host: str, address: str) -> Issued:
-        """A key and a certificate for ``common_name``, for client and server use, naming
-        ``host`` and the IP ``address`` as where it may be served."""
+    def issue(self, common_name: str, host: str, address: str, server: bool = False) -> Issued:
+        """A key and a certificate for ``common_name``, for client use (and server use with
+        ``server``: the listener's), naming ``host`` and the IP ``address`` as where it may
+        be served."""
         key = ec.generate_private_key(ec.SECP256R1())
         names: list[x509.GeneralName] = [x509.DNSName(host)]
         names.append(x509.IPAddress(ipaddress.ip_address(address)))
@@ -93,9 +94,9 @@ class Authority:
                                          key_agreement=True, key_cert_sign=False,
                                          crl_sign=False, encipher_only=False,
                                          decipher_only=False), critical=True)
-            .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH,
-                                                  ExtendedKeyUsageOID.CLIENT_AUTH]),
-                           critical=False)
+            .add_extension(x509.ExtendedKeyUsage(
+                [ExtendedKeyUsageOID.CLIENT_AUTH, *([ExtendedKeyUsageOID.SERVER_AUTH]
+                                                    if server else [])]), critical=False)
             .add_extension(x509.SubjectAlternativeName(names), critical=False)
             .add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(
                 self._key.public_key()), critical=False)
@@ -104,7 +105,8 @@ class Authority:
 
 
 def write_private(path: Path, data: bytes) -> None:
-    """Writes ``data`` to ``path`` readable and writable by its owner only, from the start."""
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    """Writes ``data`` to a new file ``path`` readable and writable by its owner only, from
+    the start (never through a link, never over a file that exists)."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
     with os.fdopen(fd, "wb") as out:
         out.write(data)

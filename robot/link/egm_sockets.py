@@ -1,13 +1,15 @@
 """The bridge's UDP sockets: per EGM channel, one that hears everyone and, once the
 channel's controller is known, one connected to it that hears the controller alone.
 
-Both are bound to the channel's port (``SO_REUSEPORT``, which only the same user's sockets
-may share); the kernel hands a datagram to the connected socket when it comes from the peer
-it is connected to, to the other otherwise. The controller's datagrams therefore never queue
-behind anyone else's: :meth:`ChannelSockets.wait` gives the connected sockets first, and the
-shared ones only when their last batch did not fill (:data:`FOREIGN_BATCH`) or half a cycle
-after it did, so a flood neither delays a reply by more than a batch nor takes the CPU (the
-kernel drops what overflows the shared socket's buffer).
+Both are bound to the channel's port (``SO_REUSEPORT``: another user's socket cannot bind
+it, but a process of the bridge's own user could, and take datagrams meant for the bridge:
+run the bridge as a user of its own on a shared host); the kernel hands a datagram to the
+connected socket when it comes from the peer it is connected to, to the other otherwise.
+The controller's datagrams therefore never queue behind anyone else's:
+:meth:`ChannelSockets.wait` gives the connected sockets first, and the shared ones only when
+their last batch did not fill (:data:`FOREIGN_BATCH`) or half a cycle after it did, so a
+flood neither delays a reply by more than a batch nor takes the CPU (the kernel drops what
+overflows the shared socket's buffer).
 """
 
 from __future__ import annotations

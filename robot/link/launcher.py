@@ -71,11 +71,11 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
               track: str | None = None, mock_cycle: float | None = None,
               watchdog: float | None = None, priority: int | None = None,
               lockstep: bool | None = None, base: Path | None = None,
-              zenoh_config: Path | None = None) -> str:
+              zenoh_config: Path | None = None, controller_port: int = 0) -> str:
     """A link file for the processes on loopback: the link file ``base`` over the shipped
     ``link.toml``, as :func:`robot.link.config.load_link` reads it (None: the shipped one),
     with the cell named ``cell``, the Zenoh and EGM ports given, every address on 127.0.0.1,
-    EGM accepted from any port of it, the Zenoh file ``zenoh_config`` (None: none, and the
+    EGM from ``controller_port`` of it (0: any), the Zenoh file ``zenoh_config`` (None: none, and the
     link explicitly insecure: for tests of one process on loopback), and each of the other
     arguments that is not None in place of the file's value. Everything else is the file's."""
     data, _, _ = read_layered(DEFAULT_LINK, base, LinkConfigError)
@@ -84,7 +84,8 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
     data["zenoh"]["insecure"] = zenoh_config is None
     data["zenoh"]["listen"] = data["zenoh"]["connect"] = [f"tcp/127.0.0.1:{zenoh_port}"]
     data["egm"].update(bridge_address="127.0.0.1", controller_address="127.0.0.1",
-                       controller_port=0, bridge_port=bridge_port, track_port=track_port)
+                       controller_port=controller_port, bridge_port=bridge_port,
+                       track_port=track_port)
     for table, key, value in (("egm", "track", track), ("egm", "cycle_s", mock_cycle),
                               ("mock", "cycle_s", mock_cycle), ("egm", "lockstep", lockstep),
                               ("bridge", "watchdog_s", watchdog),
@@ -165,19 +166,26 @@ class LinkProcesses:
                                               user_keys)
         self._user_file = user_file
         self._files: dict[tuple[str, int, int], Path] = {}
-        self.bridge_config = self.link_file("bridge")
-        self.config = load_link(self.bridge_config)
-        self.controller_config = self.link_file("controller")
+        # EGM from one port only: the mock controller's, chosen here (or, behind an
+        # impairment, the proxy's; two proxies, for a track of its own, send from two ports:
+        # any port of loopback then). A port bound first by anyone else is never served.
+        self._controller_port = free_port(socket.SOCK_DGRAM)
+        self._accepted_port = self._controller_port
+        own_track = (settings.track or load_link(settings.link).egm.track) == "own"
         self._proxies: list[UdpImpairment] = []
+        fronts = {}
         if settings.impairment is not None:
-            ports = {bridge_port: free_port(socket.SOCK_DGRAM)}
-            if self.config.egm.track == "own":
-                ports[track_port] = free_port(socket.SOCK_DGRAM)
-            for real, front in ports.items():
+            fronts = {bridge_port: free_port(socket.SOCK_DGRAM)}
+            if own_track:
+                fronts[track_port] = free_port(socket.SOCK_DGRAM)
+            for real, front in fronts.items():
                 self._proxies.append(UdpImpairment(("127.0.0.1", front), ("127.0.0.1", real),
                                                    settings.impairment))
-            self.controller_config = self.link_file("controller", ports[bridge_port],
-                                                    ports.get(track_port, track_port))
+            self._accepted_port = 0 if own_track else self._proxies[0].back_port
+        self.bridge_config = self.link_file("bridge")
+        self.config = load_link(self.bridge_config)
+        self.controller_config = self.link_file("controller", fronts.get(bridge_port),
+                                                fronts.get(track_port))
         self.bridge: _Process | None = None
         self.controller: _Process | None = None
         self.publisher: _Process | None = None
@@ -212,7 +220,9 @@ class LinkProcesses:
             path.write_text(link_toml(settings.cell_name, zenoh_port, bridge, track,
                                       settings.track, settings.mock_cycle, settings.watchdog,
                                       lockstep=settings.lockstep, base=settings.link,
-                                      zenoh_config=zenoh_file))
+                                      zenoh_config=zenoh_file,
+                                      controller_port=(self._accepted_port if role == "bridge"
+                                                       else self._controller_port)))
             self._files[key] = path
         return self._files[key]
 
@@ -349,7 +359,8 @@ class LinkProcesses:
     # -- teardown -------------------------------------------------------------------------
 
     def close(self) -> None:
-        for process in (self.publisher, self.controller, self.bridge):
+        # The bridge before the controller: it brings the robot to rest first.
+        for process in (self.publisher, self.bridge, self.controller):
             if process is not None:
                 process.stop()
         close_session(self._session, (*self._subscribers, *self._watchers, self._control))

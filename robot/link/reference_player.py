@@ -19,8 +19,7 @@ States:
 
 Commands are taken in their publisher's numbering: one numbered below the newest taken is
 late (or a duplicate) and dropped; a gap in the numbering (commands lost on the way) is
-bridged by the interpolation when the setpoints on both sides are close enough in time, so
-a lost frame costs nothing but the points it carried.
+bridged by the interpolation when the setpoints on both sides are close enough in time.
 
 Every reference passes :class:`robot.link.limit_guard.LimitGuard` (and, when the player has one,
 :class:`robot.link.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
@@ -227,8 +226,9 @@ class ReferencePlayer:
         self._stream.clear()
 
     def halt(self, why: str) -> None:
-        """A stop from the last reference, no stream after it (the bridge going away)."""
-        self._start_stop(why, "halts")
+        """A stop from the last reference (none waiting), no stream after it (the bridge going away)."""
+        if self.state != WAITING:
+            self._start_stop(why, "halts")
         self._stream.clear()
 
     def brake_from(self, position: np.ndarray, velocity: np.ndarray) -> Reference:

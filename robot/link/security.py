@@ -82,8 +82,9 @@ def access_control(keys: Keys, subjects: dict[str, dict]) -> dict:
 
 
 def _private_file(path: Path, text: str) -> None:
-    """Writes ``text`` to ``path`` readable and writable by its owner only, from the start."""
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    """Writes ``text`` to a new file ``path`` readable and writable by its owner only, from
+    the start (never through a link, never over a file that exists)."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
     with os.fdopen(fd, "w", encoding="utf-8") as out:
         out.write(text)
 
@@ -104,8 +105,11 @@ class RunCredentials:
         self._files: dict[str, Path] = {}
         acl = access_control(keys, {name: {"usernames": [name]} for name in ROLES
                                     if name != "bridge"})
+        # The user's settings but where the processes listen and connect, and as what: each
+        # role's link file says that (the bridge listens, the others connect to it).
+        shared = {k: v for k, v in (base or {}).items() if k not in ("mode", "listen", "connect")}
         for name, password in self.passwords.items():
-            data = json.loads(json.dumps(base or {}))
+            data = json.loads(json.dumps(shared))
             auth = {"user": name, "password": password}
             if name == "bridge":
                 auth["dictionary_file"] = str(dictionary)

@@ -49,7 +49,7 @@ class LinkService:
         self._thread = threading.Thread(target=self._serve, name=self.thread_name, daemon=True)
         self._thread.start()
 
-    def wind_down(self, timeout: float) -> bool:
+    def wind_down(self, timeout: float = 5.0) -> bool:
         """Before :meth:`close`, when the service is asked to stop: what must end first (the
         bridge brings the robot to rest); True when it did within ``timeout`` [s]."""
         return True

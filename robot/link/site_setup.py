@@ -168,7 +168,8 @@ def write_site(site: Site, out: Path) -> list[Path]:
         folder.mkdir(mode=0o700)
         (folder / "ca.pem").write_bytes(authority.certificate_pem)
         for role in host.roles:
-            issued = authority.issue(common_name(role, host), host.name, host.address)
+            issued = authority.issue(common_name(role, host), host.name, host.address,
+                                     server=role == "bridge")
             (folder / f"{role}.pem").write_bytes(issued.certificate_pem)
             write_private(folder / f"{role}-key.pem", issued.key_pem)
             (folder / f"zenoh-{role}.json5").write_text(

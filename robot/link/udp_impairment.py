@@ -50,6 +50,11 @@ class UdpImpairment:
         self._thread = threading.Thread(target=self._run, name="udp-impairment", daemon=True)
         self.counts = {"forwarded": 0, "lost": 0, "duplicated": 0, "reordered": 0}
 
+    @property
+    def back_port(self) -> int:
+        """The port the proxy forwards to the bridge from."""
+        return self._back.getsockname()[1]
+
     def start(self) -> None:
         self._thread.start()
 

@@ -96,11 +96,13 @@ def _get(keys: dict, path: str):
     return node
 
 
-def authenticates(keys: dict, listen: bool) -> bool:
-    """Whether a Zenoh configuration (parsed JSON5) makes its process authenticate: mutual
-    TLS, or user/password (a listener checks its peers against a dictionary; a connecting
-    process presents a user and a password)."""
-    if _get(keys, "transport/link/tls/enable_mtls") is True:
+def authenticates(keys: dict, listen: bool, endpoints: tuple[str, ...] = ()) -> bool:
+    """Whether a Zenoh configuration (parsed JSON5) makes its process authenticate on
+    ``endpoints``: mutual TLS with every endpoint a TLS one (``tls/``, ``quic/``), or
+    user/password (a listener checks its peers against a dictionary; a connecting process
+    presents a user and a password)."""
+    if (_get(keys, "transport/link/tls/enable_mtls") is True and endpoints
+            and all(e.split("/", 1)[0] in ("tls", "quic") for e in endpoints)):
         return True
     usrpwd = _get(keys, "transport/auth/usrpwd")
     if not isinstance(usrpwd, dict):
@@ -122,14 +124,17 @@ def _check_authenticated(config: LinkConfig, explicit: dict, listen: bool) -> No
     """Refuses a link without authentication unless ``[zenoh] insecure`` is true (then warns,
     once per process, on stderr)."""
     global _warned
-    if authenticates(explicit, listen):
+    settings = config.zenoh
+    endpoints = (settings.listen if listen else settings.connect) or tuple(
+        _get(explicit, "listen/endpoints" if listen else "connect/endpoints") or ())
+    if authenticates(explicit, listen, tuple(endpoints)):
         return
     if not config.zenoh.insecure:
         what = "a dictionary_file" if listen else "a user and password"
         raise LinkConfigError(
             f"{config.source}: [zenoh] the link has no authentication: name a Zenoh file in "
-            f"config with mutual TLS or user/password ({what}; robocue link-setup writes "
-            "them), or set insecure = true")
+            f"config with mutual TLS on tls/ endpoints or user/password ({what}; robocue "
+            "link-setup writes them), or set insecure = true")
     if not _warned:
         _warned = True
         print(f"robocue: warning: {config.source}: the link has no authentication "

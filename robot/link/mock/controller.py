@@ -78,9 +78,15 @@ class MockController(LinkService):
             channels[TRACK] = egm.track_port
         try:
             for channel, port in channels.items():
+                # From the controller's own port when the link names one (each channel's
+                # socket connected to its bridge port, so the replies reach the right one).
                 sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
                 self._sockets[channel] = sock
-                sock.bind((egm.controller_address, 0))
+                if egm.controller_port:
+                    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
+                sock.bind((egm.controller_address, egm.controller_port))
+                if egm.controller_port:
+                    sock.connect((egm.bridge_address, port))
                 sock.setblocking(False)
                 self._targets[channel] = (egm.bridge_address, port)
         except OSError as exc:

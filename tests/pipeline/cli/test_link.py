@@ -24,7 +24,7 @@ class _Service:
     def status(self):
         return BridgeStatus(state="holding")
 
-    def wind_down(self) -> bool:
+    def wind_down(self, timeout: float = 5.0) -> bool:  # LinkService's signature
         self.wound_down = True
         return True
 

@@ -246,3 +246,29 @@ def test_the_controllers_datagram_is_served_before_a_flood_queued_ahead_of_it(br
             flood.recv(65535)
     assert seen[-1] <= 16
     assert bridge.counts["dropped_foreign"] == 200 and bridge.counts["replies"] == 6
+
+
+def test_a_controller_back_with_its_robot_moved_is_believed_after_steady_feedback(
+        bridge, monkeypatch):
+    """The controller falls silent beyond its timeout, and comes back from its port with the
+    robot 0.1 rad away on joint 1 (moved by its own program between the sessions): not
+    believed, said once, until it has streamed RESYNC_CYCLES steady messages; then a new
+    session from where it says the robot is."""
+    from robot.link.egm_admission import RESYNC_CYCLES
+
+    monkeypatch.setattr(robot.link.egm_session, "PEER_SILENCE", 0.3)
+    a, _, _ = _feedbacks()
+    moved = a.copy()
+    moved[1] += 0.1
+    with controller() as sock:
+        for n in range(1, 11):
+            assert exchange(sock, bridge, robot_message(n, a)) is not None
+        time.sleep(0.4)
+        back = [exchange(sock, bridge, robot_message(n, moved), timeout=0.02)
+                for n in range(11, 11 + RESYNC_CYCLES + 5)]
+    assert back[:RESYNC_CYCLES - 1] == [None] * (RESYNC_CYCLES - 1)
+    assert all(r is not None for r in back[RESYNC_CYCLES - 1:])
+    assert _joints(back[-1]) == pytest.approx(moved[1:], abs=1e-9)
+    events = list(bridge.player.events)
+    assert sum("not believed" in e for e in events) == 1
+    assert any("robot moved" in e for e in events)

@@ -126,8 +126,9 @@ def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
 def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
     """The processes start from the link file given (the shipped one by default): its values
     reach the configuration they are given, with the cell named, every address on loopback,
-    free ports, EGM from any port, and the Zenoh file the run writes for the bridge's role:
-    the user's (here an empty one) with the run's own credentials and access control."""
+    free ports, EGM from the mock controller's port only, and the Zenoh file the run writes
+    for the bridge's role: the user's (here an empty one) with the run's own credentials and
+    access control."""
     import tomllib
 
     from robot.link.config import DEFAULT_LINK, load_link
@@ -157,7 +158,7 @@ def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
     assert config.bridge.watchdog == 0.3  # a launch setting in place of the file's
     assert config.egm.track == "own"
     assert config.egm.controller_address == config.egm.bridge_address == "127.0.0.1"
-    assert config.egm.controller_port == 0 and config.egm.bridge_port != shipped.egm.bridge_port
+    assert config.egm.controller_port > 0 and config.egm.bridge_port != shipped.egm.bridge_port
     assert config.cell.startswith("hil") and config.cell != shipped.cell
     assert config.zenoh.listen[0].startswith("tcp/127.0.0.1:")
     assert config.zenoh.config.parent == processes.credentials.directory

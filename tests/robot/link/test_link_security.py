@@ -4,6 +4,7 @@ authentication, one command source at a time, and the bridge's stop before it ex
 
 import json
 import os
+import socket
 import stat
 import subprocess
 import sys
@@ -16,6 +17,7 @@ import zenoh
 from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
+from robot.link.egm import robot_bytes
 from robot.link.launcher import ROOT, LaunchSettings, LinkProcesses, free_port, link_toml
 
 pytestmark = pytest.mark.hil
@@ -122,6 +124,18 @@ def test_a_standalone_process_refuses_a_link_without_authentication(tmp_path):
     assert len(lines) == 1 and "no authentication" in lines[0] and "insecure" in lines[0]
 
 
+def test_mutual_tls_counts_only_on_tls_endpoints(tmp_path):
+    """A Zenoh file asking for mutual TLS while the link listens on tcp/ authenticates
+    nobody: refused like a link without authentication."""
+    (tmp_path / "mtls.json5").write_text(json.dumps(
+        {"transport": {"link": {"tls": {"enable_mtls": True}}}}))
+    path = tmp_path / "link.toml"
+    path.write_text(link_toml("sec", free_port(), free_port(), free_port(),
+                              zenoh_config=tmp_path / "mtls.json5"))
+    result = _robocue(["bridge", "--link", str(path)])
+    assert result.returncode == 2 and "no authentication" in result.stderr, result
+
+
 def test_an_insecure_link_is_an_explicit_choice_that_is_warned_about(tmp_path):
     path = tmp_path / "link.toml"
     path.write_text(link_toml("sec", free_port(), free_port(), free_port()))
@@ -175,3 +189,38 @@ def test_the_bridge_brings_the_robot_to_rest_before_it_exits(tmp_path):
         assert any("the bridge is stopping" in e for e in last["events"])
         assert link.controller_status.faults == 0
         assert os.path.exists(link.directory)
+        # The controller stops as cleanly on its SIGTERM: its counters, exit 0.
+        assert link.controller.stop() == 0
+        counters = json.loads(link.controller.lines[-1])
+        assert int(counters.get("faults", 0)) == 0 and int(counters["cycles"]) > 0
+
+
+def test_egm_from_any_port_but_the_controllers_is_never_served(tmp_path):
+    """The launched bridge takes EGM from the mock controller's port only: while the
+    controller is gone (killed, 1.5 s), another local port sending well-formed EgmRobot
+    messages gets no reply and is counted foreign; the controller, back on its port, is
+    served from where it left the robot."""
+    cell = load_cell()
+    with LinkProcesses(tmp_path) as link, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as intruder:
+        link.wait_for(lambda c: c.controller_status.replies > 50, 10, "the controller served")
+        link.controller.kill()
+        intruder.bind(("127.0.0.1", 0))
+        intruder.settimeout(0.01)
+        fake = cell.neutral.copy()
+        fake[1] += 0.5
+        target = (link.config.egm.bridge_address, link.config.egm.bridge_port)
+        replies = 0
+        for n in range(1, 151):
+            intruder.sendto(robot_bytes(n, n * 4, fake, fake, True, "running", "running",
+                                        n * 0.004), target)
+            try:
+                intruder.recv(65535)
+                replies += 1
+            except TimeoutError:
+                pass
+        link.start_controller(list(cell.neutral))
+        link.controller_status = None
+        link.wait_for(lambda c: c.controller_status.replies > 50, 10, "the controller again")
+        assert replies == 0
+        assert link.bridge_status.dropped_foreign >= 150
+        assert link.controller_status.faults == 0
