@@ -11,7 +11,6 @@ from pathlib import Path
 from aircraft.output_path import check_outputs
 from aircraft.recording import check_run_database
 from aircraft.scenario import load_scenario
-from pipeline.chain.motion_chain import observer_events
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import (
     add_algorithm,
@@ -170,6 +169,8 @@ def _cmd_live(args: argparse.Namespace) -> int:
         def on_frame(frame) -> None:
             for sink in sinks:
                 sink(frame)
+
+        from pipeline.chain.motion_chain import observer_events
 
         on_frame.events = lambda: [e for sink in sinks for e in observer_events(sink)]
 

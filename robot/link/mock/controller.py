@@ -195,8 +195,9 @@ class MockController(LinkService):
                     reply is not None for reply in self._pending.values()):
                 return
             remaining = deadline - time.monotonic()
-            readable, _, _ = select.select(list(sockets), [], [], max(remaining, 0.0))
-            if not readable and remaining <= 0:
+            # A lockstep wait for a bridge that is gone looks at the stop now and then.
+            readable, _, _ = select.select(list(sockets), [], [], min(max(remaining, 0.0), 0.05))
+            if (not readable and remaining <= 0) or self._stop.is_set():
                 return
             for sock in readable:
                 channel = sockets[sock]
