@@ -4,7 +4,7 @@ A scenario names an aircraft, a runway (the frame its positions are given in), a
 condition (on the runway at rest, or airborne and trimmed) and a list of guidance phases
 (see :mod:`aircraft.guidance`). The shipped scenarios live in ``aircraft/scenarios/``; a user
 writes a new one by copying one of them: no code is needed. The file format is documented
-in the README.
+in the documentation's scenarios guide (docs/guides/scenarios.md).
 """
 
 from __future__ import annotations

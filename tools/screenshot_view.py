@@ -1,8 +1,8 @@
-"""The README's picture of the 3-D view, made with the view tests' own tooling: 12 s of the
+"""The documentation's picture of the 3-D view, made with the view tests' own tooling: 12 s of the
 take-off rotation recorded in this process, replayed in the view, the time set to 9 s (the
 rotation), photographed in headless Chromium.
 
-    .venv/bin/python tools/screenshot_view.py [--out tools/screenshots/view.png] [--at S]
+    .venv/bin/python tools/screenshot_view.py [--out docs/images/view.png] [--at S]
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from tests.pipeline.view.recorded import record  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "tools" / "screenshots" / "view.png")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "images" / "view.png")
     parser.add_argument("--at", type=float, default=9.0, help="time shown [s]")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as directory:

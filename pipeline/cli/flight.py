@@ -171,7 +171,7 @@ def register(sub) -> None:
     p.set_defaults(func=_cmd_fly)
     p = sub.add_parser("export", help="export a recorded run as CSV",
                        description="Write the samples of a recorded run as CSV in the layout "
-                       "documented in the README.")
+                       "of the documentation's reference (docs/reference/recordings.md).")
     p.add_argument("database", metavar="RUN.db")
     p.add_argument("--csv", required=True, metavar="OUT.csv", help="CSV file to write")
     p.add_argument("--run", type=int, metavar="ID", help="run id (default: the latest)")

@@ -14,7 +14,7 @@ processes share one CPU, where a hand-over is a context switch, and the flight's
 keeps the others (threads the launching process started before, Zenoh's among them, stay
 where they were). In real time the same split keeps the link's SCHED_FIFO threads off the
 flight's CPU. Measured with ``tools/bench_main_job.py`` and ``tools/bench_run_realtime.py``;
-figures in the README.
+figures in the documentation's benchmarks (docs/benchmarks.md).
 """
 
 from __future__ import annotations

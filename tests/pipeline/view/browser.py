@@ -1,5 +1,5 @@
 """Headless Chromium (Debian's, driven by Playwright) for the view's tests and for the
-README's screenshot: a page opened on a local address, its console errors collected, its
+documentation's screenshot: a page opened on a local address, its console errors collected, its
 pixels read back."""
 
 from __future__ import annotations
