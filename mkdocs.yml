@@ -47,8 +47,12 @@ nav:
       - Commands: reference/commands.md
       - Recordings and the CSV layout: reference/recordings.md
       - Supported aircraft: reference/aircraft.md
+      - The robot cell's data: reference/robot-data.md
+      - EGM: reference/egm.md
       - API: reference/api.md
   - Explanation:
+      - Architecture: explanation/architecture.md
+      - The cueing models: explanation/cueing-models.md
       - Motion fidelity: explanation/fidelity.md
       - The joint-space MPC: explanation/mpc.md
       - Safety of the aircraft side: explanation/safety.md

@@ -1,7 +1,7 @@
 """The motion chain of one 60 Hz frame in one process: an aircraft sample in, the robot's
 setpoints out (and handed to a publisher), with what each stage cost.
 
-Stages, in order (ARCHITECTURE.md, data flow): ``flight`` (the flight model's frame, measured
+Stages, in order (docs/explanation/architecture.md): ``flight`` (the flight model's frame, measured
 by the caller), ``cueing`` (conditioning, scaling, washout, tilt coordination, vestibular
 models: :class:`pipeline.cueing.stage.CueingStage`; or the joint-space MPC,
 :class:`pipeline.chain.mpc_stage.MpcCueingStage`), ``robot`` (IK, collision filter,

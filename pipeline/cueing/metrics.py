@@ -1,4 +1,4 @@
-"""Fidelity and workspace metrics of a cue series (REFERENCE.md §8).
+"""Fidelity and workspace metrics of a cue series (docs, cueing models: evaluation metrics).
 
 Per channel (x, y, z specific force; roll, pitch, yaw rate), comparing the aircraft pilot
 with the simulator pilot, raw and after the vestibular model:

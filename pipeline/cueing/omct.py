@@ -1,4 +1,4 @@
-"""The Objective Motion Cueing Test (ICAO 9625 Ed. 4, FIDELITY.md): sinusoidal aircraft
+"""The Objective Motion Cueing Test (ICAO 9625 Ed. 4, docs/explanation/fidelity.md): sinusoidal aircraft
 inputs at twelve frequencies, and the gain and phase of the simulator pilot's response
 relative to the aircraft pilot's, measured at steady state.
 

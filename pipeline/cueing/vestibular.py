@@ -13,8 +13,8 @@ the corners the sensed output is 0.5 (0.625) times the rate in deg/s. Sensed rat
 those units ("sensed deg/s"), and so are the canal thresholds 2.0, 2.0, 1.6. The otolith
 thresholds 0.17, 0.17, 0.28 m/s² apply to the sensed specific force.
 
-These are the corrected forms of REFERENCE.md §3 (the summary prints the otolith gain
-inverted and the canal denominator as a sum). The otoliths are driven by the specific force
+These are the corrected forms (docs, cueing models: vestibular; the thesis prints the otolith
+gain inverted and the canal denominator as a sum). The otoliths are driven by the specific force
 less the 1 g of level flight, f - (0, 0, -g), so that a sensed value is a deviation from
 sitting still and the thresholds apply to it directly.
 """

@@ -1,4 +1,4 @@
-"""The genetic algorithm of the thesis (§5.5, REFERENCE.md §6), reproducible from a seed.
+"""The genetic algorithm of the thesis (§5.5, docs, cueing models: GA tuning), reproducible from a seed.
 
 - Genes bounded to [r, 1/r] (r = 0.81); the first individual of the initial population is
   the LQR solution (all ones), the others perturbations of it (log-normal, clipped).

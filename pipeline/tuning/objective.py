@@ -1,5 +1,5 @@
 """The objective the genetic algorithm minimises, evaluated for a whole population at once
-(REFERENCE.md §6, thesis eq. 5.47).
+(docs, cueing models: GA tuning, thesis eq. 5.47).
 
 For each candidate filter set and each channel, the simulator inputs are the W_ij applied to
 the conditioned, scaled aircraft input; the platform states follow by integration; the

@@ -1,7 +1,7 @@
 """ABB EGM on the wire: ``EgmRobot`` from the controller, ``EgmSensor`` from the bridge.
 
 The messages are those of ``robot/proto/egm.proto`` (written from the RobotWare 7 field
-table, REFERENCE.md §12). This module converts between them and robocue's SI axis vectors
+table, docs/reference/egm.md). This module converts between them and robocue's SI axis vectors
 (track [m] then joints 1..6 [rad]): joints travel in degrees, the track, a linear external
 axis, in millimetres; speed references in deg/s and mm/s.
 

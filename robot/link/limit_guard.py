@@ -1,5 +1,5 @@
 """The bridge's own limit check on every outgoing reference, independent of the stages before
-it (safety layer 6 of ARCHITECTURE.md).
+it (safety layer 6 of docs/explanation/architecture.md).
 
 A reference (seven SI axes, position and speed) passes only if it is finite, inside the
 cell's working limits, within the speed limits, no further from the previous reference than

@@ -3,7 +3,7 @@
 Per 60 Hz frame: the desired head pose (the neutral head pose moved by the cue), inverse
 kinematics warm-started from the previous frame, the collision filter, then the trajectory
 limiter on the controller grid. Each layer guarantees its part of the safety chain (see
-ARCHITECTURE.md): the IK stays inside the working limits, the filter passes nothing inside
+docs/explanation/architecture.md): the IK stays inside the working limits, the filter passes nothing inside
 the margin, Ruckig keeps speed, acceleration and jerk and every axis able to stop before its
 limit. Events of every layer are collected here.
 """

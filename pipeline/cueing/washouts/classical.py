@@ -7,7 +7,7 @@ Rotational, per axis: gain K, a second-order high-pass, integration:
 θ(s)/ω(s) = K·s / (s² + 2ζω_n s + ω_n²). Tilt coordination: the scaled surge and sway specific
 force through a second-order low-pass, divided by g: pitch = +f_x/g, roll = -f_y/g.
 
-SIMONA set (REFERENCE.md §7): gains 0.6 (f_x, f_y), 0.5 (f_z), 0.6 (p, q, r); translational
+SIMONA set (docs, cueing models: classical): gains 0.6 (f_x, f_y), 0.5 (f_z), 0.6 (p, q, r); translational
 ω_n 0.8, 1.0, 1.0 rad/s; first-order 0.2 rad/s on z; rotational ω_n 1.0 (roll), 0.8 (pitch),
 1.0 (yaw); tilt low-pass 2.0 rad/s; damping 1.0. The first-order high-pass on x and y
 (0.3 rad/s) is chosen here so that the head returns to neutral after a step.

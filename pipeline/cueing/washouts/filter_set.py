@@ -1,5 +1,5 @@
 """The washout as the thesis writes it: per channel, a matrix of transfer functions W_ij(s)
-from aircraft input j to simulator input i (REFERENCE.md §6), and the chromosome the genetic
+from aircraft input j to simulator input i (docs, cueing models: GA tuning), and the chromosome the genetic
 algorithm tunes it with.
 
 Channels and their inputs and outputs (the order of the LQR design):

@@ -62,7 +62,7 @@ class ChannelWeights:
 def _default_weights() -> dict[str, ChannelWeights]:
     """The default weights (chosen; the thesis does not publish its own).
 
-    Every sensed error is weighted by 1/threshold² (REFERENCE.md §5): with these weights a
+    Every sensed error is weighted by 1/threshold² (docs, cueing models: optimal): with these weights a
     sustained 1 m/s² surge comes out as a tilt of about 5° that renders most of it, the
     displacement washed back to zero. The platform weights keep the LROP circuit inside the
     default workspace budget. ``rotation_q_scale`` (1 here) raises the canal weight of the

@@ -1,5 +1,5 @@
 """The mock controller's servo and motion supervision, modelled on an IRC5 under EGM joint
-control (REFERENCE.md §12).
+control (docs/reference/egm.md).
 
 Per axis, every controller cycle:
 

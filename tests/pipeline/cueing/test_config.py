@@ -62,7 +62,7 @@ def shipped():
 def test_otoliths_are_telban_and_cardullo(shipped):
     """Otolith x, y, z: K = 0.4, τ_1 = 5 s, τ_2 = 0.016 s, τ_L = 10 s; thresholds 0.17,
     0.17, 0.28 m/s² (Telban & Cardullo, NASA CR-2005-213747; thesis Tables 6.1, 6.2; the
-    corrected form of REFERENCE.md §3, steady-state gain K = 0.4)."""
+    corrected form of docs, cueing models: vestibular, steady-state gain K = 0.4)."""
     otoliths = shipped.vestibular.otoliths
     assert [(o.gain, o.tau_1, o.tau_2, o.tau_l) for o in otoliths] == [(0.4, 5.0, 0.016, 10.0)] * 3
     assert [o.threshold for o in otoliths] == [0.17, 0.17, 0.28]
@@ -74,7 +74,7 @@ def test_otoliths_are_telban_and_cardullo(shipped):
 def test_canals_are_telban_and_cardullo(shipped):
     """Canals roll, pitch, yaw: τ_a = 80 s, τ_1 = 5.73 s, τ_2 = 0.005 s, τ_L = 0.06 s;
     k_sc = 28.6479, 28.6479, 35.8099 (= 0.5·180/π, 0.625·180/π); thresholds 2.0, 2.0, 1.6
-    sensed deg/s (Telban & Cardullo; thesis Tables 6.1, 6.2; REFERENCE.md §3)."""
+    sensed deg/s (Telban & Cardullo; thesis Tables 6.1, 6.2; docs, cueing models: vestibular)."""
     canals = shipped.vestibular.canals
     assert [(c.tau_a, c.tau_1, c.tau_2, c.tau_l) for c in canals] == [(80.0, 5.73, 0.005, 0.06)] * 3
     assert [c.gain for c in canals] == [28.6479, 28.6479, 35.8099]
@@ -85,12 +85,12 @@ def test_canals_are_telban_and_cardullo(shipped):
 
 
 def test_tilt_rate_limit_is_3_deg_per_s(shipped):
-    """3°/s, below the canal threshold (REFERENCE.md §4; SIMONA set, §7)."""
+    """3°/s, below the canal threshold (docs, cueing models: tilt coordination; the SIMONA set)."""
     assert shipped.tilt_rate_limit == pytest.approx(math.radians(3.0), rel=1e-15)
 
 
 def test_scaling_is_the_thesis_set_re_tuned_in_translation(shipped):
-    """The thesis's set (§5.2; REFERENCE.md §2), X 6, 6, 1, 0.1 and Y, Z 6, 0.8, 0.2, 0.1,
+    """The thesis's set (§5.2; docs, cueing models: input scaling), X 6, 6, 1, 0.1 and Y, Z 6, 0.8, 0.2, 0.1,
     gives its worked coefficients p2 = 0.15, p3 = -0.025 (X), p2 = -0.016667, p3 = 0.000926
     (Y, Z). The shipped rotational axes are the thesis's (3.14, 1.57, 0.785, 0.1); the
     translational ones are re-tuned for this robot: X 6, 3, 0.74, 0.1 (no mid-range
@@ -108,7 +108,7 @@ def test_scaling_is_the_thesis_set_re_tuned_in_translation(shipped):
 
 
 def test_classical_is_the_simona_set(shipped):
-    """TU Delft SIMONA (REFERENCE.md §7): gains 0.6, 0.6, 0.5 (f) and 0.6 (p, q, r); ω_n 0.8,
+    """TU Delft SIMONA (docs, cueing models: classical): gains 0.6, 0.6, 0.5 (f) and 0.6 (p, q, r); ω_n 0.8,
     1.0, 1.0 (x, y, z) and 1.0, 0.8, 1.0 (roll, pitch, yaw) rad/s; first-order 0.2 rad/s on
     z (0.3 on x and y is this project's choice); tilt low-pass 2.0 rad/s; damping 1.0."""
     c = shipped.classical
@@ -122,7 +122,7 @@ def test_classical_is_the_simona_set(shipped):
 
 
 def test_optimal_weights_are_inverse_square_thresholds(shipped):
-    """The LQR weights of the sensed errors are 1/threshold² (REFERENCE.md §5): canal roll,
+    """The LQR weights of the sensed errors are 1/threshold² (docs, cueing models: optimal): canal roll,
     pitch 1/2.0², otolith x, y 1/0.17², heave 1/0.28², yaw 1/1.6² (the file rounds them)."""
     w = shipped.optimal.weights
     for channel in ("surge-pitch", "sway-roll"):

@@ -65,9 +65,9 @@ def test_the_inputs_start_level_and_settle_before_the_fit():
 
 
 def test_the_shipped_optimal_washout_at_1_rad_s():
-    """With the thesis's scaling and no band limit, as the independent measurement of
-    FIDELITY.md found it: roll 0.08 with 82 deg of lead, surge 0.71 at -14 deg, yaw 0.53 at
-    +28 deg, heave almost nothing. The band limit (two first-order stages, poles matched at
+    """With the thesis's scaling and no band limit, as an independent measurement found it:
+    roll 0.08 with 82 deg of lead, surge 0.71 at -14 deg, yaw 0.53 at +28 deg, heave almost
+    nothing. The band limit (two first-order stages, poles matched at
     25 rad/s) adds its own gain and phase, those of its discrete transfer function at 1 rad/s
     (-3.7 deg), and nothing else, where the response is linear (surge, yaw; the roll
     response carries the tilt coordinator's, limited, share). The shipped set (re-tuned

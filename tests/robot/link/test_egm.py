@@ -1,4 +1,4 @@
-"""EGM on the wire: what the bridge sends decodes field by field as REFERENCE.md §12 says,
+"""EGM on the wire: what the bridge sends decodes field by field as docs/reference/egm.md says,
 and bytes assembled by hand from that table decode in the bridge."""
 
 import math
