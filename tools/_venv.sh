@@ -24,6 +24,6 @@ fi
 if [ ! -f "$STAMP" ] || [ "$ROOT/pyproject.toml" -nt "$STAMP" ]; then
     echo "robocue: installing robocue and its dependencies into $VENV" >&2
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip >&2 || exit 1
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[docs,test]" >&2 || exit 1
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[all,test]" >&2 || exit 1
     touch "$STAMP"
 fi

@@ -10,6 +10,7 @@ import threading
 
 from pipeline.cli import cueing, evaluate, fidelity, flight, link, robot, run, view
 from pipeline.cli.exits import Terminated, exit_status
+from pipeline.cli.extras import check as check_extras
 from pipeline.cli.options import Parser
 
 FAMILIES = (flight, cueing, fidelity, evaluate, run, view, robot, link)
@@ -39,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     handles_sigterm = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if handles_sigterm else None
     try:
+        check_extras(args)
         return args.func(args)
     except (Exception, KeyboardInterrupt) as exc:
         known = exit_status(exc)
