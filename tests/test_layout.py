@@ -151,3 +151,18 @@ def test_the_tests_mirror_the_packages():
                     and p.name != "__main__.py"} | {Path("tools")}
     assert sorted(map(str, test_dirs - package_dirs)) == []
     assert sorted(map(str, package_dirs - test_dirs)) == []
+
+
+def test_the_robot_and_aircraft_sides_name_nothing_above_them():
+    """Not even in a string: no module under robot/ or aircraft/ names a module of the
+    pipeline package (the launcher starts the link's processes as ``python -m robot.link``),
+    so either side can be used, and read, without it."""
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    module = re.compile(r"\bpipeline\.\w|[\"']pipeline[\"'.]")
+    named = [f"{path.relative_to(root)}:{number}"
+             for package in ("robot", "aircraft") for path in sorted((root / package).rglob("*.py"))
+             for number, line in enumerate(path.read_text().splitlines(), start=1)
+             if module.search(line)]
+    assert named == []

@@ -15,6 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from pipeline.chain.synthetic_publisher import start_synthetic
 from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.udp_impairment import Impairment
 
@@ -26,7 +27,7 @@ def main() -> None:
     args = parser.parse_args()
     settings = LaunchSettings(impairment=Impairment(loss=args.loss, seed=1) if args.loss else None)
     with tempfile.TemporaryDirectory() as directory, LinkProcesses(Path(directory), settings) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         end = time.monotonic() + args.minutes * 60
         while time.monotonic() < end:
             time.sleep(min(10.0, max(0.0, end - time.monotonic())))

@@ -57,3 +57,13 @@ def publish_synthetic(config: LinkConfig, cell: Cell, stop: threading.Event,
     finally:
         close_session(session, (publisher,))
     return frames
+
+
+def start_synthetic(link, seconds: float | None = None, amplitude: float = 1.0) -> None:
+    """``robocue publish-joints`` as the command publisher of ``link`` (a
+    :class:`robot.link.launcher.LinkProcesses`), for ``seconds`` (None: until stopped) at
+    ``amplitude``."""
+    args = ["publish-joints", "--amplitude", str(amplitude)]
+    if seconds is not None:
+        args += ["--seconds", str(seconds)]
+    link.start_publisher("pipeline.cli", args)

@@ -9,14 +9,8 @@ one JSON line.
 from __future__ import annotations
 
 import argparse
-import gc
 import json
-import signal
-import sys
-import threading
 from pathlib import Path
-
-from google.protobuf.json_format import MessageToDict
 
 from pipeline.cli.options import (
     add_algorithm,
@@ -29,6 +23,7 @@ from pipeline.cli.options import (
     positive_seconds,
     tuned_filters,
 )
+from robot.link.serving import stop_on_signals
 from robot.motion.neutral_check import load_checked_cell
 
 
@@ -46,110 +41,16 @@ def _cpu_number(text: str) -> int:
     return number
 
 
-def _pin(args: argparse.Namespace) -> None:
-    """``--cpu``: this process (every thread it starts) on that CPU."""
-    if args.cpu is None:
-        return
-    from robot.errors import LinkConfigError
-    from robot.link.realtime import pin
-
-    try:
-        pin({args.cpu})
-    except OSError as exc:
-        raise LinkConfigError(f"--cpu {args.cpu}: cannot run on that CPU ({exc})") from None
-
-
-def _realtime_process() -> None:
-    """Settings for a process that must answer within a cycle: the GIL handed over within
-    0.2 ms rather than 5 (a Zenoh callback thread must not hold the EGM thread up), and
-    what exists at start-up kept out of the garbage collector's sweeps."""
-    sys.setswitchinterval(0.0002)
-    gc.collect()
-    gc.freeze()
-
-
-def stop_on_signals() -> threading.Event:
-    stop = threading.Event()
-    for number in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(number, lambda *_: stop.set())
-    return stop
-
-
-def _serve_until_stopped(service, stop: threading.Event) -> int:
-    """Waits for SIGINT/SIGTERM, closes ``service`` and prints its last status as JSON; exit
-    1, with a one-line error, if the service's thread ended on its own."""
-    try:
-        while not stop.wait(0.2) and service.serving:
-            pass
-        if service.serving:
-            service.wind_down()
-    finally:
-        died = not service.serving and not stop.is_set()
-        status = service.status()
-        service.close()
-    print(json.dumps(MessageToDict(status, preserving_proto_field_name=True)), flush=True)
-    if died:
-        print(f"robocue: {type(service).__name__}: its serving thread ended", file=sys.stderr)
-        return 1
-    return 0
-
-
 def cmd_bridge(args: argparse.Namespace) -> int:
-    from robot.link.bridge import EgmBridge
+    from robot.link.serving import serve_bridge
 
-    config, cell = link_config(args), load_checked_cell(args.cell)
-    _pin(args)
-    stop = stop_on_signals()
-    bridge = EgmBridge(config, cell)
-    _realtime_process()
-    bridge.start()
-    egm = config.egm
-    if not egm.controller_port and egm.controller_address.startswith("127."):
-        print(f"robocue: warning: {config.source}: [egm] controller_port = 0 on loopback: EGM "
-              "is taken from any local port; name the controller's port", file=sys.stderr,
-              flush=True)
-    print(f"bridge: serving EGM on {egm.bridge_address}:{egm.bridge_port}"
-          + (f" and {egm.track_port} (track)" if egm.track == "own" else "")
-          + f", commands on {bridge.keys.joint_command}", flush=True)
-    return _serve_until_stopped(bridge, stop)
+    return serve_bridge(link_config(args), load_checked_cell(args.cell), args.cpu)
 
 
 def cmd_mock_robot(args: argparse.Namespace) -> int:
-    from robot.link.mock.controller import MockController
+    from robot.link.serving import serve_mock
 
-    config, cell = link_config(args), load_checked_cell(args.cell)
-    _pin(args)
-    start = None
-    if args.start is not None:
-        start = _start_position(args.start, cell)
-    stop = stop_on_signals()
-    mock = MockController(config, cell, start=start)
-    _realtime_process()
-    mock.start()
-    print(f"mock-robot: sending EGM to {config.egm.bridge_address}:{config.egm.bridge_port} "
-          f"every {config.mock.cycle * 1000:.3f} ms", flush=True)
-    return _serve_until_stopped(mock, stop)
-
-
-def _start_position(text: str, cell):
-    """``--start``'s value: seven axis positions (track [m], joints 1-6 [rad]) inside the
-    cell's working limits."""
-    import numpy as np
-
-    from robot.errors import CellConfigError
-
-    try:
-        values = np.array([float(v) for v in text.split(",")])
-    except ValueError:
-        raise CellConfigError(f"--start {text}: expected seven numbers separated by commas") from None
-    if values.shape != (7,) or not np.isfinite(values).all():
-        raise CellConfigError(f"--start {text}: expected seven finite numbers (track m, joints rad)")
-    outside = (values < cell.lower) | (values > cell.upper)
-    if outside.any():
-        axis = int(np.argmax(outside))
-        raise CellConfigError(f"--start {text}: axis {axis} at {values[axis]:g} is outside its "
-                              f"working range {cell.lower[axis]:g} .. {cell.upper[axis]:g}")
-    return values
+    return serve_mock(link_config(args), load_checked_cell(args.cell), args.cpu, args.start)
 
 
 def cmd_publish_joints(args: argparse.Namespace) -> int:

@@ -1,8 +1,9 @@
-"""The link's processes on loopback: the bridge and the mock controller (and, on demand, a
-command publisher) as processes of their own over real UDP and Zenoh, with fault injection
-(EGM impairment between controller and bridge; the publisher killed and restarted; the
-controller restarted). ``robocue run`` and ``robocue live`` launch the link with it; the
-test suite and ``tools/soak_egm.py`` drive it as a hardware-in-the-loop harness.
+"""The link's processes on loopback: the bridge and the mock controller (``python -m
+robot.link``; and, on demand, a command publisher) as processes of their own over real UDP
+and Zenoh, with fault injection (EGM impairment between controller and bridge; the
+publisher killed and restarted; the controller restarted). ``robocue run`` and ``robocue
+live`` launch the link with it; the test suite and ``tools/soak_egm.py`` drive it as a
+hardware-in-the-loop harness.
 
 Every port is picked free on 127.0.0.1; :meth:`LinkProcesses.close` stops every process
 (SIGTERM, then SIGKILL), closes the launcher's own Zenoh session and leaves nothing behind.
@@ -105,15 +106,16 @@ def _user_zenoh(base: Path | None) -> tuple[Path | None, dict]:
 
 
 class _Process:
-    """One robocue command as a child process, ending with ``lifeline``; its output lines
-    are kept."""
+    """``python -m module args...`` as a child process (the link's own processes:
+    ``robot.link``), ending with ``lifeline``; its output lines are kept."""
 
-    def __init__(self, name: str, args: list[str], lifeline: Lifeline):
+    def __init__(self, name: str, args: list[str], lifeline: Lifeline,
+                 module: str = "robot.link"):
         self.name = name
         self.lines: list[str] = []
         self._ready = threading.Event()
         self.popen = subprocess.Popen(
-            lifeline.command("pipeline.cli", args), cwd=ROOT, stdout=subprocess.PIPE,
+            lifeline.command(module, args), cwd=ROOT, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True, start_new_session=True,
             pass_fds=lifeline.pass_fds)
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -284,12 +286,11 @@ class LinkProcesses:
         self.controller_status = None
         self.start_controller(list(decode(JointState, last[0]).positions) if last else None)
 
-    def start_publisher(self, seconds: float | None = None, amplitude: float = 1.0) -> None:
-        args = ["publish-joints", "--link", str(self.link_file("motion")),
-                "--amplitude", str(amplitude)]
-        if seconds is not None:
-            args += ["--seconds", str(seconds)]
-        self.publisher = _Process("publish-joints", args, self._lifeline)
+    def start_publisher(self, module: str, args: list[str]) -> None:
+        """Starts ``python -m module args... --link FILE`` (FILE: the motion role's link file)
+        as the link's command publisher, tied to the harness and stopped with it."""
+        self.publisher = _Process("publisher", [*args, "--link", str(self.link_file("motion"))],
+                                  self._lifeline, module)
         self.publisher.wait_ready()
 
     def kill_publisher(self) -> None:

@@ -3,8 +3,7 @@ forward kinematics from a series of axis positions (commanded setpoints on the c
 4 ms grid, or the controller's feedback), in the quantities the pilot senses.
 
 - ``attitude``: Euler angles ZYX (roll, pitch, yaw) [rad] of the head relative to its neutral
-  orientation, in the aircraft's sign convention, as :class:`pipeline.cueing.head_cue.HeadCue`
-  gives them;
+  orientation, in the aircraft's sign convention (that of the cue's head attitude);
 - ``specific_force``: the head's acceleration less gravity, in the pilot's body axes (x
   forward, y right, z down) [m/s²]: (0, 0, −g) at rest;
 - ``body_rates``: the head's angular velocity in the same axes [rad/s];

@@ -5,8 +5,8 @@ import threading
 
 import pytest
 
-from pipeline.cli.link import _serve_until_stopped
 from robot.link.messages import BridgeStatus
+from robot.link.serving import serve_until_stopped as _serve_until_stopped
 from tests.pipeline.cli.runner import robocue
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from pipeline.chain.synthetic_publisher import start_synthetic
 from robot.link.launcher import LaunchSettings, LinkProcesses
 from robot.link.udp_impairment import Impairment
 from tests.soak import soak_seconds
@@ -33,7 +34,7 @@ def _no_fault(cell):
 def test_following_a_stream(tmp_path, no_leftovers):
     """SOAK_SECONDS of following (10 s bounded, ROBOCUE_SOAK_SECONDS longer)."""
     with LinkProcesses(tmp_path) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         time.sleep(SOAK_SECONDS)
         cell.wait_for(lambda c: c.controller_status.cycles > 200 * SOAK_SECONDS, 5,
                       "controller status")
@@ -55,7 +56,7 @@ def test_five_percent_packet_loss_gives_no_fault(tmp_path, no_leftovers):
     settings = LaunchSettings(impairment=Impairment(loss=0.05, duplicate=0.01, reorder=0.01,
                                                  jitter=0.0005, seed=11))
     with LinkProcesses(tmp_path, settings) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         time.sleep(10)
         cell.wait_for(lambda c: c.controller_status.cycles > 2000, 5, "controller status")
         controller = cell.controller_status
@@ -65,7 +66,7 @@ def test_five_percent_packet_loss_gives_no_fault(tmp_path, no_leftovers):
 
 def test_publisher_killed_then_back(tmp_path, no_leftovers):
     with LinkProcesses(tmp_path) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(3)
         cell.kill_publisher()
@@ -73,7 +74,7 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
         # controller cycles); here: it comes, and without a fault.
         cell.wait_for(lambda c: c.bridge_status.state == "holding", 10, "the robot at rest")
         assert cell.controller_status.faults == 0
-        cell.start_publisher()
+        start_synthetic(cell)
         cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving again")
         time.sleep(2)
         cell.wait_for(_no_fault, 2, "no fault")
@@ -85,13 +86,15 @@ def test_publisher_killed_then_back(tmp_path, no_leftovers):
 
 def test_controller_restarted(tmp_path, no_leftovers):
     with LinkProcesses(tmp_path) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         cell.restart_controller()
         cell.wait_for(lambda c: c.controller_status.cycles > 500, 10, "the new controller")
         cell.wait_for(lambda c: c.bridge_status.state in ("resuming", "following"), 5, "moving")
         assert cell.controller_status.faults == 0, cell.controller_status
-        assert any("restarted" in e for e in cell.bridge_status.events)
+        # Back within the controller's timeout its numbering starts again and the references
+        # go on; after it, a new session from its feedback: either way, said.
+        assert any("restarted" in e or "numbering again" in e for e in cell.bridge_status.events)
 
 
 def test_mock_controller_driven_like_a_teach_pendant(tmp_path, no_leftovers):
@@ -111,7 +114,7 @@ def test_mock_controller_driven_like_a_teach_pendant(tmp_path, no_leftovers):
 
 def test_track_on_a_channel_of_its_own(tmp_path, no_leftovers):
     with LinkProcesses(tmp_path, LaunchSettings(track="own")) as cell:
-        cell.start_publisher()
+        start_synthetic(cell)
         cell.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(3)
         controller, bridge = cell.controller_status, cell.bridge_status

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import zenoh
 
+from pipeline.chain.synthetic_publisher import start_synthetic
 from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
@@ -177,7 +178,7 @@ def test_the_bridge_brings_the_robot_to_rest_before_it_exits(tmp_path):
     """SIGTERM to the bridge while the robot follows a stream: its last status (the JSON line
     it prints on exit) says the robot was at rest, and the controller saw no fault."""
     with LinkProcesses(tmp_path) as link:
-        link.start_publisher()
+        start_synthetic(link)
         link.wait_for(lambda c: c.bridge_status.state == "following", 10, "following")
         time.sleep(1.0)
         link.bridge.popen.terminate()
