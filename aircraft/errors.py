@@ -22,12 +22,16 @@ class UnknownAircraft(AircraftError):
 
 
 class UnknownScenario(AircraftError):
-    """No shipped scenario and no file has this name."""
+    """No shipped scenario and no file has this name (``file``: it was given as a file's path,
+    a ``.toml``, that is not there)."""
 
-    def __init__(self, name: str, known: tuple[str, ...]):
+    def __init__(self, name: str, known: tuple[str, ...], file: bool = False):
         self.name = name
         self.known = known
-        super().__init__(f"unknown scenario '{name}' (shipped: {', '.join(known)})")
+        if file:
+            super().__init__(f"no such scenario file: {name}")
+        else:
+            super().__init__(f"unknown scenario '{name}' (shipped: {', '.join(known)})")
 
 
 class ConfigError(AircraftError):

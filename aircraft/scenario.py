@@ -237,7 +237,7 @@ def load_scenario(name_or_path: str) -> Scenario:
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise UnknownScenario(name_or_path, shipped_scenarios())
+            raise UnknownScenario(name_or_path, shipped_scenarios(), file=True)
         return parse_scenario(path)
     if name_or_path not in shipped_scenarios():
         raise UnknownScenario(name_or_path, shipped_scenarios())

@@ -212,10 +212,15 @@ def register(sub) -> None:
                        description="Fly in real time at 60 Hz with the pilot's controls from "
                        "Zenoh (pilot/controls), a joystick or the keyboard (pygame), through "
                        "cueing, robot motion, the EGM bridge and the mock controller.")
-    p.add_argument("--aircraft", default="c172p")
-    p.add_argument("--airport", default="LROP")
-    p.add_argument("--runway", default="08R")
-    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh")
+    p.add_argument("--aircraft", default="c172p",
+                   help="the aircraft flown (robocue aircraft lists them; default c172p)")
+    p.add_argument("--airport", default="LROP", help="the airport's ICAO code (default LROP)")
+    p.add_argument("--runway", default="08R", help="the runway the flight starts on, at its "
+                   "threshold (default 08R)")
+    p.add_argument("--controls", choices=("zenoh", "joystick", "keyboard"), default="zenoh",
+                   help="where the pilot's controls come from: pilot/controls on Zenoh (any "
+                   "cockpit hardware), a joystick or the keyboard (the live extra; default "
+                   "zenoh)")
     add_algorithm(p)
     p.add_argument("--seconds", type=positive_seconds, metavar="S", help="stop after S seconds")
     p.add_argument("--out", metavar="RUN.db", help="record the flight into this run database "

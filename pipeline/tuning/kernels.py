@@ -5,13 +5,21 @@ recursions that cannot be vectorised over time.
   input, transposed direct form II, as ``scipy.signal.sosfilt`` does it one filter at a time;
 - :func:`rate_limit_batch`: the tilt coordinator's rate limit on a batch of targets.
 
-Compiled on first use and cached on disk next to the module.
+Compiled on first use and cached on disk in the user's cache folder (``NUMBA_CACHE_DIR``,
+else ``$XDG_CACHE_HOME/robocue/numba`` or ``~/.cache/robocue/numba``), never in the source tree.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numba
 import numpy as np
+
+if not numba.config.CACHE_DIR:  # before the cached functions are defined
+    numba.config.CACHE_DIR = str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                                 / "robocue" / "numba")
 
 
 @numba.njit(cache=True)

@@ -2,13 +2,21 @@
 four targets sampled on the frame's controller cycles, followed from the current state with
 a jerk correction, and checked against the limits (see :mod:`robot.motion.trajectory`).
 
-Compiled on first use and cached on disk next to the module.
+Compiled on first use and cached on disk in the user's cache folder (``NUMBA_CACHE_DIR``,
+else ``$XDG_CACHE_HOME/robocue/numba`` or ``~/.cache/robocue/numba``), never in the source tree.
 """
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numba
 import numpy as np
+
+if not numba.config.CACHE_DIR:  # before the cached functions are defined
+    numba.config.CACHE_DIR = str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                                 / "robocue" / "numba")
 
 FOLLOWED, OUT_OF_REACH, BREAKS_A_LIMIT = 0, 1, 2
 """What :func:`follow_spline` returns: the setpoints are in ``out``; the state is too far

@@ -143,6 +143,11 @@ def test_unknown_scenario():
         load_scenario("lrop-99x")
 
 
+def test_a_scenario_file_that_is_not_there_is_said_so(tmp_path):
+    with pytest.raises(UnknownScenario, match=f"no such scenario file: {tmp_path}/nope.toml"):
+        load_scenario(str(tmp_path / "nope.toml"))
+
+
 def test_with_unknown_aircraft():
     with pytest.raises(UnknownAircraft):
         load_scenario("cruise-1c").with_aircraft("boeing-999")
