@@ -138,6 +138,20 @@ class _FrameLoop:
         self._models.append(_TimedModel(JSBSimFlightModel(name)))
         return self._models[-1]
 
+    def played(self) -> float | None:
+        """How far [s] the controller has played, offline (its cycles on simulated time, at
+        most the flight's time); None in real time, where it plays as the flight goes."""
+        if self.pacing.realtime:
+            return None
+        status = self._link.controller_status  # None before its first status: nothing yet
+        cycles = 0 if status is None else status.cycles
+        return min(cycles * self._link.config.mock.cycle, self.t)
+
+    def report_played(self) -> None:
+        """The progress once the flight is flown: the controller playing the last commands."""
+        if self._progress is not None:
+            self._progress(self.t, self.played())
+
     def __call__(self, sample, _phase) -> None:
         frame = self.chain.step(sample, self._models[-1].last_step if self._models else 0.0)
         self.frames.append(frame)
@@ -145,7 +159,7 @@ class _FrameLoop:
         if self._on_frame is not None:
             self._on_frame(frame)
         if self._progress is not None:
-            self._progress(sample.t)
+            self._progress(sample.t, self.played())
         try:
             self._link.check_alive()
         except LinkProcessError as exc:
@@ -207,6 +221,7 @@ def _drain(link: LinkProcesses, loop: _FrameLoop, recorder: RunRecorder, realtim
     frames = len(loop.frames)
 
     def played(c: LinkProcesses) -> bool:
+        loop.report_played()
         c.check_alive()
         stop = controller_stop(c.controller_status)
         if stop:
@@ -293,7 +308,9 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         known_future: bool = False, on_frame=None) -> RunOutcome:
     """Flies ``scenario_name`` through the whole chain into the run database ``out``; the
     bridge and the mock controller start from the link file ``link_file`` (None: the shipped
-    one). ``progress(t)`` is called every frame with its simulated time [s];
+    one). ``progress(t, played)`` is called every frame with its simulated time [s] and how
+    far the controller has played it (offline; None in real time), and while the controller
+    plays the last commands;
     ``on_started(link)`` once the processes serve (tests inject faults with it);
     ``known_future`` (``--algo mpc`` only) flies the scenario once beforehand and gives the
     MPC its samples as the known future; ``on_frame(frame)`` takes each

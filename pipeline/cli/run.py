@@ -56,7 +56,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         bar = stack.enter_context(contextlib.closing(
             ProgressBar(scenario.nominal_duration, "run")))
         outcome = run(args.scenario, config, cell, out, args.algo, filters, args.realtime,
-                      lambda t: bar.update(t, f"t = {t:.0f} s"), link_file=link,
+                      lambda t, played=None: bar.update(*_progress(t, played)), link_file=link,
                       known_future=future, on_frame=on_frame)
     comparison = None
     if args.compare:
@@ -183,6 +183,14 @@ def _cmd_live(args: argparse.Namespace) -> int:
         result |= {"database": str(out), "run_id": recording.run_id}
     print(json.dumps(result), flush=True)
     return 0 if outcome.controller_faults == 0 else 1
+
+
+def _progress(t: float, played: float | None) -> tuple[float, str]:
+    """The run's progress bar: how far the controller has played (offline, where it plays
+    behind the flight and the run ends when it has played all) or the flight's time."""
+    if played is None:
+        return t, f"t = {t:.0f} s"
+    return played, f"flown to {t:.0f} s, played to {played:.0f} s"
 
 
 def register(sub) -> None:

@@ -389,7 +389,7 @@ def test_an_offline_run_gives_the_link_one_cpu_and_the_flight_the_others(tmp_pat
     scenario = tmp_path / "short-final.toml"
     scenario.write_text(SHORT_FINAL)
     run(str(scenario), load_config(), load_cell(), tmp_path / "short.db", on_started=started,
-        progress=lambda t: seen.setdefault("flight", os.sched_getaffinity(0)))
+        progress=lambda t, _played: seen.setdefault("flight", os.sched_getaffinity(0)))
     assert seen["bridge"] == seen["controller"] == {max(allowed)}
     assert seen["flight"] == allowed - {max(allowed)}
     assert os.sched_getaffinity(0) == allowed
@@ -462,3 +462,25 @@ def test_a_run_clears_the_folders_left_by_runs_that_were_killed(tmp_path, monkey
     assert sorted(p.name for p in tmp_path.glob("robocue-run-*")) == [
         "robocue-run-file", "robocue-run-running", "robocue-run-unowned"]
 
+
+
+def test_an_offline_runs_progress_follows_the_controller_to_the_end(tmp_path):
+    """Offline the controller plays behind the flight: the progress says how far it has
+    played, every frame and while it plays the last commands, never ahead of the flight,
+    up to (about) the flight's end."""
+    scenario = tmp_path / "short-final.toml"
+    scenario.write_text(SHORT_FINAL)
+    seen = []
+    run(str(scenario), load_config(), load_cell(), tmp_path / "p.db",
+        progress=lambda t, played: seen.append((t, played)))
+    assert all(played is not None and 0.0 <= played <= t + 1e-9 for t, played in seen)
+    flown = max(t for t, _ in seen)
+    assert seen[-1][1] >= flown - 0.5
+    assert [p for _, p in seen] == sorted(p for _, p in seen)
+
+
+def test_the_progress_bar_shows_what_was_played():
+    from pipeline.cli.run import _progress
+
+    assert _progress(12.0, 7.5) == (7.5, "flown to 12 s, played to 8 s")
+    assert _progress(12.0, None) == (12.0, "t = 12 s")
