@@ -22,7 +22,7 @@ if [ ! -x "$VENV/bin/python" ]; then
     "$PY" -m venv "$VENV" || exit 1
 fi
 if [ ! -f "$STAMP" ] || [ "$ROOT/pyproject.toml" -nt "$STAMP" ]; then
-    echo "robocue: installing robocue and its dependencies into $VENV" >&2
+    echo "robocue: installing robocue and its dependencies into $VENV (a few minutes the first time; pip's own lines follow)" >&2
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip >&2 || exit 1
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[all,test]" >&2 || exit 1
     touch "$STAMP"
