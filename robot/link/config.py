@@ -95,7 +95,8 @@ class LinkConfig:
     source: str
 
 
-def _address(table: Table, key: str) -> str:
+def ip_address(table: Table, key: str) -> str:
+    """The IP address at ``key`` of ``table`` (an error naming the key if it is not one)."""
     value = table.string(key)
     try:
         ipaddress.ip_address(value)
@@ -136,8 +137,8 @@ def load_link(path: Path | None = None) -> LinkConfig:
     z.finish()
 
     e = root.table("egm")
-    egm = EgmSettings(_address(e, "bridge_address"), e.integer("bridge_port", 1, 65535),
-                      _address(e, "controller_address"), e.string("track", ("same", "own")),
+    egm = EgmSettings(ip_address(e, "bridge_address"), e.integer("bridge_port", 1, 65535),
+                      ip_address(e, "controller_address"), e.string("track", ("same", "own")),
                       e.integer("track_port", 1, 65535), e.number("cycle_s", 0.001, 0.1),
                       e.boolean("lockstep"), e.integer("controller_port", 0, 65535))
     if egm.track == "own" and egm.track_port == egm.bridge_port:

@@ -54,26 +54,24 @@ def access_control(keys: Keys, subjects: dict[str, dict]) -> dict:
     subject's matching fields, e.g. ``{"usernames": ["motion"]}`` or
     ``{"cert_common_names": ["motion"]}``): every message denied unless a rule allows it."""
     rules, policies = [], []
+
+    def allow(rule: str, message: str, flow: str, names: tuple[str, ...]) -> str:
+        rules.append({"id": rule, "messages": [message], "flows": [flow],
+                      "permission": "allow", "key_exprs": [getattr(keys, k) for k in names]})
+        return rule
+
     for name in subjects:
         role = ROLES[name]
         ids = []
         if role.puts:
             # Putting comes in from the role; the subscriptions to what it puts go out to it
             # (a publisher sends only where someone subscribes).
-            ids += [f"{name}-puts", f"{name}-sees-subscribers"]
-            puts = [getattr(keys, k) for k in role.puts]
-            rules.append({"id": ids[-2], "messages": ["put"], "flows": ["ingress"],
-                          "permission": "allow", "key_exprs": puts})
-            rules.append({"id": ids[-1], "messages": ["declare_subscriber"], "flows": ["egress"],
-                          "permission": "allow", "key_exprs": puts})
+            ids += [allow(f"{name}-puts", "put", "ingress", role.puts),
+                    allow(f"{name}-sees-subscribers", "declare_subscriber", "egress", role.puts)]
         if role.reads:
             # Subscribing comes in from the role; what it reads goes out to it.
-            ids += [f"{name}-subscribes", f"{name}-reads"]
-            reads = [getattr(keys, k) for k in role.reads]
-            rules.append({"id": ids[-2], "messages": ["declare_subscriber"], "flows": ["ingress"],
-                          "permission": "allow", "key_exprs": reads})
-            rules.append({"id": ids[-1], "messages": ["put"], "flows": ["egress"],
-                          "permission": "allow", "key_exprs": reads})
+            ids += [allow(f"{name}-subscribes", "declare_subscriber", "ingress", role.reads),
+                    allow(f"{name}-reads", "put", "egress", role.reads)]
         if ids:
             policies.append({"id": f"{name}-policy", "rules": ids, "subjects": [name]})
     return {"enabled": True, "default_permission": "deny", "rules": rules,

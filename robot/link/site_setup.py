@@ -19,7 +19,6 @@ written readable by their owner only. A folder that exists and is not empty is r
 
 from __future__ import annotations
 
-import ipaddress
 import json
 import re
 from dataclasses import dataclass
@@ -30,7 +29,7 @@ import tomli_w
 from aircraft.toml_table import load_toml
 from robot.errors import LinkConfigError
 from robot.link.certificates import Authority, write_private
-from robot.link.config import load_link
+from robot.link.config import ip_address, load_link
 from robot.link.security import ROLES, access_control
 from robot.link.zenoh_session import Keys
 
@@ -66,15 +65,6 @@ class Site:
         return next(h for h in self.hosts if "bridge" in h.roles)
 
 
-def _address(table, key: str) -> str:
-    value = table.string(key)
-    try:
-        ipaddress.ip_address(value)
-    except ValueError:
-        raise table.error(key, f"'{value}' is not an IP address") from None
-    return value
-
-
 def load_site(path: Path) -> Site:
     """The site description at ``path``; an error names the file, the key and the line."""
     root = load_toml(Path(path), LinkConfigError)
@@ -89,7 +79,7 @@ def load_site(path: Path) -> Site:
     cell = site.string("cell", default=shipped.cell)
     site.finish()
     controller = root.table("controller")
-    controller_address = _address(controller, "address")
+    controller_address = ip_address(controller, "address")
     egm_port = controller.integer("egm_port", 1, 65535, default=shipped.egm.bridge_port)
     controller.finish()
     hosts = []
@@ -103,7 +93,7 @@ def load_site(path: Path) -> Site:
                 or len(set(roles)) != len(roles)):
             raise table.error("roles", "expected a list of distinct roles among "
                               + ", ".join(ROLES))
-        hosts.append(Host(host_name, _address(table, "address"), tuple(roles)))
+        hosts.append(Host(host_name, ip_address(table, "address"), tuple(roles)))
         table.finish()
     root.finish()
     if not hosts:

@@ -76,24 +76,23 @@ def file_keys(path: Path) -> dict:
     return data
 
 
-def _sets(keys: dict, path: str) -> bool:
-    """Whether ``keys`` (a parsed JSON5 file) holds the slash-separated key ``path``."""
+_ABSENT = object()
+
+
+def _get(keys: dict, path: str, default=None):
+    """The value at the slash-separated key ``path`` of ``keys`` (a parsed JSON5 file;
+    ``default`` if absent)."""
     node = keys
     for part in path.split("/"):
         if not isinstance(node, dict) or part not in node:
-            return False
-        node = node[part]
-    return True
-
-
-def _get(keys: dict, path: str):
-    """The value at the slash-separated key ``path`` of ``keys`` (None if absent)."""
-    node = keys
-    for part in path.split("/"):
-        if not isinstance(node, dict) or part not in node:
-            return None
+            return default
         node = node[part]
     return node
+
+
+def _sets(keys: dict, path: str) -> bool:
+    """Whether ``keys`` holds the slash-separated key ``path``."""
+    return _get(keys, path, _ABSENT) is not _ABSENT
 
 
 def authenticates(keys: dict, listen: bool, endpoints: tuple[str, ...] = ()) -> bool:
