@@ -5,16 +5,14 @@ Keys are ECDSA P-256. A leaf certificate's common name says which role on which 
 (``motion.sim-pc``): the listening peer's access control matches a role by the common names
 of its certificates. Its subject alternative names carry the host's name and address, so a
 process connecting to the listener checks it is the host it meant (Zenoh's
-``verify_name_on_connect``). Private keys are written readable by their owner only.
+``verify_name_on_connect``). The keys come back as PEM for the caller to write, privately.
 """
 
 from __future__ import annotations
 
 import datetime
 import ipaddress
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 from cryptography import x509
 from cryptography.hazmat.primitives import hashes, serialization
@@ -102,11 +100,3 @@ class Authority:
                 self._key.public_key()), critical=False)
             .sign(self._key, hashes.SHA256()))
         return Issued(_key_pem(key), certificate.public_bytes(serialization.Encoding.PEM))
-
-
-def write_private(path: Path, data: bytes) -> None:
-    """Writes ``data`` to a new file ``path`` readable and writable by its owner only, from
-    the start (never through a link, never over a file that exists)."""
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
-    with os.fdopen(fd, "wb") as out:
-        out.write(data)

@@ -71,9 +71,19 @@ class ChannelSockets:
         self._bound: dict[str, socket.socket] = {}
         self._bound_to: dict[str, tuple[str, int]] = {}
         self._listen_after = 0.0
+        self._channel_of: dict[socket.socket, str] = {}
+        """Every socket's channel (kept as sockets are opened and bound: the cycle reads it)."""
+        self._bound_socks: list[socket.socket] = []
+        self._shared_socks: list[socket.socket] = []
 
     def open(self, channel: str, address: str, port: int) -> None:
         self.shared[channel] = udp_server(address, port)
+        self._index()
+
+    def _index(self) -> None:
+        self._channel_of = {sock: channel for channel, sock in
+                            (*self.shared.items(), *self._bound.items())}
+        self._bound_socks, self._shared_socks = [*self._bound.values()], [*self.shared.values()]
 
     def bind(self, channel: str, peer: tuple[str, int]) -> None:
         """The channel's controller is ``peer``: heard on a socket connected to it (made, or
@@ -86,19 +96,20 @@ class ChannelSockets:
         own = self.shared[channel].getsockname()
         self._bound[channel] = udp_server(own[0], own[1], peer)
         self._bound_to[channel] = peer
+        self._index()
 
     def wait(self, timeout: float) -> tuple[list[tuple[socket.socket, str]],
                                             list[tuple[socket.socket, str]]]:
         """Waits up to ``timeout`` [s]; the readable connected sockets and the readable shared
         ones (each with its channel), the shared ones only once their pause is over."""
-        bound = {sock: channel for channel, sock in self._bound.items()}
         now = time.monotonic()
-        shared = ({sock: channel for channel, sock in self.shared.items()}
-                  if now >= self._listen_after else {})
-        wait = timeout if shared else max(min(self._listen_after - now, timeout), 0.0)
-        readable, _, _ = select.select([*bound, *shared], [], [], wait)
-        return ([(s, bound[s]) for s in readable if s in bound],
-                [(s, shared[s]) for s in readable if s in shared])
+        listening = now >= self._listen_after
+        wait = timeout if listening else max(min(self._listen_after - now, timeout), 0.0)
+        watched = self._bound_socks + self._shared_socks if listening else self._bound_socks
+        readable, _, _ = select.select(watched, [], [], wait)
+        bound = [(s, self._channel_of[s]) for s in readable if s in self._bound_socks]
+        shared = [(s, self._channel_of[s]) for s in readable if s not in self._bound_socks]
+        return bound, shared
 
     def pause_shared(self) -> None:
         """A shared socket filled its batch: the shared ones wait half a cycle."""
@@ -117,3 +128,4 @@ class ChannelSockets:
         self._bound.clear()
         self._bound_to.clear()
         self.shared.clear()
+        self._index()

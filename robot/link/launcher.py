@@ -27,7 +27,7 @@ import zenoh
 
 from aircraft.toml_table import read_layered
 from robot.errors import LinkConfigError, LinkProcessError, LinkTimeout, MessageError
-from robot.link.config import DEFAULT_LINK, load_link
+from robot.link.config import DEFAULT_LINK, LinkConfig, load_link
 from robot.link.lifeline import Lifeline
 from robot.link.messages import (
     BridgeStatus,
@@ -97,11 +97,9 @@ def link_toml(cell: str, zenoh_port: int, bridge_port: int, track_port: int,
     return tomli_w.dumps(data)
 
 
-def _user_zenoh(base: Path | None) -> tuple[Path | None, dict]:
-    """The Zenoh file the link file ``base`` names (None if none) and its keys."""
-    if base is None:
-        return None, {}
-    config = load_link(base).zenoh.config
+def _user_zenoh(base: LinkConfig) -> tuple[Path | None, dict]:
+    """The Zenoh file the link configuration ``base`` names (None if none) and its keys."""
+    config = base.zenoh.config
     return (None, {}) if config is None else (config, file_keys(config))
 
 
@@ -160,8 +158,9 @@ class LinkProcesses:
         # The link's security: the user's Zenoh file passes through to every process; unless
         # it authenticates them itself, each role gets credentials of its own for this run,
         # and the bridge's peer lets each put and read only its own keys.
-        user_file, user_keys = _user_zenoh(settings.link)
-        self.keys = Keys(f"{load_link(settings.link).prefix}/{settings.cell_name}")
+        base = load_link(settings.link)
+        user_file, user_keys = _user_zenoh(base)
+        self.keys = Keys(f"{base.prefix}/{settings.cell_name}")
         self.credentials = None
         if user_file is None or "auth" not in user_keys.get("transport", {}):
             self.credentials = RunCredentials(self.directory / "credentials", self.keys,
@@ -173,7 +172,7 @@ class LinkProcesses:
         # any port of loopback then). A port bound first by anyone else is never served.
         self._controller_port = free_port(socket.SOCK_DGRAM)
         self._accepted_port = self._controller_port
-        own_track = (settings.track or load_link(settings.link).egm.track) == "own"
+        own_track = (settings.track or base.egm.track) == "own"
         self._proxies: list[UdpImpairment] = []
         fronts = {}
         if settings.impairment is not None:

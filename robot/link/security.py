@@ -79,12 +79,12 @@ def access_control(keys: Keys, subjects: dict[str, dict]) -> dict:
             "policies": policies}
 
 
-def _private_file(path: Path, text: str) -> None:
-    """Writes ``text`` to a new file ``path`` readable and writable by its owner only, from
+def write_private(path: Path, data: bytes | str) -> None:
+    """Writes ``data`` to a new file ``path`` readable and writable by its owner only, from
     the start (never through a link, never over a file that exists)."""
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600)
-    with os.fdopen(fd, "w", encoding="utf-8") as out:
-        out.write(text)
+    with os.fdopen(fd, "wb") as out:
+        out.write(data.encode("utf-8") if isinstance(data, str) else data)
 
 
 class RunCredentials:
@@ -98,7 +98,7 @@ class RunCredentials:
         os.chmod(self.directory, 0o700)
         self.passwords = {name: secrets.token_urlsafe(24) for name in ROLES}
         dictionary = self.directory / "zenoh-users.txt"
-        _private_file(dictionary, "".join(f"{name}:{password}\n"
+        write_private(dictionary, "".join(f"{name}:{password}\n"
                                           for name, password in self.passwords.items()))
         self._files: dict[str, Path] = {}
         acl = access_control(keys, {name: {"usernames": [name]} for name in ROLES
@@ -114,7 +114,7 @@ class RunCredentials:
                 data["access_control"] = acl
             data.setdefault("transport", {}).setdefault("auth", {})["usrpwd"] = auth
             path = self.directory / f"zenoh-{name}.json5"
-            _private_file(path, json.dumps(data, indent=2) + "\n")
+            write_private(path, json.dumps(data, indent=2) + "\n")
             self._files[name] = path
 
     def zenoh_file(self, role: str) -> Path:

@@ -28,9 +28,9 @@ import tomli_w
 
 from aircraft.toml_table import load_toml
 from robot.errors import LinkConfigError
-from robot.link.certificates import Authority, write_private
+from robot.link.certificates import Authority
 from robot.link.config import ip_address, load_link
-from robot.link.security import ROLES, access_control
+from robot.link.security import ROLES, access_control, write_private
 from robot.link.zenoh_session import Keys
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9-]*$")
