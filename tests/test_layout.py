@@ -67,17 +67,27 @@ def _within(module: str, *prefixes: str) -> bool:
     return any(module == p or module.startswith(p + ".") for p in prefixes)
 
 
+JOINING = ("pipeline.mpc", "pipeline.chain", "pipeline.run", "pipeline.live", "pipeline.evaluate")
+"""The packages that join cueing to the robot, from the floor up."""
+
 RULES = [
     # (who, may not import, why)
     ("aircraft", ("pipeline", "robot"), "the flight models know nothing of cueing or the robot"),
     ("robot", ("pipeline",), "the robot side is driven by the pipeline, never the other way"),
-    ("pipeline.cueing", ("robot", "pipeline.tuning", "pipeline.chain", "pipeline.cli"),
+    ("pipeline.cueing", ("robot", "pipeline.tuning", *JOINING, "pipeline.cli"),
      "cueing turns aircraft samples into head cues and nothing else"),
-    ("pipeline.tuning", ("robot", "pipeline.chain", "pipeline.cli"),
-     "tuning works on cueing alone"),
-    ("pipeline.chain", ("pipeline.cli", "pipeline.view"),
-     "the command line drives the chain (and hands its frames to the view)"),
-    ("pipeline.view", ("pipeline.chain", "pipeline.cli", "pipeline.tuning", "robot.motion",
+    ("pipeline.tuning", ("robot", *JOINING, "pipeline.cli"), "tuning works on cueing alone"),
+    ("pipeline.mpc", ("robot.link", *JOINING[1:], "pipeline.cli", "pipeline.view"),
+     "the MPC plans on the robot's model; it is one cueing stage of the chain"),
+    ("pipeline.chain", (*JOINING[2:], "pipeline.cli", "pipeline.view"),
+     "the chain is what the run, the live flight and the evaluation are made of"),
+    ("pipeline.run", ("pipeline.live", "pipeline.evaluate", "pipeline.cli", "pipeline.view"),
+     "the run is one use of the chain beside the others"),
+    ("pipeline.live", ("pipeline.run", "pipeline.evaluate", "pipeline.cli", "pipeline.view"),
+     "the live flight is one use of the chain beside the others"),
+    ("pipeline.evaluate", ("robot.link", "pipeline.live", "pipeline.cli", "pipeline.view"),
+     "the evaluation runs the chain in one process, measured as the run is"),
+    ("pipeline.view", (*JOINING, "pipeline.cli", "pipeline.tuning", "robot.motion",
                        "robot.link"), "the view draws what it is given"),
     ("robot.model", ("robot.motion", "robot.link"), "the cell's model is shared by both"),
     ("robot.motion", ("robot.link",), "robot motion makes setpoints; it does not send them"),

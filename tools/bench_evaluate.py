@@ -21,8 +21,9 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 
 from aircraft.scenario import shipped_scenarios  # noqa: E402
-from pipeline.chain.evaluation import (  # noqa: E402
+from pipeline.evaluate.batch import (  # noqa: E402
     FlightSource,
+    forget_loaded,
     local_client,
     matrix,
     run_on_dask,
@@ -48,10 +49,7 @@ def main() -> int:
     for _ in range(args.repeats):
         started = time.perf_counter()
         # A fresh process's state for the sequential run too: no model kept over.
-        from pipeline.chain import evaluation
-
-        for cache in (evaluation._model_of, evaluation._config_of, evaluation._filters_of):
-            cache.cache_clear()
+        forget_loaded()
         plain = run_sequential(cells)
         sequential.append(time.perf_counter() - started)
         started = time.perf_counter()

@@ -25,13 +25,13 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from aircraft.recording import read_run  # noqa: E402
-from pipeline.chain.live import live  # noqa: E402
-from pipeline.chain.live_recording import LiveRecording  # noqa: E402
 from pipeline.chain.motion_chain import MotionChain  # noqa: E402
-from pipeline.chain.scripted_pilot import ScriptedPilot  # noqa: E402
 from pipeline.cli.view import follower  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
 from pipeline.cueing.washouts.registry import make_stage  # noqa: E402
+from pipeline.live.flight import live  # noqa: E402
+from pipeline.live.recording import LiveRecording  # noqa: E402
+from pipeline.live.scripted_pilot import ScriptedPilot  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
 from robot.link.launcher import free_port  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402

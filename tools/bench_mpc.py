@@ -1,6 +1,6 @@
 """The joint-space MPC's cost, offline: the whole frame (linearisation, condensing, solve)
 per 60 Hz frame on a scenario flown by JSBSim, median and p99, and each QP solver of
-:data:`pipeline.chain.mpc_solvers.SOLVERS` on the same problems (recorded from the run),
+:data:`pipeline.mpc.solvers.SOLVERS` on the same problems (recorded from the run),
 with their agreement: solved count, median and p99 solve time, largest constraint
 violation and objective difference from the default solver's.
 
@@ -24,9 +24,9 @@ from aircraft.flight import fly  # noqa: E402
 from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
 from aircraft.scenario import load_scenario  # noqa: E402
 from aircraft.units import G0  # noqa: E402
-from pipeline.chain.mpc import JointSpaceMpc  # noqa: E402
-from pipeline.chain.mpc_solvers import SOLVERS  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
+from pipeline.mpc.problem import JointSpaceMpc  # noqa: E402
+from pipeline.mpc.solvers import SOLVERS  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
 

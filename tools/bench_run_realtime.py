@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.chain.motion_chain import STAGES
-from pipeline.chain.run import run
 from pipeline.cueing.config import load_config
+from pipeline.run.scenario_run import run
 from robot.cell import load_cell
 
 

@@ -1,6 +1,6 @@
 """Cueing algorithms side by side on the delivered motion: for each scenario, each algorithm
 (classical, optimal, ga with --filter, mpc, mpc with the known future;
-pipeline/chain/comparison.py) through the chain in
+pipeline/evaluate/comparison.py) through the chain in
 one process (JSBSim flight flown once, the robot stage after the cueing), the total sensed
 error of the delivered motion against the aircraft (threshold units) and its ratio to the
 optimal washout's, the delivered sensed correlation with the aircraft in the scenario's
@@ -25,9 +25,9 @@ import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from aircraft.scenario import shipped_scenarios  # noqa: E402
-from pipeline.chain.comparison import COMPARED, compare  # noqa: E402
-from pipeline.chain.evaluation import FlightSource, fly_flight  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
+from pipeline.evaluate.batch import FlightSource, fly_flight  # noqa: E402
+from pipeline.evaluate.comparison import COMPARED, compare  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
 

@@ -27,12 +27,12 @@ from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.motion_axes import MOTION_AXES
 from aircraft.scenario import load_scenario, shipped_scenarios
 from pipeline.chain.algorithms import make_cueing
-from pipeline.chain.delivered import commanded_motion, delivered_motion
 from pipeline.chain.motion_chain import MotionChain
-from pipeline.chain.run_analysis import near_obstacles
 from pipeline.cueing.config import load_config
 from pipeline.cueing.metrics import evaluate
 from pipeline.cueing.stage import CueSeries
+from pipeline.run.analysis import near_obstacles
+from pipeline.run.delivered import commanded_motion, delivered_motion
 from robot.cell import load_cell
 from robot.model.clearance_anchor import chain_levers
 from robot.model.collision import CollisionFilter

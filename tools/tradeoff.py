@@ -29,14 +29,14 @@ import tomli_w
 
 from aircraft.motion_axes import MOTION_AXES
 from pipeline.chain.algorithms import make_cueing
-from pipeline.chain.delivered import commanded_motion, delivered_motion, sensed_motion
-from pipeline.chain.evaluation import FlightSource, fly_flight
 from pipeline.chain.motion_chain import MotionChain
-from pipeline.chain.omct_run import run_omct
 from pipeline.cueing.config import load_config
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.washouts.ga import load_tuned_filters
 from pipeline.errors import CueingConfigError
+from pipeline.evaluate.batch import FlightSource, fly_flight
+from pipeline.evaluate.omct import run_omct
+from pipeline.run.delivered import commanded_motion, delivered_motion, sensed_motion
 from robot.cell import load_cell
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage

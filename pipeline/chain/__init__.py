@@ -1,2 +1,3 @@
-"""The only place that joins cueing, robot motion and the robot link: the motion chain, the
-main job (run), the live loop, the motion service and their records."""
+"""The motion chain: cueing joined to robot motion, frame by frame (a cueing algorithm chosen
+by name, its stage, the robot stage, their costs), its records, and the chain as a service
+over Zenoh with the publishers that feed it."""

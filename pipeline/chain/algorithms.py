@@ -11,10 +11,10 @@ from pipeline.cueing.washouts.registry import REGISTRY, make_stage
 
 if TYPE_CHECKING:
     from aircraft.sample import AircraftSample
-    from pipeline.chain.mpc_stage import MpcCueingStage
     from pipeline.cueing.config import CueingConfig
     from pipeline.cueing.stage import CueingStage
     from pipeline.cueing.washouts.filter_set import FilterSet
+    from pipeline.mpc.stage import MpcCueingStage
     from robot.model.kinematics import RobotModel
 
 MPC = "mpc"
@@ -46,7 +46,7 @@ def make_cueing(algo: str, config: CueingConfig, model: RobotModel | None = None
         if future is not None:
             raise ValueError(f"the known future is an option of --algo {MPC} only")
         return make_stage(algo, config, filters=filters)
-    from pipeline.chain.mpc_stage import KnownFuture, MpcCueingStage
+    from pipeline.mpc.stage import KnownFuture, MpcCueingStage
 
     if model is None:
         raise ValueError(f"--algo {MPC} needs the robot's model")

@@ -4,7 +4,7 @@ setpoints out (and handed to a publisher), with what each stage cost.
 Stages, in order (docs/explanation/architecture.md): ``flight`` (the flight model's frame, measured
 by the caller), ``cueing`` (conditioning, scaling, washout, tilt coordination, vestibular
 models: :class:`pipeline.cueing.stage.CueingStage`; or the joint-space MPC,
-:class:`pipeline.chain.mpc_stage.MpcCueingStage`), ``robot`` (IK, collision filter,
+:class:`pipeline.mpc.stage.MpcCueingStage`), ``robot`` (IK, collision filter,
 Ruckig: :class:`robot.motion.stage.RobotMotionStage`; without the IK after the MPC, which
 plans the axes itself) and ``publish`` (the joint command encoded and put on Zenoh, when a
 publisher is given).
@@ -17,9 +17,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from aircraft.sample import AircraftSample
-from pipeline.chain.mpc_stage import MpcCueingStage
 from pipeline.cueing.head_cue import HeadCue
 from pipeline.cueing.stage import CueingStage
+from pipeline.mpc.stage import MpcCueingStage
 from robot.joint_command import JointCommand
 from robot.motion.stage import MotionFrame, RobotMotionStage
 

@@ -139,8 +139,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         else:
             from distributed import KilledWorker
 
-            from pipeline.chain.evaluation import local_client
             from pipeline.errors import RunError
+            from pipeline.evaluate.batch import local_client
 
             try:
                 with (scheduler_client(args.scheduler) if args.scheduler

@@ -25,9 +25,9 @@ def _checked(args: argparse.Namespace):
     before any cell runs."""
     from aircraft.scenario import load_scenario, shipped_scenarios
     from pipeline.chain.algorithms import needs_filter
-    from pipeline.chain.comparison import COMPARED, FUTURE
-    from pipeline.chain.evaluation import FlightSource, matrix
     from pipeline.cueing.config import load_config
+    from pipeline.evaluate.batch import FlightSource, matrix
+    from pipeline.evaluate.comparison import COMPARED, FUTURE
     from robot.motion.neutral_check import load_checked_cell
 
     scenarios = {"all": list(shipped_scenarios()), "none": []}.get(",".join(args.scenarios),
@@ -70,8 +70,8 @@ def _scenario_files(args: argparse.Namespace) -> list[str]:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from pipeline.chain.evaluation import local_client, run_on_dask, run_sequential
-    from pipeline.chain.evaluation_report import lines, write_html, write_json
+    from pipeline.evaluate.batch import local_client, run_on_dask, run_sequential
+    from pipeline.evaluate.report import lines, write_html, write_json
 
     check_outputs([args.filter, args.cell, *(args.cueing or []), *(args.recordings or []),
                    *_scenario_files(args)], files=[args.json, args.html])

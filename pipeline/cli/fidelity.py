@@ -37,8 +37,8 @@ def _frequencies(text: str) -> tuple[float, ...]:
 
 def _cmd_omct(args: argparse.Namespace) -> int:
     from pipeline.chain.algorithms import MPC, describe, make_cueing
-    from pipeline.chain.omct_run import run_omct
     from pipeline.cueing.omct import BOUNDARIES, DIRECT
+    from pipeline.evaluate.omct import run_omct
     from robot.model.kinematics import RobotModel
     from robot.motion.neutral_check import load_checked_cell
 
@@ -64,7 +64,7 @@ def _cmd_omct(args: argparse.Namespace) -> int:
         bar.close()
     plain = result.to_json()
     if args.out:
-        from pipeline.chain.omct_plots import plot_bode
+        from pipeline.evaluate.omct_plots import plot_bode
 
         out = Path(args.out)
         plain["figures"] = [str(p) for p in plot_bode(result, out)]

@@ -33,8 +33,8 @@ from robot.motion.neutral_check import load_checked_cell
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from pipeline.chain.report import write_run_report
-    from pipeline.chain.run import run
+    from pipeline.run.report import write_run_report
+    from pipeline.run.scenario_run import run
 
     filters = tuned_filters(args)
     link = link_file(args)
@@ -60,7 +60,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       known_future=future, on_frame=on_frame)
     comparison = None
     if args.compare:
-        from pipeline.chain.comparison import COMPARED, compare
+        from pipeline.evaluate.comparison import COMPARED, compare
         from robot.model.kinematics import RobotModel
 
         print("comparing the cueing algorithms on the flight ...", flush=True)
@@ -115,9 +115,9 @@ def _cmd_live(args: argparse.Namespace) -> int:
     from aircraft.catalog import aircraft_profile
     from aircraft.runway import runway
     from pipeline.chain.algorithms import make_cueing
-    from pipeline.chain.live import live
     from pipeline.chain.motion_chain import MotionChain
-    from pipeline.chain.run_directory import run_directory
+    from pipeline.live.flight import live
+    from pipeline.run.directory import run_directory
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 
@@ -137,7 +137,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
     runway(f"{args.airport}/{args.runway}")  # an unknown one refused before anything starts
     source = None
     if args.controls != "zenoh":  # no pygame: refused before anything starts
-        from pipeline.chain.control_sources import PygameControls
+        from pipeline.live.control_sources import PygameControls
 
         source = PygameControls(profile.engines)
     with contextlib.ExitStack() as stack:
@@ -158,7 +158,7 @@ def _cmd_live(args: argparse.Namespace) -> int:
             sinks.append(follower(stack.enter_context(open_live(args, cell, title))))
         recording = None
         if out is not None:
-            from pipeline.chain.live_recording import LiveRecording
+            from pipeline.live.recording import LiveRecording
 
             recording = stack.enter_context(LiveRecording(out))
         stop = stop_on_signals()

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 SOLVER_NAMES = ("daqp", "osqp", "proxqp", "clarabel")
-"""The QP solvers the MPC can use (:mod:`pipeline.chain.mpc_solvers`)."""
+"""The QP solvers the MPC can use (:mod:`pipeline.mpc.solvers`)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -34,7 +34,7 @@ def test_every_frame_goes_through_every_stage(fly_jsbsim):
 def test_a_held_frame_takes_the_head_back_to_neutral(fly_jsbsim):
     """After a take-off roll, frames held at the neutral cue: published, costed for the
     robot stage and the publisher only, the head back at its neutral pose."""
-    from pipeline.chain.live import held_cue
+    from pipeline.live.flight import held_cue
 
     samples = fly_jsbsim("takeoff-rotation").samples[:600]
     cell = load_cell()

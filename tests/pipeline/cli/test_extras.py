@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.pipeline.chain.test_run import SHORT_FINAL
+from tests.pipeline.run.test_scenario_run import SHORT_FINAL
 
 ROOT = Path(__file__).resolve().parents[3]
 OPTIONAL = ("daqp", "osqp", "proxsuite", "clarabel", "pygame", "distributed", "dask", "viser",

@@ -81,12 +81,12 @@ def test_an_address_the_view_cannot_serve_is_a_view_error():
 def test_the_live_page_follows_a_scripted_flight(tmp_path):
     """A 12 s live flight with a scripted pilot feeding the view's process: once the page
     has loaded, the robot drawn in the browser moves while the flight runs."""
-    from pipeline.chain.live import live
     from pipeline.chain.motion_chain import MotionChain
-    from pipeline.chain.scripted_pilot import ScriptedPilot
     from pipeline.cli.view import follower
     from pipeline.cueing.config import load_config
     from pipeline.cueing.washouts.registry import make_stage
+    from pipeline.live.flight import live
+    from pipeline.live.scripted_pilot import ScriptedPilot
     from robot.model.kinematics import RobotModel
     from robot.motion.stage import RobotMotionStage
 

@@ -1,0 +1,183 @@
+"""The joint-space MPC core: still when nothing happens, the onset of a surge felt at once,
+limits kept on hostile input, the trajectory limiter's stop point kept clear, a failed solve
+braking, and the solvers agreeing."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from aircraft.flight_model import FRAME_DT, InitialCondition
+from aircraft.mock_model import MockFlightModel, MotionScript
+from aircraft.units import G0
+from pipeline.cueing.config import load_config
+from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
+from pipeline.mpc.problem import JointSpaceMpc
+from pipeline.mpc.solvers import SOLVERS
+from robot.cell import load_cell
+from robot.model.collision import CollisionFilter
+from robot.model.head_motion import head_motion
+from robot.model.kinematics import RobotModel
+from robot.motion.stage import RobotMotionStage
+from robot.motion.trajectory import LIMIT_SHARE
+from robot.speed_window import stopping_offset
+
+PARAMS = replace(load_config().mpc, deadline_s=None)  # offline: no deadline
+IC = InitialCondition(lat=0.7778, lon=0.4551, terrain_msl=95.7, heading=1.4655,
+                      alt_agl=300.0, airspeed=50.0, ground=False)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel(load_cell())
+
+
+def _samples(motion, seconds):
+    flight = MockFlightModel(MotionScript(motion))
+    out = [flight.start(IC)]
+    out += [flight.step(flight.trim_controls()) for _ in range(int(seconds * 60))]
+    return out
+
+
+def _u(s):
+    """The aircraft pilot's vestibular input of a sample: f less the 1 g of rest, rates."""
+    return np.array((s.fx, s.fy, s.fz + G0, s.p, s.q, s.r))
+
+
+def _fly(model, samples, **kwargs):
+    mpc = JointSpaceMpc(model, PARAMS, **kwargs)
+    mpc.reset(model.cell.neutral, _u(samples[0]))
+    return mpc, [mpc.step(_u(s)) for s in samples[1:]]
+
+
+def _level(t):
+    return (0.0, 0.0, -G0), (0.0, 0.0, 0.0)
+
+
+def test_level_flight_keeps_the_robot_still(model):
+    mpc, frames = _fly(model, _samples(_level, 2))
+    q = np.array([f.q for f in frames])
+    assert np.abs(q - model.cell.neutral).max() < 1e-6 and mpc.failures == 0
+
+
+def test_a_surge_step_is_felt_at_once_and_in_its_direction(model):
+    """1.5 m/s² of surge from 1 s on: the head motion differenced from the targets, through
+    the otolith model, exceeds the surge threshold forward within 0.3 s of the step, and never
+    backward."""
+    samples = _samples(lambda t: ((1.5 if t >= 1.0 else 0.0, 0.0, -G0), (0.0, 0.0, 0.0)), 4)
+    mpc, frames = _fly(model, samples)
+    q = np.vstack([model.cell.neutral, model.cell.neutral, [f.q for f in frames]])
+    t = np.arange(len(q)) * FRAME_DT
+    motion = head_motion(model, t, q)
+    vestibular = VestibularModel(DEFAULT_VESTIBULAR, FRAME_DT)
+    u = np.hstack([motion.specific_force + np.array((0.0, 0.0, G0)), motion.body_rates])
+    vestibular.reset(u[0])
+    surge = vestibular.run(u)[:, 0]
+    threshold = DEFAULT_VESTIBULAR.thresholds[0]
+    felt = motion.t[surge > threshold]
+    assert len(felt) and 1.0 <= felt[0] <= 1.3
+    assert surge.min() > -threshold
+    assert mpc.failures == 0
+
+
+def test_hostile_input_keeps_every_axis_inside_its_limits(model):
+    """Ten seconds of 4 g in every direction and 3 rad/s rates switching each second, then
+    level flight: every target inside the working limits, the targets' own velocity and
+    acceleration inside the cell's, and the solves that failed (no solution near a limit)
+    fewer than one in twenty, each counted."""
+    def hostile(t):
+        s = 1.0 if int(t) % 2 == 0 else -1.0
+        return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
+
+    samples = _samples(hostile, 10) + _samples(_level, 4)[1:]
+    mpc, frames = _fly(model, samples)
+    cell = model.cell
+    q = np.vstack([cell.neutral, [f.q for f in frames]])
+    assert np.all(q >= cell.lower - 1e-9) and np.all(q <= cell.upper + 1e-9)
+    v_max = np.array([a.speed for a in cell.axes])
+    a_max = np.array([a.acceleration for a in cell.axes])
+    velocity = np.diff(q, axis=0) / FRAME_DT
+    assert np.all(np.abs(velocity) <= v_max * 1.001 + 1e-9)
+    assert np.all(np.abs(np.diff(velocity, axis=0)) / FRAME_DT <= a_max * (1 + 1e-6) + 1e-9)
+    # Every failed solve braked (the problem can lose its solution near a limit).
+    assert mpc.failures == sum(not f.solved for f in frames) < len(frames) // 20
+
+
+def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
+    """Every solve failing from a moving state: each frame counted, the last plan goes on,
+    and by the end of its horizon every axis is at rest inside its limits."""
+    def failing(qp, start):
+        raise ValueError("no solution")
+
+    samples = _samples(lambda t: ((1.5, 0.0, -G0), (0.0, 0.0, 0.0)), 1)
+    mpc, frames = _fly(model, samples)
+    moving = np.abs(frames[-1].v).max()
+    assert moving > 0.01
+    mpc.solve = failing
+    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
+    braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    assert mpc.failures == horizon and not any(f.solved for f in braked)
+    assert np.abs(braked[-1].v).max() < 1e-9
+    q = np.array([f.q for f in braked])
+    assert np.all(q >= model.cell.lower) and np.all(q <= model.cell.upper)
+
+
+def test_the_solvers_agree_on_the_mpc_problem(model):
+    samples = _samples(lambda t: ((1.0 * math.sin(2 * t), 0.5, -G0),
+                                  (0.1 * math.cos(t), 0.0, 0.05)), 1)
+    mpc, _ = _fly(model, samples)
+    qp = mpc.last_problem
+    start = mpc.last_start
+    found = {name: solve(qp, start) for name, solve in SOLVERS.items()}
+    best = qp.objective(found["daqp"][0])
+    for name, (z, solved) in found.items():
+        assert solved, name
+        assert qp.violation(z) < 1e-5, name
+        assert qp.objective(z) == pytest.approx(best, rel=1e-4, abs=1e-6), name
+
+
+def test_after_an_adopted_state_a_failed_solve_still_brakes_to_rest(model):
+    """A safety layer moved the axes (adopt) and every solve then fails: the plan that goes
+    on brakes from the adopted state, not from the one the last plan was made for."""
+    def failing(qp, start):
+        raise ValueError("no solution")
+
+    samples = _samples(lambda t: ((2.0, 0.0, -G0), (0.0, 0.0, 0.0)), 0.5)
+    mpc, frames = _fly(model, samples)
+    moved = frames[-1].q + 0.5 * (frames[-1].q - frames[-2].q)
+    mpc.adopt(moved, 1.5 * frames[-1].v, np.zeros(7))
+    mpc.solve = failing
+    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
+    braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    assert np.abs(braked[-1].v).max() < 1e-9
+    q = np.array([f.q for f in braked])
+    assert np.all(q > model.cell.lower) and np.all(q < model.cell.upper)
+
+
+def _stop_point(cell, frame):
+    """Where the trajectory limiter's axes come to rest braking each on its own from the
+    state of an MPC frame (the point the robot stage verifies before it passes a frame)."""
+    stops = [x + stopping_offset(v, a, LIMIT_SHARE * axis.acceleration, LIMIT_SHARE * axis.jerk)
+             for x, v, a, axis in zip(frame.q, frame.v, frame.a, cell.axes, strict=True)]
+    return np.clip(stops, cell.lower, cell.upper)
+
+
+@pytest.mark.parametrize("stop_steps, keeps", [(None, True), (0, False)])
+def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
+    """Heave of ±4 m/s² for a second each: the arm swings the cabin at full speed past the
+    track, where each axis braking on its own would take it inside the robot stage's
+    clearance. With the stop-point rows no frame's stop point comes inside it; without them
+    (the control) some do."""
+    def heave(t):
+        return (0.0, 0.0, -G0 + (4.0 if 1 < t < 2 else -4.0 if 2 < t < 3 else 0.0)), (0, 0, 0)
+
+    mpc = JointSpaceMpc(model, PARAMS, collision=CollisionFilter(model))
+    if stop_steps is not None:
+        mpc.clearance.stop_steps = stop_steps
+    samples = _samples(heave, 4)
+    mpc.reset(model.cell.neutral, _u(samples[0]))
+    check = CollisionFilter(model, clearances=(RobotMotionStage.PREDICTION_CLEARANCE,))
+    unsafe = sum(not check.safe(_stop_point(model.cell, mpc.step(_u(s))),
+                                RobotMotionStage.PREDICTION_CLEARANCE) for s in samples[1:])
+    assert (unsafe == 0) == keeps, unsafe
