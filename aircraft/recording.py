@@ -2,16 +2,22 @@
 
 Writes go through :class:`RunRecorder` in WAL mode with a commit every ``batch`` frames, so a
 process that is killed loses at most about a second; a run that ends in an error keeps every
-sample before the error and says why it ended. A database may hold several runs; readers take
-the latest unless told otherwise.
+sample before the error and says why it ended. The recorder holds the file's one writing
+connection: the other side of a run (the motion's cues, commands and feedback) adds its
+tables and writes them through it (:meth:`RunRecorder.add_tables`,
+:meth:`RunRecorder.transaction`), so no two writers of one process wait on each other's
+locks. A database may hold several runs; readers take the latest unless told otherwise.
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 import socket
 import sqlite3
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from importlib import metadata
 from pathlib import Path
@@ -86,7 +92,7 @@ def _utc_now() -> str:
 def _connect(path: Path) -> sqlite3.Connection:
     check_run_database(path)
     try:
-        db = sqlite3.connect(path)
+        db = sqlite3.connect(path, check_same_thread=False)
         db.execute("PRAGMA journal_mode=WAL")
         db.execute("PRAGMA synchronous=NORMAL")
     except sqlite3.Error as exc:
@@ -103,6 +109,7 @@ class RunRecorder:
     def __init__(self, path: Path, batch: int = 60):
         self.path = Path(path)
         self._batch = batch
+        self._lock = threading.RLock()  # the one connection, whichever thread writes
         self._db = _connect(self.path)
         try:
             self._db.executescript(_SCHEMA.format(columns=_column_sql()))
@@ -135,6 +142,13 @@ class RunRecorder:
     def begin(self, scenario: str, aircraft: str, frame_rate: float, integration_rate: float,
               realtime: bool) -> int:
         """Opens a run; returns its id. Rates in [Hz]."""
+        with self._lock:
+            cur = self._insert_run(scenario, aircraft, frame_rate, integration_rate, realtime)
+        self._run_id = cur.lastrowid
+        return self._run_id
+
+    def _insert_run(self, scenario: str, aircraft: str, frame_rate: float,
+                    integration_rate: float, realtime: bool) -> sqlite3.Cursor:
         cur = self._db.execute(
             "INSERT INTO runs (scenario, aircraft, started_utc, software_version, frame_rate_hz,"
             " integration_rate_hz, realtime, status, pid, host)"
@@ -142,8 +156,7 @@ class RunRecorder:
             (scenario, aircraft, _utc_now(), software_version(), frame_rate, integration_rate,
              int(realtime), os.getpid(), socket.gethostname()))
         self._db.commit()
-        self._run_id = cur.lastrowid
-        return self._run_id
+        return cur
 
     def append(self, s: AircraftSample) -> None:
         row = [self._run_id, self._frames]
@@ -166,15 +179,18 @@ class RunRecorder:
 
     def event(self, t: float, kind: str, message: str) -> None:
         """Records an event at sim time ``t`` [s] (phase change, failure, late frame...),
-        committed at once: an open write would lock out the motion tables' writer, which
-        shares the file (events are rare)."""
-        with self._db:
+        committed at once (events are rare, and each is worth keeping if the process dies)."""
+        with self._lock, self._db:
             self._db.execute("INSERT INTO events VALUES (?, ?, ?, ?)",
                              (self._run_id, t, kind, message))
 
     def flush(self) -> None:
         # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back and
         # leaves the samples to be written whole by the flush of the clean stop.
+        with self._lock:
+            self._flush()
+
+    def _flush(self) -> None:
         try:
             with self._db:
                 if self._pending:
@@ -212,17 +228,40 @@ class RunRecorder:
         and ``message``; ``late_frames`` None keeps the count recorded (a run judged again
         after its flight ended, say failed by what the robot did)."""
         self.flush()
-        with self._db:
+        with self._lock, self._db:
             self._db.execute(
                 "UPDATE runs SET status = ?, message = ?, late_frames = COALESCE(?, late_frames), "
                 "ended_utc = ? WHERE id = ?", (status, message, late_frames, _utc_now(),
                                                self._run_id))
 
+    def add_tables(self, schema: str) -> None:
+        """Creates, where missing, the tables of another side of the run (``schema``: SQL
+        ``CREATE TABLE IF NOT EXISTS`` statements), written through :meth:`transaction`."""
+        try:
+            with self._lock:
+                self._db.executescript(schema)
+        except sqlite3.Error as exc:
+            raise RecordingError(f"{self.path}: cannot add tables: {exc}") from None
+
+    @contextlib.contextmanager
+    def transaction(self) -> Iterator[sqlite3.Connection]:
+        """The database's connection for one transaction of another side of the run:
+        committed when the block ends, rolled back when it raises (an interrupt too)."""
+        with self._lock, self._db:
+            yield self._db
+
+    def query_one(self, sql: str, parameters: tuple = ()) -> tuple | None:
+        """The first row ``sql`` selects, read on the recorder's connection (what a writer
+        of another side needs to know of what is in already)."""
+        with self._lock:
+            return self._db.execute(sql, parameters).fetchone()
+
     def close(self) -> None:
-        if self._db is not None:
-            self.flush()
-            self._db.close()
-            self._db = None
+        with self._lock:
+            if self._db is not None:
+                self.flush()
+                self._db.close()
+                self._db = None
 
     def __enter__(self) -> "RunRecorder":
         return self

@@ -1,16 +1,16 @@
 """The motion side of a run database: cues, joint commands, controller feedback and stage
-costs, next to the aircraft samples and events that :class:`aircraft.recording.RunRecorder`
-writes (same file, WAL mode, written in batches so that a crash loses at most a second).
+costs, next to the aircraft samples and events, written in batches (a crash loses at most a
+second) through the connection of the :class:`aircraft.recording.RunRecorder` that owns
+the file.
 """
 
 from __future__ import annotations
 
-import sqlite3
 import threading
 
 import numpy as np
 
-from aircraft.recording import RunRecorder, check_run_database
+from aircraft.recording import RunRecorder
 from pipeline.chain.motion_chain import ChainFrame
 
 _SCHEMA = """
@@ -40,10 +40,7 @@ class MotionRecorder:
 
     def __init__(self, runs: RunRecorder, batch: int = 60):
         self._runs = runs
-        check_run_database(runs.path)
-        self._db = sqlite3.connect(str(runs.path), timeout=30, check_same_thread=False)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.executescript(_SCHEMA)
+        runs.add_tables(_SCHEMA)
         self._batch = batch
         self._cues: list[tuple] = []
         self._commands: list[tuple] = []
@@ -51,6 +48,7 @@ class MotionRecorder:
         self._feedback_lock = threading.Lock()  # feedback comes from another thread
         self._costs: list[tuple] = []
         self._frame = 0
+        self._closed = False
 
     @property
     def run_id(self) -> int | None:
@@ -80,14 +78,13 @@ class MotionRecorder:
     def flush(self) -> None:
         if self.run_id is None:
             return  # no run begun: nothing to attach the controller's messages to
-        db = self._db
         feedback: list[tuple] = []
         try:
             with self._feedback_lock:
                 feedback, self._feedback = self._feedback, []
             # One transaction: an interrupt (Ctrl-C, SIGTERM) anywhere in it rolls it back
             # and leaves the batch to be written whole by the flush of the clean stop.
-            with db:
+            with self._runs.transaction() as db:
                 db.executemany(f"INSERT INTO cues VALUES ({', '.join('?' * 21)})", self._cues)
                 db.executemany(f"INSERT INTO joint_commands VALUES ({', '.join('?' * 9)})",
                                self._commands)
@@ -114,11 +111,11 @@ class MotionRecorder:
         a batch of feedback alone, the clean stop's, cannot tell and is written again)."""
         if not self._cues:
             return False
-        return self._db.execute("SELECT 1 FROM cues WHERE run_id = ? AND frame = ?",
-                                (self.run_id, self._cues[0][1])).fetchone() is not None
+        return self._runs.query_one("SELECT 1 FROM cues WHERE run_id = ? AND frame = ?",
+                                    (self.run_id, self._cues[0][1])) is not None
 
     def close(self) -> None:
-        if self._db is not None:
+        """Writes what is left (the run recorder closes the file)."""
+        if not self._closed:
             self.flush()
-            self._db.close()
-            self._db = None
+            self._closed = True

@@ -1,5 +1,7 @@
-"""The motion side of a run database is written only into robocue's own databases."""
+"""The motion side of a run database: written through the run recorder's one connection,
+only into robocue's own databases, each batch once."""
 
+import os
 import sqlite3
 from types import SimpleNamespace
 
@@ -20,9 +22,35 @@ def test_another_programs_database_is_refused_before_anything_is_written(tmp_pat
     db.close()
     before = path.read_bytes()
     with pytest.raises(RecordingError, match="another program"):
-        MotionRecorder(SimpleNamespace(path=path, run_id=1))
+        MotionRecorder(RunRecorder(path))
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["other.db"]
+
+
+def _handles(path) -> int:
+    """How many of this process's open files are the database ``path``."""
+    fds = "/proc/self/fd"
+    return sum(1 for fd in os.listdir(fds)
+               if os.path.realpath(os.path.join(fds, fd)) == os.path.realpath(path))
+
+
+def test_the_run_and_motion_sides_share_one_connection(tmp_path):
+    """One writer holds the file: the motion tables are written while the run's events are
+    (no lock between two connections of one process to wait out), and a reader sees both."""
+    path = tmp_path / "run.db"
+    with RunRecorder(path) as runs:
+        motion = MotionRecorder(runs, batch=1)
+        assert _handles(path) == 1
+        runs.begin("test", "mock", 60, 120, False)
+        with runs.transaction() as db:  # a motion batch under way ...
+            db.execute("INSERT INTO stage_costs VALUES (?, 99, 0, 0, 0, 0)", (runs.run_id,))
+            runs.event(0.0, "note", "an event in the middle")  # ... does not lock this out
+        motion.frame(_frame(1))
+        motion.close()
+        runs.finish("completed")
+    db = sqlite3.connect(path)
+    assert db.execute("SELECT COUNT(*) FROM events").fetchone()[0] == 1
+    assert db.execute("SELECT COUNT(*) FROM stage_costs").fetchone()[0] == 2
 
 
 def _frame(k: int):
@@ -47,13 +75,13 @@ def test_an_interrupt_during_a_batch_writes_it_once(tmp_path, when):
         motion.feedback(0.0, np.zeros(7), True, "running")  # before the run began: kept for it
         runs.begin("test", "mock", 60, 120, False)
         motion.feedback(0.0, np.zeros(7), True, "running")
-        real = motion._db
-        motion._db = (_InterruptedOnce(real, at=2) if when == "in the middle"
-                      else InterruptedAfterCommit(real))
+        real = runs._db
+        runs._db = (_InterruptedOnce(real, at=2) if when == "in the middle"
+                    else InterruptedAfterCommit(real))
         with pytest.raises(KeyboardInterrupt):
             for k in range(10):
                 motion.frame(_frame(k))
-        motion._db = real
+        runs._db = real
         motion.close()
         runs.finish("interrupted", "stopped")
     db = sqlite3.connect(path)
