@@ -25,9 +25,10 @@ import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from aircraft.scenario import shipped_scenarios  # noqa: E402
+from pipeline.chain.algorithms import LABELS  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
 from pipeline.evaluate.batch import FlightSource, fly_flight  # noqa: E402
-from pipeline.evaluate.comparison import COMPARED, compare  # noqa: E402
+from pipeline.evaluate.comparison import compare  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
 
@@ -36,7 +37,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", default=",".join(shipped_scenarios()))
     parser.add_argument("--algos", default="classical,optimal,mpc,mpc+future",
-                        help=f"comma-separated, of {', '.join(COMPARED)}")
+                        help=f"comma-separated, of {', '.join(LABELS)}")
     parser.add_argument("--filter", help="the GA's filter file (for --algos ga)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()

@@ -21,6 +21,26 @@ MPC = "mpc"
 ALGORITHMS = (*WASHOUTS, MPC)
 """The algorithms' names, in the order the command line offers them."""
 
+FUTURE = "+future"
+"""The suffix of a label that names the MPC run on the flight's known future."""
+
+LABELS = (*ALGORITHMS, MPC + FUTURE)
+"""Every label a comparison or an evaluation can run, what ``run --compare`` runs (ga: with
+the filter file given, else the untuned LQR design): the algorithms and ``mpc+future``."""
+
+
+def label(algo: str, known_future: bool = False) -> str:
+    """How records and comparisons name ``algo`` (run on the known future when asked)."""
+    return algo + FUTURE if known_future else algo
+
+
+def parse_label(text: str) -> tuple[str, bool]:
+    """The algorithm a label names and whether it runs on the known future; ValueError for
+    a label of none of :data:`LABELS`."""
+    if text not in LABELS:
+        raise ValueError(f"unknown algorithm '{text}' (choose from {', '.join(LABELS)})")
+    return text.removesuffix(FUTURE), text.endswith(FUTURE)
+
 SUMMARIES = {**{a.name: a.summary for a in REGISTRY.values()},
              MPC: "model predictive cueing in the robot's joint space (limits inside the "
                   "optimisation)"}

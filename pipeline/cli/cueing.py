@@ -34,7 +34,7 @@ def _count(episodes: int, seconds: float) -> str:
 
 
 def _cmd_cue(args: argparse.Namespace) -> int:
-    from pipeline.chain.algorithms import MPC, describe, make_cueing
+    from pipeline.chain.algorithms import MPC, describe, label, make_cueing
     from pipeline.cueing.cue_file import write_cues
     from pipeline.cueing.metrics import evaluate
     from pipeline.errors import CueInputError
@@ -43,7 +43,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
 
     filters = tuned_filters(args)
     source = Path(args.input)
-    algorithm = f"{args.algo}+future" if args.known_future else args.algo
+    algorithm = label(args.algo, args.known_future)
     out = Path(args.out) if args.out else source.with_name(f"{source.stem}-{algorithm}-cues.csv")
     metrics_path = out.with_suffix(".metrics.json")
     future = known_future(args)

@@ -24,10 +24,9 @@ def _checked(args: argparse.Namespace):
     """The matrix's cells, every input read once here so that a bad one is a one-line error
     before any cell runs."""
     from aircraft.scenario import load_scenario, shipped_scenarios
-    from pipeline.chain.algorithms import needs_filter
+    from pipeline.chain.algorithms import needs_filter, parse_label
     from pipeline.cueing.config import load_config
     from pipeline.evaluate.batch import FlightSource, matrix
-    from pipeline.evaluate.comparison import COMPARED, FUTURE
     from robot.motion.neutral_check import load_checked_cell
 
     scenarios = {"all": list(shipped_scenarios()), "none": []}.get(",".join(args.scenarios),
@@ -42,9 +41,11 @@ def _checked(args: argparse.Namespace):
         if len(samples) < 2:
             raise CueInputError(f"{path}: {len(samples)} sample(s); at least 2 are needed")
     for algo in args.algos:
-        if algo not in COMPARED:
-            raise CueInputError(f"unknown algorithm '{algo}' (choose from {', '.join(COMPARED)})")
-        if needs_filter(algo.removesuffix(FUTURE)) and not args.filter:
+        try:
+            base, _ = parse_label(algo)
+        except ValueError as exc:
+            raise CueInputError(str(exc)) from None
+        if needs_filter(base) and not args.filter:
             raise CueInputError(f"--algos {algo} needs --filter FILTER.toml (written by robocue tune)")
     if args.filter:
         from pipeline.cueing.washouts.ga import load_tuned_filters

@@ -60,11 +60,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
                       known_future=future, on_frame=on_frame)
     comparison = None
     if args.compare:
-        from pipeline.evaluate.comparison import COMPARED, compare
+        from pipeline.chain.algorithms import LABELS
+        from pipeline.evaluate.comparison import compare
         from robot.model.kinematics import RobotModel
 
         print("comparing the cueing algorithms on the flight ...", flush=True)
-        comparison = compare([f.sample for f in outcome.frames], COMPARED, config,
+        comparison = compare([f.sample for f in outcome.frames], LABELS, config,
                              RobotModel(cell), filters, scenario.judged_on)
     report = write_run_report(report_path, outcome, cell, comparison)
     s = outcome.summary

@@ -19,7 +19,7 @@ import numpy as np
 
 from aircraft.motion_axes import MOTION_AXES
 from aircraft.sample import AircraftSample
-from pipeline.chain.algorithms import MPC, make_cueing
+from pipeline.chain.algorithms import MPC, make_cueing, parse_label
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.stage import CueSeries
@@ -30,12 +30,6 @@ from robot.model.clearance_anchor import chain_levers
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage
-
-FUTURE = "+future"
-"""Suffix of the MPC run on the known future."""
-
-COMPARED = ("classical", "optimal", "ga", MPC, MPC + FUTURE)
-"""What a comparison runs by default (ga: with the filter file given, else the untuned LQR)."""
 
 
 def _ms(values) -> dict[str, float]:
@@ -67,9 +61,9 @@ def compare_one(samples: list[AircraftSample], algo: str, config: CueingConfig,
                 model: RobotModel, filters: FilterSet | None = None,
                 judged: tuple[str, ...] = ()) -> ComparedRun:
     """``algo`` over ``samples``; the correlation in ``judged`` channels (all six if none)."""
-    base = algo.removesuffix(FUTURE)
+    base, known_future = parse_label(algo)
     cueing = make_cueing(base, config, model, filters=filters,
-                         future=samples if algo.endswith(FUTURE) else None)
+                         future=samples if known_future else None)
     chain = MotionChain(cueing, RobotMotionStage(model))
     costs, frames = [], []
     clock = time.perf_counter

@@ -33,7 +33,7 @@ from aircraft.frame_clock import FrameClock
 from aircraft.jsbsim_model import JSBSimFlightModel
 from aircraft.recording import RunRecorder
 from aircraft.scenario import Scenario, load_scenario
-from pipeline.chain.algorithms import make_cueing
+from pipeline.chain.algorithms import label, make_cueing
 from pipeline.chain.feedback import ControllerFeedback
 from pipeline.chain.motion_chain import MotionChain, observer_events
 from pipeline.chain.recording import MotionRecorder
@@ -359,8 +359,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
                         recorder.event(event.t, f"robot-{event.layer}", event.message)
                     for t, kind, message in observer_events(on_frame):
                         recorder.event(t, kind, message)
-            label = f"{algo}+future" if known_future else algo
-            flown = FlownRun(scenario_name, label, recorder.run_id, realtime, loop.frames,
+            named = label(algo, known_future)
+            flown = FlownRun(scenario_name, named, recorder.run_id, realtime, loop.frames,
                              CueSeries.of([f.cue for f in loop.frames], chain.cueing.events),
                              np.array(loop.frame_costs), link.bridge_status,
                              link.controller_status, len(chain.robot.events),
