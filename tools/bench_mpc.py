@@ -51,7 +51,7 @@ def main() -> int:
         problems.append((mpc.last_problem, mpc.last_start))
     cost = np.array([f.solve_s for f in frames]) * 1e3
     print(f"{args.scenario}, {len(frames)} frames, {len(problems[0][0].gradient)} variables, "
-          f"{len(problems[0][0].low)} constraints besides the bounds")
+          f"{len(problems[0][0].rows_lower)} constraints besides the bounds")
     print(f"whole MPC frame ({mpc.solve.__name__}): median {np.median(cost):.2f} ms, "
           f"p99 {np.percentile(cost, 99):.2f} ms, failed solves {mpc.failures}")
     reference = None

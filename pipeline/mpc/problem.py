@@ -92,10 +92,10 @@ class MpcFrame:
     [s] (the whole frame: linearisation, condensing, QP) and the QP solver's alone (qp_s),
     whether the solve succeeded and whether it was late (past the deadline: braked)."""
 
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    f: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    specific_force: np.ndarray
     omega: np.ndarray
     solve_s: float
     solved: bool
@@ -215,9 +215,9 @@ class JointSpaceMpc:
         """At rest at q; the aircraft pilot's vestibular model settled on the input ``first``
         (see :meth:`step`; at rest if None), the simulator pilot's on what the robot's rest
         gives, 1 g (at a configuration other than neutral, the gravity its tilt leaves)."""
-        self.q, self.v = np.array(q, float), np.zeros(7)
+        self.positions, self.velocities = np.array(q, float), np.zeros(7)
         steps = len(self.steps)
-        f, omega = self.sensing.at(self.q, self.v, np.zeros(7))
+        f, omega = self.sensing.at(self.positions, self.velocities, np.zeros(7))
         self.x_sim = self._settled(_vestibular_input(f, omega))
         self.x_ref = self._settled(first)
         self.plan = self._solved = np.zeros((steps, 7))
@@ -229,8 +229,8 @@ class JointSpaceMpc:
         """The axes are at q moving at v with acceleration a, not where the last plan put
         them (a safety layer after the MPC changed the target); the next frame plans from
         there, and the plan a failed solve continues is one that brakes from there."""
-        self.q = np.clip(np.array(q, float), self.lower, self.upper)
-        self.v = np.clip(np.array(v, float), -self.v_max, self.v_max)
+        self.positions = np.clip(np.array(q, float), self.lower, self.upper)
+        self.velocities = np.clip(np.array(v, float), -self.v_max, self.v_max)
         self.a_last = np.clip(np.array(a, float), -self.a_max, self.a_max)
         self._brake_from_here()
 
@@ -238,7 +238,7 @@ class JointSpaceMpc:
         """The stored plan becomes braking from the current state: each step's acceleration
         takes the velocity toward zero within the plan's acceleration (the trajectory
         limiter after the MPC bounds the jerk), starting now."""
-        v, a_plan = self.v.copy(), PLAN_ACCELERATION * self.a_max
+        v, a_plan = self.velocities.copy(), PLAN_ACCELERATION * self.a_max
         plan = np.zeros((len(self.steps), 7))
         for i, h in enumerate(self.steps):
             plan[i] = np.clip(-v / h, -a_plan, a_plan)
@@ -264,12 +264,12 @@ class JointSpaceMpc:
         u_steps = self._decay * u_ref if future is None else future
         # The nominal trajectory: the last solved plan from now on, resampled.
         nominal_a = self._shifted(self._solved, self._age + FRAME_DT)
-        q_nom, v_nom = [self.q], [self.v]
+        q_nom, v_nom = [self.positions], [self.velocities]
         for h, acc in zip(h_all, nominal_a, strict=True):
             q_nom.append(q_nom[-1] + h * v_nom[-1] + 0.5 * h * h * acc)
             v_nom.append(v_nom[-1] + h * acc)
         nz = 7 * n_steps
-        q, v = self.q, self.v
+        q, v = self.positions, self.velocities
         x_off, x_lin = self.x_sim.copy(), np.zeros((len(self.x_sim), nz))
         x_ref = self.x_ref.copy()
         # The sensed error's part of the cost is ½|M z + r|², M and r stacked over the steps.
@@ -367,17 +367,18 @@ class JointSpaceMpc:
         h = h_all[0]
         a0 = np.clip(self.plan[0], -self.a_max, self.a_max)
         self.a_last = a0
-        f, omega = self.sensing.at(self.q, self.v, a0)
+        f, omega = self.sensing.at(self.positions, self.velocities, a0)
         u_sim = _vestibular_input(f, omega)
         a_d, b_d = self._frame
         self.x_sim = a_d @ self.x_sim + b_d @ u_sim
         self.x_ref = a_d @ self.x_ref + b_d @ u_ref
-        q = self.q + h * self.v + 0.5 * h * h * a0
-        self.q = np.clip(q, self.lower, self.upper)
-        self.v = np.clip(np.where(q == self.q, self.v + h * a0, 0.0), -self.v_max, self.v_max)
-        if not np.array_equal(q, self.q):
+        q = self.positions + h * self.velocities + 0.5 * h * h * a0
+        self.positions = np.clip(q, self.lower, self.upper)
+        moving = np.where(q == self.positions, self.velocities + h * a0, 0.0)
+        self.velocities = np.clip(moving, -self.v_max, self.v_max)
+        if not np.array_equal(q, self.positions):
             self._brake_from_here()  # an axis at its limit stops: the plan no longer holds
-        return MpcFrame(self.q.copy(), self.v.copy(), a0, f, omega,
+        return MpcFrame(self.positions.copy(), self.velocities.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:

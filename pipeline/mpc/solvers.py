@@ -1,5 +1,5 @@
 """The QP solvers the joint-space MPC can use, one interface: minimise ½ zᵀHz + gᵀz subject
-to lower ≤ z ≤ upper (the simple bounds) and low ≤ A z ≤ high, from a warm start.
+to lower ≤ z ≤ upper (the simple bounds) and rows_lower ≤ A z ≤ rows_upper, from a warm start.
 
 OSQP (ADMM, sparse), DAQP (dual active set, dense), ProxQP (proximal augmented Lagrangian,
 dense, from proxsuite) and Clarabel (interior point, sparse); `tools/bench_mpc.py` measures
@@ -15,25 +15,26 @@ import numpy as np
 
 @dataclass(frozen=True, slots=True)
 class QuadraticProgram:
-    """H (n, n) symmetric positive definite, g (n,), simple bounds (n,), A (m, n), low and
-    high (m,); equality where low == high."""
+    """H (n, n) symmetric positive definite, g (n,), simple bounds (n,), the constraint rows
+    A (m, n) and their bounds (m,); an equality where a row's lower bound is its upper."""
 
     hessian: np.ndarray
     gradient: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    a: np.ndarray
-    low: np.ndarray
-    high: np.ndarray
+    rows: np.ndarray
+    rows_lower: np.ndarray
+    rows_upper: np.ndarray
 
     def objective(self, z: np.ndarray) -> float:
         return float(0.5 * z @ self.hessian @ z + self.gradient @ z)
 
     def violation(self, z: np.ndarray) -> float:
         """The largest constraint violation of z."""
-        rows = self.a @ z
+        rows = self.rows @ z
         return float(max(np.max(self.lower - z, initial=0.0), np.max(z - self.upper, initial=0.0),
-                         np.max(self.low - rows, initial=0.0), np.max(rows - self.high, initial=0.0)))
+                         np.max(self.rows_lower - rows, initial=0.0),
+                         np.max(rows - self.rows_upper, initial=0.0)))
 
 
 def solve_osqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -43,8 +44,8 @@ def solve_osqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, boo
     n = len(qp.gradient)
     solver = osqp.OSQP()
     solver.setup(sparse.csc_matrix(np.triu(qp.hessian)), qp.gradient,
-                 sparse.csc_matrix(np.vstack((np.eye(n), qp.a))),
-                 np.concatenate((qp.lower, qp.low)), np.concatenate((qp.upper, qp.high)),
+                 sparse.csc_matrix(np.vstack((np.eye(n), qp.rows))),
+                 np.concatenate((qp.lower, qp.rows_lower)), np.concatenate((qp.upper, qp.rows_upper)),
                  verbose=False, eps_abs=1e-6, eps_rel=1e-6, max_iter=4000, polishing=True)
     solver.warm_start(x=start)
     result = solver.solve()
@@ -57,24 +58,25 @@ _DAQP_INF = 1e30  # DAQP's infinity
 def solve_daqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
     import daqp
 
-    m = len(qp.low)
+    m = len(qp.rows_lower)
     sense = np.zeros(len(qp.gradient) + m, dtype=np.int32)
-    sense[len(qp.gradient):][qp.low == qp.high] = 5  # equality (DAQP's flag)
-    upper = np.minimum(np.concatenate((qp.upper, qp.high)), _DAQP_INF)
-    lower = np.maximum(np.concatenate((qp.lower, qp.low)), -_DAQP_INF)
+    sense[len(qp.gradient):][qp.rows_lower == qp.rows_upper] = 5  # equality (DAQP's flag)
+    upper = np.minimum(np.concatenate((qp.upper, qp.rows_upper)), _DAQP_INF)
+    lower = np.maximum(np.concatenate((qp.lower, qp.rows_lower)), -_DAQP_INF)
     x, _, exitflag, _ = daqp.solve(np.ascontiguousarray(qp.hessian), qp.gradient,
-                                   np.ascontiguousarray(qp.a), upper, lower, sense)
+                                   np.ascontiguousarray(qp.rows), upper, lower, sense)
     return np.asarray(x), exitflag >= 1
 
 
 def solve_proxqp(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray, bool]:
     from proxsuite import proxqp
 
-    n, m = len(qp.gradient), len(qp.low)
+    n, m = len(qp.gradient), len(qp.rows_lower)
     solver = proxqp.dense.QP(n, 0, m, True)  # with box constraints
     solver.settings.eps_abs = 1e-7
     solver.settings.initial_guess = proxqp.InitialGuess.WARM_START
-    solver.init(qp.hessian, qp.gradient, None, None, qp.a, qp.low, qp.high, qp.lower, qp.upper)
+    solver.init(qp.hessian, qp.gradient, None, None, qp.rows, qp.rows_lower, qp.rows_upper,
+                qp.lower, qp.upper)
     solver.solve(start, None, None)
     return solver.results.x.copy(), solver.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
 
@@ -84,9 +86,9 @@ def solve_clarabel(qp: QuadraticProgram, start: np.ndarray) -> tuple[np.ndarray,
     from scipy import sparse
 
     n = len(qp.gradient)
-    equal = qp.low == qp.high
-    rows = [qp.a[equal], np.eye(n), -np.eye(n), qp.a[~equal], -qp.a[~equal]]
-    bounds = [qp.high[equal], qp.upper, -qp.lower, qp.high[~equal], -qp.low[~equal]]
+    equal = qp.rows_lower == qp.rows_upper
+    rows = [qp.rows[equal], np.eye(n), -np.eye(n), qp.rows[~equal], -qp.rows[~equal]]
+    bounds = [qp.rows_upper[equal], qp.upper, -qp.lower, qp.rows_upper[~equal], -qp.rows_lower[~equal]]
     # Clarabel's cones take finite bounds only: an infinite one is no constraint.
     finite = [np.isfinite(b) for b in bounds]
     rows = [r[f] for r, f in zip(rows, finite, strict=True)]

@@ -115,8 +115,8 @@ class MpcCueingStage:
             self.mpc.step(start.cue_input)
             self.mpc.reset(q, start.cue_input)
             self._warm = True
-        self._target = self.mpc.q.copy()
-        head = self.mpc.sensing.state(self.mpc.q, self.mpc.v, np.zeros(7))
+        self._target = self.mpc.positions.copy()
+        head = self.mpc.sensing.state(self.mpc.positions, self.mpc.velocities, np.zeros(7))
         self.vestibular.reset(np.concatenate((start.reference, head.f + _ONE_G, head.omega)))
         self._previous = self._euler_rates(head.attitude, head.omega)
         self._events.clear()
@@ -132,7 +132,7 @@ class MpcCueingStage:
         if np.array_equal(target, self._target):
             return
         self.mpc.adopt(target, velocity, acceleration)
-        self._target = self.mpc.q.copy()
+        self._target = self.mpc.positions.copy()
 
     def step(self, s: AircraftSample) -> HeadCue:
         """The cue for sample ``s`` (after :meth:`reset`); the target in :attr:`joint_target`."""
@@ -148,8 +148,9 @@ class MpcCueingStage:
                 self._events.append(CueEvent(s.t, "mpc-braking", (
                     f"t={s.t:.3f} s: the MPC's solve {why}; braking")))
         self._braking = not frame.solved
-        self._target = frame.q
-        head = self.mpc.sensing.state(frame.q, frame.v, frame.a)
+        self._target = frame.positions
+        head = self.mpc.sensing.state(frame.positions, frame.velocities,
+                                        frame.accelerations)
         sensed = self.vestibular.step(np.concatenate((c.reference, head.f + _ONE_G, head.omega)))
         rates = self._euler_rates(head.attitude, head.omega)
         previous, self._previous = self._previous, rates

@@ -57,7 +57,7 @@ def _level(t):
 
 def test_level_flight_keeps_the_robot_still(model):
     mpc, frames = _fly(model, _samples(_level, 2))
-    q = np.array([f.q for f in frames])
+    q = np.array([f.positions for f in frames])
     assert np.abs(q - model.cell.neutral).max() < 1e-6 and mpc.failures == 0
 
 
@@ -67,7 +67,7 @@ def test_a_surge_step_is_felt_at_once_and_in_its_direction(model):
     backward."""
     samples = _samples(lambda t: ((1.5 if t >= 1.0 else 0.0, 0.0, -G0), (0.0, 0.0, 0.0)), 4)
     mpc, frames = _fly(model, samples)
-    q = np.vstack([model.cell.neutral, model.cell.neutral, [f.q for f in frames]])
+    q = np.vstack([model.cell.neutral, model.cell.neutral, [f.positions for f in frames]])
     t = np.arange(len(q)) * FRAME_DT
     motion = head_motion(model, t, q)
     vestibular = VestibularModel(DEFAULT_VESTIBULAR, FRAME_DT)
@@ -93,7 +93,7 @@ def test_hostile_input_keeps_every_axis_inside_its_limits(model):
     samples = _samples(hostile, 10) + _samples(_level, 4)[1:]
     mpc, frames = _fly(model, samples)
     cell = model.cell
-    q = np.vstack([cell.neutral, [f.q for f in frames]])
+    q = np.vstack([cell.neutral, [f.positions for f in frames]])
     assert np.all(q >= cell.lower - 1e-9) and np.all(q <= cell.upper + 1e-9)
     v_max = np.array([a.speed for a in cell.axes])
     a_max = np.array([a.acceleration for a in cell.axes])
@@ -112,14 +112,14 @@ def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
 
     samples = _samples(lambda t: ((1.5, 0.0, -G0), (0.0, 0.0, 0.0)), 1)
     mpc, frames = _fly(model, samples)
-    moving = np.abs(frames[-1].v).max()
+    moving = np.abs(frames[-1].velocities).max()
     assert moving > 0.01
     mpc.solve = failing
     horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
     braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
     assert mpc.failures == horizon and not any(f.solved for f in braked)
-    assert np.abs(braked[-1].v).max() < 1e-9
-    q = np.array([f.q for f in braked])
+    assert np.abs(braked[-1].velocities).max() < 1e-9
+    q = np.array([f.positions for f in braked])
     assert np.all(q >= model.cell.lower) and np.all(q <= model.cell.upper)
 
 
@@ -145,13 +145,13 @@ def test_after_an_adopted_state_a_failed_solve_still_brakes_to_rest(model):
 
     samples = _samples(lambda t: ((2.0, 0.0, -G0), (0.0, 0.0, 0.0)), 0.5)
     mpc, frames = _fly(model, samples)
-    moved = frames[-1].q + 0.5 * (frames[-1].q - frames[-2].q)
-    mpc.adopt(moved, 1.5 * frames[-1].v, np.zeros(7))
+    moved = frames[-1].positions + 0.5 * (frames[-1].positions - frames[-2].positions)
+    mpc.adopt(moved, 1.5 * frames[-1].velocities, np.zeros(7))
     mpc.solve = failing
     horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
     braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
-    assert np.abs(braked[-1].v).max() < 1e-9
-    q = np.array([f.q for f in braked])
+    assert np.abs(braked[-1].velocities).max() < 1e-9
+    q = np.array([f.positions for f in braked])
     assert np.all(q > model.cell.lower) and np.all(q < model.cell.upper)
 
 
@@ -159,7 +159,8 @@ def _stop_point(cell, frame):
     """Where the trajectory limiter's axes come to rest braking each on its own from the
     state of an MPC frame (the point the robot stage verifies before it passes a frame)."""
     stops = [x + stopping_offset(v, a, LIMIT_SHARE * axis.acceleration, LIMIT_SHARE * axis.jerk)
-             for x, v, a, axis in zip(frame.q, frame.v, frame.a, cell.axes, strict=True)]
+             for x, v, a, axis in zip(frame.positions, frame.velocities, frame.accelerations,
+                                      cell.axes, strict=True)]
     return np.clip(stops, cell.lower, cell.upper)
 
 
