@@ -29,6 +29,14 @@ TILT_TARGET = slice(15, 17)
 ROLL_TILT, PITCH_TILT = 15, 16
 OUTPUTS = 17
 
+INPUT_NAMES = ("f_x", "f_y", "f_z", "p", "q", "r")
+"""The inputs' signal names, in order (specific force [m/s²], body rates [rad/s])."""
+OUTPUT_NAMES = ("x", "y", "z", "v_x", "v_y", "v_z", "a_x", "a_y", "a_z",
+                "roll", "pitch", "yaw", "roll_rate", "pitch_rate", "yaw_rate",
+                "roll_tilt", "pitch_tilt")
+"""The outputs' signal names, in the order of the slices above: a washout built from named
+blocks (python-control's interconnection) is ordered by these."""
+
 CHANNELS = ("surge-pitch", "sway-roll", "heave", "yaw")
 """The channels an optimal (and GA-tuned) washout is designed in, one LQR problem each."""
 

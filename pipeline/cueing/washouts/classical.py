@@ -17,13 +17,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import control
 import numpy as np
-from scipy.linalg import block_diag
 from scipy.signal import tf2ss
 
 from aircraft.units import G0
 from pipeline.cueing.lti import DiscreteLTI
-from pipeline.cueing.washouts.base import Washout
+from pipeline.cueing.washouts.base import INPUT_NAMES, OUTPUT_NAMES, Washout
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,47 +67,33 @@ class ClassicalWashout(Washout):
         self.params = params
 
     def continuous(self) -> tuple[np.ndarray, ...]:
-        """(A, B, C, D) with 6 inputs and the 17 outputs of :mod:`pipeline.cueing.washouts.base`."""
+        """(A, B, C, D) with 6 inputs and the 17 outputs of :mod:`pipeline.cueing.washouts.base`:
+        one named block per axis and per tilt target, joined by python-control's
+        interconnection on the signals' names (an input feeds every block that names it)."""
         p = self.params
         blocks = []
-        # Translational axes: outputs p, v, a of each (rows 0..8 reordered below).
-        for k in range(3):
+        for k, axis in enumerate("xyz"):
             wn, zeta, wb, gain = (p.translational_wn[k], p.translational_zeta[k],
                                   p.translational_wb[k], p.translational_gain[k])
             den = np.polymul([1.0, wb], [1.0, 2 * zeta * wn, wn * wn])
-            blocks.append((_with_derivatives([gain, 0.0], den), k))
-        for k in range(3):
+            blocks.append(control.ss(*_with_derivatives([gain, 0.0], den), name=f"{axis}-axis",
+                                     inputs=f"f_{axis}", outputs=[axis, f"v_{axis}", f"a_{axis}"]))
+        for k, (axis, rate) in enumerate(zip(("roll", "pitch", "yaw"), "pqr", strict=True)):
             wn, zeta, gain = p.rotational_wn[k], p.rotational_zeta[k], p.rotational_gain[k]
-            blocks.append((_with_rate([gain, 0.0], [1.0, 2 * zeta * wn, wn * wn]), 3 + k))
+            blocks.append(control.ss(*_with_rate([gain, 0.0], [1.0, 2 * zeta * wn, wn * wn]),
+                                     name=f"{axis}-axis", inputs=rate,
+                                     outputs=[axis, f"{axis}_rate"]))
         wn, zeta = p.tilt_wn, p.tilt_zeta
-        lowpass = ([wn * wn], [1.0, 2 * zeta * wn, wn * wn])
         # Tilt targets: roll from sway (-f_y / g), pitch from surge (+f_x / g). The scaled
         # specific force carries the translational gain, as in the translational channel.
-        roll_tilt = tf2ss(np.array(lowpass[0]) * (-p.translational_gain[1] / G0), lowpass[1])
-        pitch_tilt = tf2ss(np.array(lowpass[0]) * (p.translational_gain[0] / G0), lowpass[1])
-        blocks.append((roll_tilt, 1))
-        blocks.append((pitch_tilt, 0))
-        a = block_diag(*[blk[0] for blk, _ in blocks])
-        n = a.shape[0]
-        b = np.zeros((n, 6))
-        c_rows = []
-        d_rows = []
-        offset = 0
-        for (ab, bb, cb, db), source in blocks:
-            size = ab.shape[0]
-            b[offset:offset + size, source] = bb[:, 0]
-            for r in range(cb.shape[0]):
-                row = np.zeros(n)
-                row[offset:offset + size] = cb[r]
-                drow = np.zeros(6)
-                drow[source] = db[r, 0]
-                c_rows.append(row)
-                d_rows.append(drow)
-            offset += size
-        c_all, d_all = np.array(c_rows), np.array(d_rows)
-        # Rows so far: (p, v, a) for x, y, z; (θ, θ̇) for roll, pitch, yaw; roll tilt, pitch tilt.
-        order = [0, 3, 6, 1, 4, 7, 2, 5, 8, 9, 11, 13, 10, 12, 14, 15, 16]
-        return a, b, c_all[order], d_all[order]
+        for tilt, source, sign, gain in (("roll_tilt", "f_y", -1.0, p.translational_gain[1]),
+                                         ("pitch_tilt", "f_x", 1.0, p.translational_gain[0])):
+            blocks.append(control.ss(*tf2ss([sign * gain * wn * wn / G0],
+                                            [1.0, 2 * zeta * wn, wn * wn]),
+                                     name=tilt, inputs=source, outputs=tilt))
+        washout = control.interconnect(blocks, inplist=list(INPUT_NAMES),
+                                       outlist=list(OUTPUT_NAMES))
+        return washout.A, washout.B, washout.C, washout.D
 
     def system(self, dt: float) -> DiscreteLTI:
         return DiscreteLTI.from_continuous(*self.continuous(), dt, method="foh")
