@@ -31,7 +31,7 @@ def _state(t=1.0, positions=(0.5, 0.0, 0.1, -0.1, 0.0, 0.7, 0.0), schema_ok=True
     (_state(positions=(0.0,) * 8), "8 positions, expected 7"),
     (_state(t=math.nan), "non-finite"),
     (_state(positions=(0.0, 0.0, math.inf, 0.0, 0.0, 0.0, 0.0)), "non-finite"),
-])
+], ids=["garbage", "schema", "6 axes", "8 axes", "nan time", "inf position"])
 def test_an_unreadable_state_is_counted_named_and_not_recorded(tmp_path, data, fault):
     path = tmp_path / "run.db"
     with RunRecorder(path) as runs:
