@@ -49,6 +49,10 @@ nav:
       - Supported aircraft: reference/aircraft.md
       - The robot cell's data: reference/robot-data.md
       - EGM: reference/egm.md
+      - File formats: reference/files.md
+      - The run database: reference/database.md
+      - Exit statuses: reference/exit-codes.md
+      - The link's keys and messages: reference/link.md
       - API: reference/api.md
   - Explanation:
       - Architecture: explanation/architecture.md
