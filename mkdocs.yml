@@ -39,10 +39,12 @@ nav:
       - The robot link: guides/robot-link.md
       - Who may move the robot: guides/link-security.md
       - The whole chain: guides/whole-chain.md
+      - Reading the report: guides/reading-the-report.md
       - Live flights: guides/live-flights.md
       - The 3-D view: guides/view.md
       - Out-the-window visuals: guides/flightgear.md
       - Several hosts: guides/several-hosts.md
+      - Hardware in the loop: guides/hardware-in-the-loop.md
   - Reference:
       - Commands: reference/commands.md
       - Recordings and the CSV layout: reference/recordings.md
