@@ -79,6 +79,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         from pipeline.chain.aircraft_publisher import AircraftPublisher
 
         publishing = AircraftPublisher(Path(args.link) if args.link else None)
+        publishing.wait_for_subscriber()
         sinks[0] = publishing.frame
 
     def on_frame(s, phase) -> None:

@@ -154,9 +154,10 @@ def test_an_insecure_link_is_an_explicit_choice_that_is_warned_about(tmp_path):
 def test_a_second_command_source_is_refused_until_the_first_falls_silent(tmp_path):
     """Two publishers with the chain's role: the second's commands are refused and counted
     while the first streams; once the first has been silent beyond the watchdog, the second
-    takes over, as a hand-over."""
+    takes over, as a hand-over. The watchdog is 1 s here: a host too busy to send the first's
+    next command within it would hand over early, and that is not what is tested."""
     cell = load_cell()
-    with LinkProcesses(tmp_path) as link:
+    with LinkProcesses(tmp_path, LaunchSettings(watchdog=1.0)) as link:
         session = link.open_session("motion")
         first = JointCommandPublisher(session, link.keys, "first")
         second = JointCommandPublisher(session, link.keys, "second")
