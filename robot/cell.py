@@ -134,7 +134,7 @@ def load_cell(path: Path | None = None,
     """The cell described by the TOML file at ``path`` (the shipped cell by default).
     ``check_neutral`` judges the neutral pose of the cell (None when it is fine, else why
     not): its answer is reported against the file's ``neutral.joints_deg`` line
-    (:func:`robot.motion.neutral_check.load_checked_cell` checks it against the collision model)."""
+    (:func:`robot.model.neutral_check.load_checked_cell` checks it against the collision model)."""
     path = Path(path) if path is not None else DEFAULT_CELL
     root = load_toml(path, error=CellConfigError)
     rad = math.radians

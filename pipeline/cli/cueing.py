@@ -39,7 +39,7 @@ def _cmd_cue(args: argparse.Namespace) -> int:
     from pipeline.cueing.metrics import evaluate
     from pipeline.errors import CueInputError
     from robot.model.kinematics import RobotModel
-    from robot.motion.neutral_check import load_checked_cell
+    from robot.model.neutral_check import load_checked_cell
 
     filters = tuned_filters(args)
     source = Path(args.input)

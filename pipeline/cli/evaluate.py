@@ -27,7 +27,7 @@ def _checked(args: argparse.Namespace):
     from pipeline.chain.algorithms import needs_filter, parse_label
     from pipeline.cueing.config import load_config
     from pipeline.evaluate.batch import FlightSource, matrix
-    from robot.motion.neutral_check import load_checked_cell
+    from robot.model.neutral_check import load_checked_cell
 
     scenarios = {"all": list(shipped_scenarios()), "none": []}.get(",".join(args.scenarios),
                                                                    args.scenarios)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 
+from pipeline.chain.algorithms import MPC, parse_label
 from pipeline.errors import PipelineError
 
 EXTRAS = {"mpc": "daqp", "solvers": "osqp", "live": "pygame", "evaluate": "distributed",
@@ -35,8 +36,8 @@ def installed(extra: str) -> bool:
 def needed(args: argparse.Namespace) -> list[tuple[str, str]]:
     """(extra, what needs it) for the command line ``args``."""
     needs = []
-    algos = [getattr(args, "algo", None), *(getattr(args, "algos", None) or [])]
-    if "mpc" in algos:
+    labels = [getattr(args, "algo", None), *(getattr(args, "algos", None) or [])]
+    if any(_algorithm(label) == MPC for label in labels if label):
         needs.append(("mpc", "the MPC (--algo mpc)"))
     if args.command == "view" or getattr(args, "view", False):
         needs.append(("view", "the 3-D view"))
@@ -45,6 +46,13 @@ def needed(args: argparse.Namespace) -> list[tuple[str, str]]:
     if args.command in ("evaluate", "tune") and not getattr(args, "sequential", True):
         needs.append(("evaluate", "a Dask cluster (--sequential runs without one)"))
     return needs
+
+
+def _algorithm(label: str) -> str | None:
+    try:
+        return parse_label(label)[0]
+    except ValueError:  # not a label: the command refuses it itself
+        return None
 
 
 def check(args: argparse.Namespace) -> None:

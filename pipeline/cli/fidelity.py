@@ -40,7 +40,7 @@ def _cmd_omct(args: argparse.Namespace) -> int:
     from pipeline.cueing.omct import BOUNDARIES, DIRECT
     from pipeline.evaluate.omct import run_omct
     from robot.model.kinematics import RobotModel
-    from robot.motion.neutral_check import load_checked_cell
+    from robot.model.neutral_check import load_checked_cell
 
     filters = tuned_filters(args)
     check_outputs([args.cueing, args.filter, args.cell], dirs=[args.out])

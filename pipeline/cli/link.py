@@ -24,7 +24,7 @@ from pipeline.cli.options import (
     tuned_filters,
 )
 from robot.link.serving import stop_on_signals
-from robot.motion.neutral_check import load_checked_cell
+from robot.model.neutral_check import load_checked_cell
 
 
 def _cpu_number(text: str) -> int:

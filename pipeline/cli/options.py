@@ -149,7 +149,7 @@ def add_tuning(parser: argparse.ArgumentParser, former: str | None = None) -> No
 
 def add_cell(parser: argparse.ArgumentParser) -> None:
     """``--cell``: a cell description (whole: it describes one installation)."""
-    _file_option(parser, "--cell", "cell description (default: the shipped robot/data/cell.toml)")
+    _file_option(parser, "--cell", "cell description (default: the shipped robot/data/irb7600-cell.toml)")
 
 
 def add_link(parser: argparse.ArgumentParser, loopback: bool = False,

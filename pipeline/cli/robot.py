@@ -19,7 +19,7 @@ def _cmd_robot_fk(args: argparse.Namespace) -> int:
     from scipy.spatial.transform import Rotation
 
     from robot.model.kinematics import RobotModel
-    from robot.motion.neutral_check import load_checked_cell
+    from robot.model.neutral_check import load_checked_cell
 
     cell = load_checked_cell(args.cell)
     track = cell.track_neutral if args.track is None else args.track / 1000
@@ -43,8 +43,8 @@ def _cmd_robot_ik(args: argparse.Namespace) -> int:
     from aircraft.attitude import rotation as zyx_rotation
     from robot.errors import UnreachablePose
     from robot.model.kinematics import RobotModel
+    from robot.model.neutral_check import load_checked_cell
     from robot.motion.ik import HeadIK
-    from robot.motion.neutral_check import load_checked_cell
 
     cell = load_checked_cell(args.cell)
     x, y, z, roll, pitch, yaw = args.pose

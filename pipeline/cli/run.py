@@ -29,7 +29,7 @@ from pipeline.cli.options import (
 from pipeline.cli.progress import ProgressBar
 from pipeline.cli.view import add_view, follower, open_live
 from pipeline.errors import RunError
-from robot.motion.neutral_check import load_checked_cell
+from robot.model.neutral_check import load_checked_cell
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -11,7 +11,7 @@ from pathlib import Path
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import add_cell, positive_seconds
 from robot.joint_command import in_force
-from robot.motion.neutral_check import load_checked_cell
+from robot.model.neutral_check import load_checked_cell
 
 DEFAULT_PORT = 8080
 

@@ -126,7 +126,7 @@ def _stamp(path: str | None) -> tuple:
 @lru_cache(maxsize=4)
 def _model_of(stamp: tuple):
     from robot.model.kinematics import RobotModel
-    from robot.motion.neutral_check import load_checked_cell
+    from robot.model.neutral_check import load_checked_cell
 
     return RobotModel(load_checked_cell(Path(stamp[0]) if stamp[0] else None))
 

@@ -182,7 +182,10 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     initial = InitialCondition(lat=lat, lon=lon, terrain_msl=rw.elevation, heading=rw.course)
     clock = FrameClock(FRAME_DT, realtime=True)
     last = None if seconds is None else int(np.ceil(seconds / FRAME_DT - 1e-9))
-    with LinkProcesses(directory, LaunchSettings(link=link_file, lockstep=False)) as link:
+    # The bridge guards, and the mock controller plays, the cell the chain plans for.
+    settings = LaunchSettings(link=link_file, cell=Path(chain.robot.model.cell.source),
+                              lockstep=False)
+    with LinkProcesses(directory, settings) as link:
         flight = _Aircraft(aircraft, initial, model_factory)
         state, frames, publisher, prioritised = _State(), 0, None, False
         stack = contextlib.ExitStack()

@@ -323,7 +323,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
         fly(scenario, JSBSimFlightModel, on_frame=lambda sample, _phase: future.append(sample))
     # The link's two processes take turns on one CPU, the flight's thread on the others.
     split = link_split()
-    settings = LaunchSettings(link=link_file, lockstep=not realtime,
+    # The bridge guards, and the mock controller plays, the cell the chain plans for.
+    settings = LaunchSettings(link=link_file, cell=Path(cell.source), lockstep=not realtime,
                               link_cpu=None if split is None else split[0])
     with contextlib.ExitStack() as stack:
         directory = stack.enter_context(run_directory("robocue-run-"))

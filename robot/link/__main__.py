@@ -8,10 +8,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from robot.cell import load_cell
 from robot.errors import RobotError
 from robot.link.config import load_link
 from robot.link.serving import serve_bridge, serve_mock
+from robot.model.neutral_check import load_checked_cell
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         config = load_link(Path(args.link))
-        cell = load_cell(Path(args.cell) if args.cell else None)
+        cell = load_checked_cell(Path(args.cell) if args.cell else None)
         if args.process == "bridge":
             return serve_bridge(config, cell, args.cpu)
         return serve_mock(config, cell, args.cpu, args.start)

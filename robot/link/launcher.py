@@ -56,9 +56,11 @@ class LaunchSettings:
     one) and, where not None, what to use instead of its track channel set-up, cycle [s]
     (the mock's and the bridge's), watchdog [s] and lockstep; the impairment between
     controller and bridge (None: direct); the CPU the bridge and the mock controller share
-    (None: wherever the system puts them)."""
+    (None: wherever the system puts them); the cell file both processes guard and play
+    (None: the shipped cell), the one the chain plans for."""
 
     link: Path | None = None
+    cell: Path | None = None
     track: str | None = None
     mock_cycle: float | None = None
     watchdog: float | None = None
@@ -238,7 +240,8 @@ class LinkProcesses:
     def start(self) -> "LinkProcesses":
         try:
             self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config),
-                                              *self._cpu_args()], self._lifeline)
+                                              *self._cell_args(), *self._cpu_args()],
+                                   self._lifeline)
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
@@ -254,6 +257,10 @@ class LinkProcesses:
             raise
         return self
 
+    def _cell_args(self) -> list[str]:
+        cell = self.settings.cell
+        return [] if cell is None else ["--cell", str(cell)]
+
     def _cpu_args(self) -> list[str]:
         cpu = self.settings.link_cpu
         return [] if cpu is None else ["--cpu", str(cpu)]
@@ -264,7 +271,8 @@ class LinkProcesses:
         where = [] if start is None else ["--start", ",".join(repr(float(v)) for v in start)]
         self.controller = _Process("mock-robot", ["mock-robot", "--link",
                                                   str(self.controller_config), *where,
-                                                  *self._cpu_args()], self._lifeline)
+                                                  *self._cell_args(), *self._cpu_args()],
+                                   self._lifeline)
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:

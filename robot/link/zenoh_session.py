@@ -180,6 +180,8 @@ def open_session(config: LinkConfig, listen: bool = False) -> zenoh.Session:
     """A Zenoh session for one of robocue's processes (see :func:`session_config`)."""
     try:
         return zenoh.open(session_config(config, listen))
+    except LinkConfigError:
+        raise  # names the file already
     except Exception as exc:
         raise LinkConfigError(f"{config.source}: cannot open a Zenoh session: {exc}") from None
 

@@ -6,7 +6,7 @@ import pytest
 
 from robot.cell import DEFAULT_CELL, load_cell
 from robot.errors import CellConfigError
-from robot.motion.neutral_check import load_checked_cell
+from robot.model.neutral_check import load_checked_cell
 
 
 def test_shipped_cell():

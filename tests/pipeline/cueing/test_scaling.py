@@ -12,7 +12,8 @@ ROT = PolynomialScaling(3.14, 1.57, 0.785, 0.1)
 
 
 def test_worked_coefficients():
-    """REFERENCE §2: X gives p2 = 0.15, p3 = -0.025; Y/Z give p2 = -0.016667, p3 = 0.000926."""
+    """The scaling polynomial's worked example: X gives p2 = 0.15, p3 = -0.025; Y/Z give
+    p2 = -0.016667, p3 = 0.000926."""
     assert X.coefficients == pytest.approx((0.0, 1.0, 0.15, -0.025))
     assert Y.coefficients == pytest.approx((0.0, 0.2, -0.016667, 0.000926), abs=1e-6)
 

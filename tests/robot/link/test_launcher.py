@@ -166,3 +166,38 @@ def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
     assert config.zenoh.listen[0].startswith("tcp/127.0.0.1:")
     assert config.zenoh.config.parent == processes.credentials.directory
     assert not config.zenoh.insecure
+
+
+def test_the_cell_file_given_is_the_one_the_bridge_guards_and_the_mock_plays(tmp_path):
+    """A cell whose track is usable from 0.6 m and stands at 0.7 m: the mock controller's
+    robot starts there, and the bridge refuses a command the shipped cell would allow (the
+    track at 0.55 m, outside this cell's working range): they hold the robot to the cell
+    the chain plans for."""
+    import numpy as np
+
+    from robot.cell import DEFAULT_CELL, load_cell
+    from robot.joint_command import JointCommand
+    from robot.link.command_publisher import JointCommandPublisher
+    from robot.link.messages import JointState, decode
+
+    text = DEFAULT_CELL.read_text()
+    text = text.replace("usable_range_mm = [0, 1000]", "usable_range_mm = [600, 1000]")
+    text = text.replace("neutral_mm = 500 ", "neutral_mm = 700 ")
+    path = tmp_path / "narrow-cell.toml"
+    path.write_text(text)
+    cell = load_cell(path)
+    assert cell.neutral[0] == 0.7 and cell.lower[0] == 0.6
+    states = []
+    with LinkProcesses(tmp_path / "run", LaunchSettings(cell=path)) as link:
+        link.watch(link.keys.joint_state, lambda s: states.append(s.payload.to_bytes()))
+        link.wait_for(lambda c: c.controller_status.replies > 50 and states, 10, "served")
+        assert abs(decode(JointState, states[-1]).positions[0] - 0.7) < 1e-9
+        publisher = JointCommandPublisher(link.open_session("motion"), link.keys, "test")
+        position = cell.neutral.copy()
+        position[0] = 0.55
+        zeros = np.zeros((1, 7))
+        publisher.put(JointCommand(0.0, 0.004, position[None, :], zeros, zeros))
+        link.wait_for(lambda c: c.bridge_status.commands_refused > 0, 10, "the refusal")
+        assert any("track): setpoint outside the working limits" in e
+                   for e in link.bridge_status.events)
+        assert link.controller_status.faults == 0
