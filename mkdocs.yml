@@ -61,7 +61,7 @@ nav:
       - The cueing models: explanation/cueing-models.md
       - Motion fidelity: explanation/fidelity.md
       - The joint-space MPC: explanation/mpc.md
-      - Safety of the aircraft side: explanation/safety.md
+      - Safety, layer by layer: explanation/safety.md
       - Mutation testing: explanation/mutation-testing.md
       - Layout: explanation/layout.md
   - Benchmarks: benchmarks.md

@@ -135,7 +135,8 @@ def main() -> int:
             bridge.terminate()
             out, _ = bridge.communicate(timeout=20)
         status = json.loads(out.strip().splitlines()[-1])
-        print("bridge:", {k: status.get(k) for k in ("replies", "dropped_foreign",
+        # The bridge's JSON leaves out counters that are zero (protobuf's JSON form).
+        print("bridge:", {k: status.get(k, 0) for k in ("replies", "dropped_foreign",
                                                       "dropped_malformed", "reply_p99_us",
                                                       "reply_max_us")})
     return 0

@@ -21,8 +21,8 @@ from robot.link.udp_impairment import Impairment
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minutes", type=float, default=10.0)
+    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    parser.add_argument("--minutes", type=float, default=10.0, help="how long (default 10)")
     parser.add_argument("--loss", type=float, default=0.0, help="EGM packet loss (0..1)")
     args = parser.parse_args()
     settings = LaunchSettings(impairment=Impairment(loss=args.loss, seed=1) if args.loss else None)
@@ -36,7 +36,7 @@ def main() -> None:
                   f"faults {c.faults}  missed {c.missed_replies}", flush=True)
         time.sleep(0.3)
         bridge, controller = cell.bridge_status, cell.controller_status
-    print(f"duration            {args.minutes:.1f} min at {1 / 0.004:.0f} Hz, loss {args.loss:.0%}")
+    print(f"duration            {args.minutes:g} min at {1 / 0.004:.0f} Hz, loss {args.loss:.0%}")
     print(f"controller cycles   {controller.cycles}, replies {controller.replies}")
     print(f"faults              {controller.faults} {controller.fault}")
     print(f"cycles w/o reply    {controller.missed_replies} "

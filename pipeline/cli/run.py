@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import sys
 from pathlib import Path
 
 from aircraft.output_path import check_outputs
@@ -183,7 +184,23 @@ def _cmd_live(args: argparse.Namespace) -> int:
     if recording is not None:
         result |= {"database": str(out), "run_id": recording.run_id}
     print(json.dumps(result), flush=True)
-    return 0 if outcome.controller_faults == 0 else 1
+    failure = live_failure(outcome)
+    if failure:
+        print(f"robocue live: failed: {failure}", file=sys.stderr, flush=True)
+        return 1
+    return 0
+
+
+def live_failure(outcome) -> str:
+    """Why a live flight failed (empty when it did not): the controller faulted, or the
+    flight ended held after a divergence of the flight model that was never reset."""
+    reasons = []
+    if outcome.controller_faults:
+        reasons.append(f"the controller faulted {outcome.controller_faults} time(s) "
+                       f"(bridge {outcome.bridge_state})")
+    if outcome.diverged:
+        reasons.append("the flight model diverged and the flight ended held, never reset")
+    return "; ".join(reasons)
 
 
 def _progress(t: float, played: float | None) -> tuple[float, str]:

@@ -4,10 +4,9 @@
 The table: the verdict; what the robot delivered (the controller's feedback through the
 forward kinematics) and beside it what its setpoints asked for; how the robot followed them
 and every lapse; the cell's use; the controller's and the bridge's account. Figures: aircraft
-against simulator sensed signals per channel; the head pose (displacement and rotation)
-against the workspace budget; every axis's setpoints against its limits with the
-controller's feedback (on the setpoints' clock) and the lapses shaded; the latency histograms
-per stage and of the whole frame.
+against simulator sensed signals per channel; the head pose (displacement and rotation);
+every axis's setpoints against its limits with the controller's feedback (on the setpoints'
+clock) and the lapses shaded; the latency histograms per stage and of the whole frame.
 """
 
 from __future__ import annotations

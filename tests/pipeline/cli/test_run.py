@@ -67,3 +67,18 @@ def test_live_view_from_a_fresh_interpreter(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert f"view: http://127.0.0.1:{port}" in proc.stdout.splitlines()
     assert json.loads(proc.stdout.splitlines()[-1])["frames"] == 61
+
+
+@pytest.mark.parametrize("faults, diverged, reason", [
+    (0, False, ""),
+    (2, False, "the controller faulted 2 time(s) (bridge holding)"),
+    (0, True, "the flight model diverged and the flight ended held, never reset"),
+])
+def test_a_failed_live_flight_says_why(faults, diverged, reason):
+    """A live flight whose controller faulted, or that ended held after a divergence, fails
+    (exit 1) and says why on one line; a clean one does not."""
+    from pipeline.cli.run import live_failure
+    from pipeline.live.flight import LiveOutcome
+
+    outcome = LiveOutcome(600, 0, 0.0, 500, 0, 0, 0, faults, "holding", int(diverged), diverged)
+    assert live_failure(outcome) == reason
