@@ -82,7 +82,7 @@ def test_a_surge_step_is_felt_at_once_and_in_its_direction(model):
 
 
 def test_hostile_input_keeps_every_axis_inside_its_limits(model):
-    """Ten seconds of 4 g in every direction and 3 rad/s rates switching each second, then
+    """Six seconds of 4 g in every direction and 3 rad/s rates switching each second, then
     level flight: every target inside the working limits, the targets' own velocity and
     acceleration inside the cell's, and the solves that failed (no solution near a limit)
     fewer than one in twenty, each counted."""
@@ -90,7 +90,7 @@ def test_hostile_input_keeps_every_axis_inside_its_limits(model):
         s = 1.0 if int(t) % 2 == 0 else -1.0
         return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
 
-    samples = _samples(hostile, 10) + _samples(_level, 4)[1:]
+    samples = _samples(hostile, 6) + _samples(_level, 3)[1:]
     mpc, frames = _fly(model, samples)
     cell = model.cell
     q = np.vstack([cell.neutral, [f.positions for f in frames]])

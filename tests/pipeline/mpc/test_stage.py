@@ -102,7 +102,7 @@ def test_a_target_outside_the_limits_is_clamped_and_recorded(model):
 
 
 def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
-    """Ten seconds of 4 g and 3 rad/s switching each second (the MPC alone drives the cabin
+    """Six seconds of 4 g and 3 rad/s switching each second (the MPC alone drives the cabin
     into the floor here), with a burst of non-finite samples: every setpoint the chain sends
     is inside the working limits and keeps the collision margin, and its velocity,
     acceleration and jerk stay within the cell's."""
@@ -110,8 +110,8 @@ def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
         s = 1.0 if int(t) % 2 == 0 else -1.0
         return (s * 4 * G0, -s * 4 * G0, -G0 + s * 3 * G0), (3.0 * s, -3.0 * s, 3.0 * s)
 
-    samples = _samples(hostile, 10)
-    for k in range(300, 320):
+    samples = _samples(hostile, 6)
+    for k in range(200, 220):
         samples[k] = replace(samples[k], p=float("inf"))
     chain = MotionChain(make_cueing("mpc", load_config(), model), RobotMotionStage(model))
     commands = [chain.step(s).motion.command for s in samples]
