@@ -93,8 +93,14 @@ class Scenario:
         return [spec.build() for spec in self.phases]
 
     def with_aircraft(self, name: str) -> "Scenario":
-        """The same scenario flown by another supported aircraft."""
-        aircraft_profile(name)
+        """The same scenario flown by another supported aircraft (one with the engine each
+        phase fails, if one does)."""
+        engines = aircraft_profile(name).engines
+        for phase in self.phases:
+            engine = dict(phase.params).get("fail_engine")
+            if engine is not None and engine >= engines:
+                raise ConfigError(f"scenario {self.name}: phase {phase.kind} fails engine "
+                                    f"{engine}; the {name} has {engines}")
         return dataclasses.replace(self, aircraft=name)
 
 
@@ -132,7 +138,7 @@ def _parse_waypoints(table: Table) -> tuple[guidance.Waypoint, ...]:
     return tuple(points)
 
 
-def _parse_phase(table: Table, index: int) -> PhaseSpec:
+def _parse_phase(table: Table, index: int, engines: int) -> PhaseSpec:
     kind = table.string("kind", tuple(PHASE_KINDS))
     cls = PHASE_KINDS[kind]
     fields = _phase_fields(cls)
@@ -144,6 +150,12 @@ def _parse_phase(table: Table, index: int) -> PhaseSpec:
             params[key] = _parse_waypoints(table)
         elif key in fields and key != "waypoints":
             params[key] = _parse_value(table, key, fields[key])
+    if kind == "legs" and "waypoints" not in params:
+        raise table.error("waypoints", "needs at least one waypoint")
+    engine = params.get("fail_engine")
+    if engine is not None and not 0 <= engine < engines:
+        raise table.error("fail_engine", f"engine {engine} of an aircraft with {engines} "
+                          f"(0 .. {engines - 1})")
     table.finish()
     return PhaseSpec(kind, tuple(params.items()))
 
@@ -185,7 +197,7 @@ def parse_scenario(path: Path, name: str | None = None) -> Scenario:
     root = load_toml(path)
     aircraft = root.string("aircraft")
     try:
-        aircraft_profile(aircraft)
+        engines = aircraft_profile(aircraft).engines
     except AircraftError as exc:
         raise root.error("aircraft", str(exc)) from None
     try:
@@ -193,7 +205,7 @@ def parse_scenario(path: Path, name: str | None = None) -> Scenario:
     except ConfigError as exc:
         raise root.error("runway", str(exc)) from None
     initial = _parse_initial(root.table("initial"), rw)
-    phases = tuple(_parse_phase(t, i) for i, t in enumerate(root.tables("phase")))
+    phases = tuple(_parse_phase(t, i, engines) for i, t in enumerate(root.tables("phase")))
     if not phases:
         raise root.error("phase", "a scenario needs at least one [[phase]]")
     scenario = Scenario(

@@ -153,10 +153,27 @@ def test_with_unknown_aircraft():
         load_scenario("cruise-1c").with_aircraft("boeing-999")
 
 
-def test_waypoints_need_points(tmp_path):
-    text = GOOD + '\n[[phase]]\nkind = "legs"\nwaypoints = []\n'
+@pytest.mark.parametrize("waypoints", ["waypoints = []\n", ""])
+def test_waypoints_need_points(tmp_path, waypoints):
+    """A legs phase with an empty list of waypoints, or none at all, is refused on load (it
+    would end at once)."""
+    text = GOOD + '\n[[phase]]\nkind = "legs"\n' + waypoints
     with pytest.raises(ConfigError, match="waypoints: needs at least one waypoint"):
         load_scenario(str(_write(tmp_path, text)))
+
+
+def test_an_engine_the_aircraft_does_not_have_is_refused_on_load(tmp_path):
+    """Failing engine 1 of the single-engine C172P is a mistake of the file, said before
+    anything flies; so is flying a scenario that fails the 737's second engine with it."""
+    text = GOOD + '\n[[phase]]\nkind = "timed"\nduration_s = 5\nfail_engine = 1\n'
+    with pytest.raises(ConfigError, match="fail_engine: engine 1 of an aircraft with 1"):
+        load_scenario(str(_write(tmp_path, text)))
+    assert load_scenario(str(_write(tmp_path, text.replace("fail_engine = 1",
+                                                           "fail_engine = 0"))))
+    failing = GOOD.replace('"c172p"', '"737"') + (
+        '\n[[phase]]\nkind = "timed"\nduration_s = 5\nfail_engine = 1\n')
+    with pytest.raises(ConfigError, match="fails engine 1; the c172p has 1"):
+        load_scenario(str(_write(tmp_path, failing))).with_aircraft("c172p")
 
 
 def test_error_line_is_that_of_the_phase_at_fault(tmp_path):
