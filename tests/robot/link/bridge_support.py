@@ -110,14 +110,22 @@ class Publisher:
 
 
 class Listener:
-    """Everything published on one key, as bytes, from a session of its own."""
+    """Everything published on one key, as bytes, from a session of its own; made once the
+    started bridge's publisher of that key knows of it (a busy host connects the sessions
+    late, and what is published before that reaches nobody)."""
 
-    def __init__(self, bridge: EgmBridge, key: str):
+    def __init__(self, bridge: EgmBridge, key: str, timeout: float = 10.0):
         self.samples: list[bytes] = []
         self.times: list[float] = []
         self._lock = threading.Lock()
         self.session = open_session(bridge.config)
         self.subscriber = self.session.declare_subscriber(key, self._take)
+        publisher = next((p for p in getattr(bridge, "_publishers", {}).values()
+                          if str(p.key_expr) == key), None)
+        deadline = time.monotonic() + timeout
+        while (publisher is not None and not publisher.matching_status.matching
+               and time.monotonic() < deadline):
+            time.sleep(0.01)
 
     def _take(self, sample) -> None:
         with self._lock:
