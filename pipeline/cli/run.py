@@ -12,6 +12,7 @@ from pathlib import Path
 from aircraft.output_path import check_outputs
 from aircraft.recording import check_run_database
 from aircraft.scenario import load_scenario
+from pipeline.chain.algorithms import MPC
 from pipeline.cli.link import stop_on_signals
 from pipeline.cli.options import (
     add_algorithm,
@@ -88,8 +89,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print("  delivered vs aircraft false/missed/reversed " + ", ".join(
             f"{a} {c.false_cues}/{c.missing_cues}/{c.reversals}" for a, c in d.channels.items()))
     print(f"  following            {s.following.describe()}")
+    budget = ("the MPC keeps the axes' ranges, not the washout's Cartesian budget"
+              if s.algorithm.startswith(MPC) else
+              "inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
     print("  peak displacement    " + ", ".join(f"{v:.3f}" for v in s.workspace.peak_displacement_m)
-          + " m; inside budget " + ("yes" if s.workspace.inside_budget else "NO"))
+          + f" m; {budget}")
+    print(f"  range used (peak)    {s.closest_to_a_limit.describe_use()}")
     print(f"  closest to a limit   axis {s.closest_to_a_limit.axis} at "
           f"{s.closest_to_a_limit.fraction_of_range * 100:.1f} % of its range; "
           f"limit violations {s.limit_violations}")

@@ -94,6 +94,19 @@ def near_obstacles(collision: CollisionFilter, levers: np.ndarray,
     return inside, closest
 
 
+def range_use(positions: np.ndarray, cell: Cell) -> tuple[float, ...]:
+    """Each axis's peak excursion from neutral in ``positions`` (rows of seven axes), as a
+    share of the way from neutral to its working limit on that side (an axis whose neutral
+    is at a limit counts its excursion toward it as used up, 1.0)."""
+    def share(excursion: np.ndarray, room: np.ndarray) -> np.ndarray:
+        safe = np.where(room > 0, room, 1.0)
+        return np.where(room > 0, excursion / safe, np.where(excursion > 0, 1.0, 0.0))
+
+    above = share(np.maximum(positions - cell.neutral, 0.0), cell.upper - cell.neutral)
+    below = share(np.maximum(cell.neutral - positions, 0.0), cell.neutral - cell.lower)
+    return tuple(float(v) for v in np.maximum(above, below).max(axis=0))
+
+
 def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotModel) -> RunSummary:
     """The summary of ``flown``: sensed fidelity from its cues; of the motion the robot
     delivered (its feedback through the forward kinematics of ``model``), and beside it of
@@ -128,7 +141,7 @@ def summarise(flown: FlownRun, config: CueingConfig, cell: Cell, model: RobotMod
         following=following,
         workspace=metrics.workspace,
         closest_to_a_limit=LimitApproach(int(np.argmin(margin.min(axis=0))),
-                                         float(margin.min())),
+                                         float(margin.min()), range_use(positions, cell)),
         closest_to_an_obstacle_m=float(closest_obstacle),
         inside_collision_margin=inside_margin,
         limit_violations=int(np.sum((positions < cell.lower) | (positions > cell.upper))),

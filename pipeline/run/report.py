@@ -162,6 +162,7 @@ def _summary_rows(summary) -> list[tuple[str, str]]:
     rows += [
         ("peak head displacement", ", ".join(f"{v:.3f}" for v in
                                              summary.workspace.peak_displacement_m) + " m"),
+        ("peak use of each axis's range", summary.closest_to_a_limit.describe_use()),
         ("closest approach to a limit",
          f"axis {summary.closest_to_a_limit.axis}, "
          f"{summary.closest_to_a_limit.fraction_of_range * 100:.1f} % of its range"),

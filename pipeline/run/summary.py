@@ -39,10 +39,18 @@ class ChannelFidelity:
 @dataclass(frozen=True, slots=True)
 class LimitApproach:
     """The axis (0 track, 1-6 joints) that came closest to a working limit, and how close
-    (fraction of its range)."""
+    (fraction of its range); and each axis's peak use of its range: its largest excursion
+    from neutral as a share of the way from neutral to the limit on that side (1.0: at the
+    limit), the measure of the workspace for cueing that plans in the axes (the MPC)."""
 
     axis: int
     fraction_of_range: float
+    range_use: tuple[float, ...] = ()
+
+    def describe_use(self) -> str:
+        """'track 47 %, q1 12 %, ...'."""
+        return ", ".join(f"{'track' if k == 0 else f'q{k}'} {use * 100:.0f} %"
+                         for k, use in enumerate(self.range_use))
 
 
 @dataclass(frozen=True, slots=True)

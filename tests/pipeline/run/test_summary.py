@@ -2,6 +2,9 @@
 
 import json
 
+import numpy as np
+import pytest
+
 from pipeline.cueing.metrics import WorkspaceUse
 from pipeline.run.delivered import DeliveredChannel, DeliveredMotion
 from pipeline.run.following import Following, Lapse
@@ -65,7 +68,8 @@ def test_the_json_is_plain_data_in_field_order():
     assert json.loads(json.dumps(plain)) == plain
     assert plain["workspace"]["peak_displacement_m"] == [0.1, 0.0, 0.0]
     assert plain["stage_latency"]["robot"] == {"p50_us": 150.0, "p99_us": 199.0, "max_us": 200.0}
-    assert plain["closest_to_a_limit"] == {"axis": 5, "fraction_of_range": 0.127}
+    assert plain["closest_to_a_limit"] == {"axis": 5, "fraction_of_range": 0.127,
+                                           "range_use": []}
     assert plain["delivered"]["channels"]["x"]["correlation_with_cue"] == 0.97
     assert plain["setpoints"]["channels"]["x"]["correlation_with_cue"] == 0.99
     assert plain["delivered"]["largest_position_deviation_m"] == 0.001
@@ -76,3 +80,19 @@ def test_the_json_is_plain_data_in_field_order():
         "perceived_correlation": 0.9, "perceived_rms_error": 0.1, "false_cues": 2,
         "false_cue_s": 0.5, "missing_cues": 1, "missing_cue_s": 0.25, "reversals": 0,
         "reversed_cue_s": 0.0}
+
+
+def test_each_axis_reports_its_peak_use_of_its_range():
+    """An axis's peak excursion from neutral is read against the limit on its own side:
+    the track 0.3 m above a neutral 0.5 m below a limit is 60 % used, joint 2 a quarter of
+    the way down to its lower limit 25 %; axes at neutral use none."""
+    from pipeline.run.analysis import range_use
+    from robot.cell import load_cell
+
+    cell = load_cell()
+    positions = np.tile(cell.neutral, (3, 1))
+    positions[1, 0] = cell.neutral[0] + 0.6 * (cell.upper[0] - cell.neutral[0])
+    positions[2, 2] = cell.neutral[2] - 0.25 * (cell.neutral[2] - cell.lower[2])
+    use = range_use(positions, cell)
+    assert use == pytest.approx((0.6, 0.0, 0.25, 0.0, 0.0, 0.0, 0.0))
+    assert LimitApproach(0, 0.2, use).describe_use().startswith("track 60 %, q1 0 %, q2 25 %")
