@@ -82,7 +82,7 @@ LIMIT_FRAMES = 2
 speed."""
 
 STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2
-"""The horizon's steps [s]: four frames, then 50, 150 and 300 ms (2.17 s in all)."""
+"""The horizon's steps [s]: four frames, then 50, 150 and 300 ms (1.87 s in all)."""
 
 
 @dataclass(frozen=True, slots=True)
