@@ -21,8 +21,8 @@ Commands are taken in their publisher's numbering: one numbered below the newest
 late (or a duplicate) and dropped; a gap in the numbering (commands lost on the way) is
 bridged by the interpolation when the setpoints on both sides are close enough in time.
 
-Every reference passes :class:`robot.link.limit_guard.LimitGuard` (and, when the player has one,
-:class:`robot.link.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
+Every reference passes :class:`robot.model.limit_guard.LimitGuard` (and, when the player has one,
+:class:`robot.model.clearance_guard.ClearanceGuard`) before it is returned; one that would not is
 replaced by the start of a stop from the last good one. A stop itself is the last resort:
 it is sent clipped to the working limits even if the limit guard finds fault with it
 (``braking_faults``; the checks on the references before it keep this from happening).
@@ -37,13 +37,13 @@ import numpy as np
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, Synchronization
 
 from robot.cell import Cell
-from robot.link.clearance_guard import ClearanceGuard
 from robot.link.command_numbers import PublisherNumbers
 from robot.link.config import BridgeSettings
-from robot.link.limit_guard import LimitGuard
 from robot.link.messages import ReceivedCommand
 from robot.link.playback import Reference, brake, sample
+from robot.model.clearance_guard import ClearanceGuard
 from robot.model.kinematics import RobotModel
+from robot.model.limit_guard import LimitGuard
 from robot.speed_window import velocity_window
 
 WAITING, RESUMING, FOLLOWING, STOPPING, HOLDING = (

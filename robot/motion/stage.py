@@ -17,8 +17,10 @@ import numpy as np
 from aircraft.flight_model import FRAME_DT
 from robot.joint_command import JointCommand
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
+from robot.model.clearance_guard import ClearanceGuard
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
+from robot.model.limit_guard import LimitGuard
 from robot.motion.ik import HeadIK
 from robot.motion.trajectory import TrajectoryLimiter
 
@@ -60,6 +62,10 @@ class RobotMotionStage:
         self.levers = chain_levers(model)
         # Spares most frames their collision queries (see robot/model/clearance_anchor.py).
         self.anchor = ClearanceAnchor(self.collision, self.levers)
+        # The bridge's own check of every reference (the step from the last one and the
+        # stop the robot could still make from it): a frame is sent only if it passes, so
+        # that the chain and the link agree on what is clear.
+        self.link_check = ClearanceGuard(model, LimitGuard(model.cell, self.limiter.cycle))
         self.events: list[MotionEvent] = []
         self.reset()
 
@@ -115,11 +121,11 @@ class RobotMotionStage:
         # it starts, each setpoint, where the axes would come to rest braking from its end,
         # and the target itself. Most frames are vouched for by the clearance anchor alone.
         snapshot = self.limiter.snapshot()
-        start = np.array(snapshot[0])
+        start, start_v = np.array(snapshot[0]), np.array(snapshot[1])
         command = self.limiter.step(q)
         stop = self.limiter.stop_point()
         touched = np.vstack((start, command.positions, stop, q))
-        if self.anchor.cover(touched, extra):
+        if self.anchor.cover(touched, extra) and self._link_passes(start, start_v, command):
             safe = q
             self.collision.accept(safe)
             verified = True
@@ -135,8 +141,9 @@ class RobotMotionStage:
                     f"{event.distance:.3f} m; kept {event.fraction:.2f} of the step")))
             command = self.limiter.step(safe)
             end, stop = command.positions[-1], self.limiter.stop_point()
-            verified = ((self.collision.safe(end, extra) and self.collision.safe(stop, extra))
-                        or self._path_keeps_margin(start, command.positions, stop))
+            verified = (((self.collision.safe(end, extra) and self.collision.safe(stop, extra))
+                         or self._path_keeps_margin(start, command.positions, stop))
+                        and self._link_passes(start, start_v, command))
         if not verified:
             # Otherwise the axes brake toward where they are, a stop the previous frame verified.
             self.limiter.restore(snapshot)
@@ -148,6 +155,17 @@ class RobotMotionStage:
                 f"t={t:.3f} s: the planned motion would not keep the margin; braking")))
         self._q = safe
         return MotionFrame(safe, command, reached)
+
+    def _link_passes(self, start: np.ndarray, start_velocity: np.ndarray,
+                     command: JointCommand) -> bool:
+        """Whether the bridge's clearance check passes every setpoint of ``command`` in turn,
+        from the limiter's state at the frame's start (position [m, rad], velocity)."""
+        position, velocity = start, start_velocity
+        for p, v in zip(command.positions, command.velocities, strict=True):
+            if self.link_check.check(p, v, position, velocity) is not None:
+                return False
+            position, velocity = p, v
+        return True
 
     def _path_keeps_margin(self, start: np.ndarray, setpoints: np.ndarray,
                            stop: np.ndarray) -> bool:

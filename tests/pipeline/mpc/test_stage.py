@@ -14,9 +14,11 @@ from pipeline.chain.algorithms import make_cueing
 from pipeline.chain.motion_chain import MotionChain
 from pipeline.cueing.config import load_config
 from robot.cell import load_cell
+from robot.model.clearance_guard import ClearanceGuard
 from robot.model.collision import CollisionFilter
 from robot.model.head_motion import head_motion
 from robot.model.kinematics import RobotModel
+from robot.model.limit_guard import LimitGuard
 from robot.motion.stage import RobotMotionStage
 from tests.pipeline.mpc.test_problem import _samples
 
@@ -115,6 +117,7 @@ def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
         samples[k] = replace(samples[k], p=float("inf"))
     chain = MotionChain(make_cueing("mpc", load_config(), model), RobotMotionStage(model))
     commands = [chain.step(s).motion.command for s in samples]
+    times = [s.t for s in samples]
     positions = np.vstack([c.positions for c in commands])
     cell = model.cell
     assert np.all(positions >= cell.lower) and np.all(positions <= cell.upper)
@@ -128,3 +131,15 @@ def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
         bound = np.array([getattr(a, limit) for a in cell.axes])
         assert np.all(np.abs(values) <= bound * 1.01 + 1e-9), limit
     assert any(e.kind == "input-rejected" for e in chain.cueing.events)
+    # The bridge's own clearance check, reference by reference, refuses nothing the robot
+    # stage planned as motion: at most a reference of a frame the stage itself braked in
+    # (braking from speed, where the bridge brakes too).
+    guard = ClearanceGuard(model, LimitGuard(cell, cycle))
+    braked = {e.t for e in chain.robot.events if e.message.endswith("braking")}
+    previous, refused = (cell.neutral, np.zeros(7)), set()
+    for t, command in zip(times, commands, strict=True):
+        for p, v in zip(command.positions, command.velocities, strict=True):
+            if guard.check(p, v, *previous) is not None:
+                refused.add(t)
+            previous = (p, v)
+    assert refused <= braked, sorted(refused - braked)

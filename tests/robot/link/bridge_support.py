@@ -41,8 +41,9 @@ def make_bridge(tmp_path, track: str = "same", lockstep: bool = False,
     return EgmBridge(load_link(path), load_cell())
 
 
-def controller(address: str = "127.0.0.1", port: int = 0, timeout: float = 0.3) -> socket.socket:
-    """A UDP socket playing the robot controller."""
+def controller(address: str = "127.0.0.1", port: int = 0, timeout: float = 2.0) -> socket.socket:
+    """A UDP socket playing the robot controller; a reply is waited for ``timeout`` [s] (a
+    busy host answers late, and a test expecting none says how long it waits)."""
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((address, port))
     sock.settimeout(timeout)

@@ -50,7 +50,7 @@ def test_egm_from_a_foreign_address_is_ignored(bridge):
     cell = load_cell()
     good = robot_bytes(1, 0, cell.neutral, cell.neutral, True, "running", "running", 0.0)
     with controller("127.0.0.2") as sock:
-        assert exchange(sock, bridge, good) is None
+        assert exchange(sock, bridge, good, timeout=0.3) is None
     assert bridge.counts["dropped_foreign"] == 1 and bridge.counts["replies"] == 0
 
 
@@ -257,7 +257,7 @@ def test_a_controller_back_on_a_new_port_after_a_silence_is_a_new_session(bridge
                                "running", n * 0.004)
             assert exchange(first, bridge, data) is not None
         early = robot_bytes(1, 0, settled, settled, True, "running", "running", 0.0)
-        assert exchange(second, bridge, early) is None  # still foreign
+        assert exchange(second, bridge, early, timeout=0.3) is None  # still foreign
         time.sleep(0.4)
         replies = [exchange(second, bridge, robot_bytes(n + 1, n * 4, settled, settled, True,
                                                          "running", "running", n * 0.004))
@@ -313,10 +313,10 @@ def test_a_repeated_or_overtaken_egm_message_is_not_answered(bridge):
             assert exchange(sock, bridge, message(n)) is not None
             sock.settimeout(0.05)
             unanswered += exchange(sock, bridge, message(n)) is None
-            sock.settimeout(0.3)
+            sock.settimeout(2.0)
         sock.settimeout(0.05)
         late = exchange(sock, bridge, message(5))
-        sock.settimeout(0.3)
+        sock.settimeout(2.0)
         assert exchange(sock, bridge, message(11)) is not None  # the stream goes on
     time.sleep(0.05)  # the bridge counts a reply just after sending it
     assert unanswered == 10 and late is None

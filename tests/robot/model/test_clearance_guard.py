@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from robot.cell import load_cell
-from robot.link.clearance_guard import BRAKING_SAMPLES, ClearanceGuard
-from robot.link.limit_guard import LimitGuard
+from robot.model.clearance_guard import BRAKING_SAMPLES, ClearanceGuard
 from robot.model.kinematics import RobotModel
+from robot.model.limit_guard import LimitGuard
 
 CYCLE = 0.004
 

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig
 
 from robot.cell import load_cell
-from robot.link.limit_guard import LimitGuard
+from robot.model.limit_guard import LimitGuard
 
 
 @pytest.fixture

@@ -1,5 +1,6 @@
-"""The bridge's own collision check on every outgoing reference, independent of the robot
-motion stage (the last layer before the controller, beside the limit guard).
+"""The bridge's own collision check on every outgoing reference (the last layer before the
+controller, beside the limit guard), kept beside the cell's model so that the robot motion
+stage can plan against it: the stage sends a frame only if every setpoint would pass.
 
 A joint-command stream that keeps every limit can still put the cabin into the track: a
 publisher other than the motion stage, or a motion stage with a wrong cell. So the motion of
@@ -24,10 +25,10 @@ from __future__ import annotations
 import numpy as np
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization, Trajectory
 
-from robot.link.limit_guard import LimitGuard
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
+from robot.model.limit_guard import LimitGuard
 
 BRAKING_SAMPLES = 8
 """Instants at which a braking path too long for one box is followed (from the reference to
