@@ -83,11 +83,13 @@ class ClearanceGuard:
         return position + self.limits.braking_travel(velocity, previous_velocity)
 
     def check(self, position: np.ndarray, velocity: np.ndarray, previous_position: np.ndarray,
-              previous_velocity: np.ndarray) -> str | None:
+              previous_velocity: np.ndarray, stop: np.ndarray | None = None) -> str | None:
         """None when the step from the previous reference and the braking from this one keep
         the margin (or, inside it already, come no closer), else why not (one line, naming
-        the closest pair and its distance [m])."""
-        stop = self.stop_point(position, velocity, previous_velocity)
+        the closest pair and its distance [m]). ``stop``: the reference's :meth:`stop_point`
+        when the caller has it already."""
+        if stop is None:
+            stop = self.stop_point(position, velocity, previous_velocity)
         if not np.isfinite(stop).all():
             return "non-finite reference"
         if self.anchor.cover(np.vstack((previous_position, position, stop))):

@@ -36,10 +36,11 @@ class LimitGuard:
         self._a_twice, self._j_twice = np.tile(self.a_max, 2), np.tile(self.j_max, 2)
         self._last_travel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
-    def _braking_distance(self, speed: np.ndarray, d: np.ndarray) -> np.ndarray:
+    def _braking_distance(self, speed: np.ndarray, d: np.ndarray, a: np.ndarray,
+                          j: np.ndarray) -> np.ndarray:
         """Distance of a time-optimal jerk-limited stop from ``speed`` (≥ 0) while already
-        decelerating at ``d`` (0 ≤ d ≤ a); the axes twice over (2n values)."""
-        a, j = self._a_twice, self._j_twice
+        decelerating at ``d`` (0 ≤ d ≤ a), at acceleration ``a`` and jerk ``j`` (any shape,
+        element by element)."""
         # Fast: the deceleration grows from d to a, stays there, then eases off to zero.
         t1 = (a - d) / j
         v1 = speed - d * t1 - 0.5 * j * t1 * t1
@@ -62,8 +63,10 @@ class LimitGuard:
     def stopping_distance(self, speed: np.ndarray, along: np.ndarray) -> np.ndarray:
         """Per axis, the furthest [m, rad] a time-optimal jerk-limited stop goes from
         ``speed`` (≥ 0) with ``along`` the acceleration in the direction of motion (> 0
-        speeding up, < 0 already braking), at the cell's acceleration and jerk."""
+        speeding up, < 0 already braking), at the cell's acceleration and jerk; ``speed``
+        and ``along`` one row of the axes, or several rows (one call for them all)."""
         j = self.j_max
+        a_max = np.broadcast_to(self.a_max, np.shape(speed))
         pushing = np.maximum(along, 0.0)
         # Speeding up: the acceleration is first brought to zero (p/j seconds), gaining
         # v·p/j + p³/3j² of distance and p²/2j of speed; the stop goes on from there.
@@ -71,10 +74,16 @@ class LimitGuard:
         faster = speed + pushing**2 / (2 * j)
         braking = np.minimum(np.maximum(-along, 0.0), self.a_max)
         # Both cases in one evaluation (twice the axes): numpy's cost is per call, not per axis.
-        n = len(speed)
-        both = self._braking_distance(np.concatenate((faster, speed)),
-                                       np.concatenate((np.zeros(n), braking)))
-        return np.where(along > 0, ramp + both[:n], both[n:])
+        n = np.shape(speed)[-1]
+        if np.ndim(speed) == 1:
+            a, jerk = self._a_twice, self._j_twice
+        else:
+            a = np.concatenate((a_max, a_max), axis=-1)
+            jerk = np.broadcast_to(self._j_twice, a.shape)
+        both = self._braking_distance(np.concatenate((faster, speed), axis=-1),
+                                       np.concatenate((np.zeros_like(braking), braking), axis=-1),
+                                       a, jerk)
+        return np.where(along > 0, ramp + both[..., :n], both[..., n:])
 
     def stoppable(self, position: np.ndarray, velocity: np.ndarray,
                   previous_velocity: np.ndarray, spare: float = 0.0) -> np.ndarray:
@@ -100,6 +109,13 @@ class LimitGuard:
         self._last_travel = (np.array(velocity, float), np.array(previous_velocity, float),
                              travel)
         return travel
+
+    def braking_travels(self, velocities: np.ndarray,
+                        previous_velocities: np.ndarray) -> np.ndarray:
+        """:meth:`braking_travel` of several references at once (rows of the axes)."""
+        acceleration = (velocities - previous_velocities) / self.cycle
+        direction = np.where(velocities != 0, np.sign(velocities), np.sign(acceleration))
+        return direction * self.stopping_distance(np.abs(velocities), acceleration * direction)
 
     def admits(self, positions: np.ndarray, velocities: np.ndarray) -> str | None:
         """None when every setpoint (n×7 positions [m, rad] and velocities) lies inside the

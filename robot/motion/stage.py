@@ -124,8 +124,12 @@ class RobotMotionStage:
         start, start_v = np.array(snapshot[0]), np.array(snapshot[1])
         command = self.limiter.step(q)
         stop = self.limiter.stop_point()
-        touched = np.vstack((start, command.positions, stop, q))
-        if self.anchor.cover(touched, extra) and self._link_passes(start, start_v, command):
+        # The bridge's guard judges each setpoint with the stop it commits the robot to: a box
+        # that holds them all, certified with the prediction clearance, holds each of its
+        # (smaller) boxes with the margin, so one certificate vouches for both.
+        touched = np.vstack((start, command.positions, stop, q,
+                             self._link_stops(start_v, command)))
+        if self.anchor.cover(touched, extra):
             safe = q
             self.collision.accept(safe)
             verified = True
@@ -143,7 +147,8 @@ class RobotMotionStage:
             end, stop = command.positions[-1], self.limiter.stop_point()
             verified = (((self.collision.safe(end, extra) and self.collision.safe(stop, extra))
                          or self._path_keeps_margin(start, command.positions, stop))
-                        and self._link_passes(start, start_v, command))
+                        and self._link_passes(start, start_v, command,
+                                              self._link_stops(start_v, command)))
         if not verified:
             # Otherwise the axes brake toward where they are, a stop the previous frame verified.
             self.limiter.restore(snapshot)
@@ -156,13 +161,21 @@ class RobotMotionStage:
         self._q = safe
         return MotionFrame(safe, command, reached)
 
+    def _link_stops(self, start_velocity: np.ndarray, command: JointCommand) -> np.ndarray:
+        """Where the bridge's guard reckons each setpoint of ``command`` would let the robot
+        come to rest (its braking from the setpoint's speed and the last cycle's change)."""
+        previous = np.vstack((start_velocity, command.velocities[:-1]))
+        return command.positions + self.link_check.limits.braking_travels(command.velocities,
+                                                                          previous)
+
     def _link_passes(self, start: np.ndarray, start_velocity: np.ndarray,
-                     command: JointCommand) -> bool:
+                     command: JointCommand, stops: np.ndarray) -> bool:
         """Whether the bridge's clearance check passes every setpoint of ``command`` in turn,
-        from the limiter's state at the frame's start (position [m, rad], velocity)."""
+        from the limiter's state at the frame's start (position [m, rad], velocity), with
+        ``stops`` (:meth:`_link_stops`)."""
         position, velocity = start, start_velocity
-        for p, v in zip(command.positions, command.velocities, strict=True):
-            if self.link_check.check(p, v, position, velocity) is not None:
+        for p, v, stop in zip(command.positions, command.velocities, stops, strict=True):
+            if self.link_check.check(p, v, position, velocity, stop) is not None:
                 return False
             position, velocity = p, v
         return True

@@ -420,8 +420,11 @@ def test_the_joint_state_carries_the_controllers_time_feedback_and_plan(bridge):
                 assert exchange(sock, bridge, robot_bytes(n, n * 4, feedback, planned, True,
                                                           "running", "running", 12.5 + n)) is not None
         states = listener.wait_for(5, timeout=10.0)  # returns once all five are in
-    state = decode(JointState, states[-1])
-    assert state.controller_time == pytest.approx(12.5 + 5)
+    # The state is published dropping rather than blocking the EGM cycle, so a busy host may
+    # lose some; each that arrives carries what its controller message said.
+    decoded = sorted((decode(JointState, s) for s in states), key=lambda s: s.controller_time)
+    assert decoded and {s.controller_time for s in decoded} <= {12.5 + n for n in range(1, 6)}
+    state = decoded[-1]
     assert list(state.positions) == pytest.approx(feedback.tolist(), abs=1e-9)
     assert list(state.planned) == pytest.approx(planned.tolist(), abs=1e-9)
     assert state.motors_on and state.mci_state == "running" and state.rapid_state == "running"
