@@ -246,7 +246,9 @@ class RunRecorder:
     @contextlib.contextmanager
     def transaction(self) -> Iterator[sqlite3.Connection]:
         """The database's connection for one transaction of another side of the run:
-        committed when the block ends, rolled back when it raises (an interrupt too)."""
+        committed when the block ends, rolled back when it raises (an interrupt too). Other
+        threads' writes wait for it; the block itself writes through the connection given,
+        never through the recorder (SQLite's transactions do not nest)."""
         with self._lock, self._db:
             yield self._db
 

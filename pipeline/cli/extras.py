@@ -39,6 +39,8 @@ def needed(args: argparse.Namespace) -> list[tuple[str, str]]:
     labels = [getattr(args, "algo", None), *(getattr(args, "algos", None) or [])]
     if any(_algorithm(label) == MPC for label in labels if label):
         needs.append(("mpc", "the MPC (--algo mpc)"))
+    elif getattr(args, "compare", False):
+        needs.append(("mpc", "run --compare (it compares the MPC too)"))
     if args.command == "view" or getattr(args, "view", False):
         needs.append(("view", "the 3-D view"))
     if getattr(args, "controls", "zenoh") in ("joystick", "keyboard"):

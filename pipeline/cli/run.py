@@ -200,7 +200,9 @@ def live_failure(outcome) -> str:
     """Why a live flight failed (empty when it did not): the controller faulted, or the
     flight ended held after a divergence of the flight model that was never reset."""
     reasons = []
-    if outcome.controller_faults:
+    if outcome.controller_faults < 0:
+        reasons.append("no status ever came from the controller")
+    elif outcome.controller_faults:
         reasons.append(f"the controller faulted {outcome.controller_faults} time(s) "
                        f"(bridge {outcome.bridge_state})")
     if outcome.diverged:

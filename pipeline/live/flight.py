@@ -183,7 +183,7 @@ def live(chain: MotionChain, aircraft: str, runway_ident: str, seconds: float | 
     clock = FrameClock(FRAME_DT, realtime=True)
     last = None if seconds is None else int(np.ceil(seconds / FRAME_DT - 1e-9))
     # The bridge guards, and the mock controller plays, the cell the chain plans for.
-    settings = LaunchSettings(link=link_file, cell=Path(chain.robot.model.cell.source),
+    settings = LaunchSettings(link=link_file, cell=Path(chain.robot.model.cell.source).resolve(),
                               lockstep=False)
     with LinkProcesses(directory, settings) as link:
         flight = _Aircraft(aircraft, initial, model_factory)

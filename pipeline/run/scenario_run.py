@@ -324,7 +324,8 @@ def run(scenario_name: str, config: CueingConfig, cell: Cell, out: Path, algo: s
     # The link's two processes take turns on one CPU, the flight's thread on the others.
     split = link_split()
     # The bridge guards, and the mock controller plays, the cell the chain plans for.
-    settings = LaunchSettings(link=link_file, cell=Path(cell.source), lockstep=not realtime,
+    settings = LaunchSettings(link=link_file, cell=Path(cell.source).resolve(),
+                              lockstep=not realtime,
                               link_cpu=None if split is None else split[0])
     with contextlib.ExitStack() as stack:
         directory = stack.enter_context(run_directory("robocue-run-"))

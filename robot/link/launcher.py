@@ -259,7 +259,7 @@ class LinkProcesses:
 
     def _cell_args(self) -> list[str]:
         cell = self.settings.cell
-        return [] if cell is None else ["--cell", str(cell)]
+        return [] if cell is None else ["--cell", str(Path(cell).resolve())]
 
     def _cpu_args(self) -> list[str]:
         cpu = self.settings.link_cpu

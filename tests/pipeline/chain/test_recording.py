@@ -3,6 +3,7 @@ only into robocue's own databases, each batch once."""
 
 import os
 import sqlite3
+import threading
 from types import SimpleNamespace
 
 import numpy as np
@@ -35,16 +36,22 @@ def _handles(path) -> int:
 
 
 def test_the_run_and_motion_sides_share_one_connection(tmp_path):
-    """One writer holds the file: the motion tables are written while the run's events are
-    (no lock between two connections of one process to wait out), and a reader sees both."""
+    """One writer holds the file: an event from another thread waits for a motion batch under
+    way and is written after it (no lock between two connections of one process to time
+    out), and a reader sees both."""
     path = tmp_path / "run.db"
     with RunRecorder(path) as runs:
         motion = MotionRecorder(runs, batch=1)
         assert _handles(path) == 1
         runs.begin("test", "mock", 60, 120, False)
-        with runs.transaction() as db:  # a motion batch under way ...
+        other = threading.Thread(target=runs.event, args=(0.0, "note", "from another thread"))
+        with runs.transaction() as db:  # a motion batch under way: the event waits for it
             db.execute("INSERT INTO stage_costs VALUES (?, 99, 0, 0, 0, 0)", (runs.run_id,))
-            runs.event(0.0, "note", "an event in the middle")  # ... does not lock this out
+            other.start()
+            other.join(timeout=0.2)
+            assert other.is_alive()
+        other.join(timeout=10)
+        assert not other.is_alive()
         motion.frame(_frame(1))
         motion.close()
         runs.finish("completed")

@@ -34,6 +34,7 @@ def _robocue_without(modules, args, timeout=120) -> subprocess.CompletedProcess:
     (["cue", "nowhere.csv", "--algo", "mpc"], "mpc"),
     (["evaluate", "--scenarios", "landing-2a"], "evaluate"),
     (["evaluate", "--sequential", "--scenarios", "landing-2a", "--algos", "mpc+future"], "mpc"),
+    (["run", "takeoff-rotation", "--compare"], "mpc"),
     (["live", "--controls", "keyboard"], "live"),
 ])
 def test_a_missing_extra_is_named_on_one_line_exit_2(args, extra):

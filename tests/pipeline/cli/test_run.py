@@ -73,6 +73,7 @@ def test_live_view_from_a_fresh_interpreter(tmp_path):
     (0, False, ""),
     (2, False, "the controller faulted 2 time(s) (bridge holding)"),
     (0, True, "the flight model diverged and the flight ended held, never reset"),
+    (-1, False, "no status ever came from the controller"),
 ])
 def test_a_failed_live_flight_says_why(faults, diverged, reason):
     """A live flight whose controller faulted, or that ended held after a divergence, fails

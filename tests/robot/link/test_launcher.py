@@ -17,7 +17,11 @@ SOAK_SECONDS = soak_seconds(10.0)
 
 
 def _shm():
-    return {p for p in os.listdir("/dev/shm")} if Path("/dev/shm").is_dir() else set()
+    """Shared-memory segments, but Python's own (``psm_*``: the 3-D view's ring, which tests
+    on other workers make and remove meanwhile; the link's processes use none)."""
+    if not Path("/dev/shm").is_dir():
+        return set()
+    return {p for p in os.listdir("/dev/shm") if not p.startswith("psm_")}
 
 
 @pytest.fixture()
