@@ -172,11 +172,12 @@ def test_the_launched_link_is_the_link_file_with_loopback_ports(tmp_path):
     assert not config.zenoh.insecure
 
 
-def test_the_cell_file_given_is_the_one_the_bridge_guards_and_the_mock_plays(tmp_path):
+def test_the_cell_file_given_is_the_one_the_bridge_guards_and_the_mock_plays(tmp_path,
+                                                                             monkeypatch):
     """A cell whose track is usable from 0.6 m and stands at 0.7 m: the mock controller's
     robot starts there, and the bridge refuses a command the shipped cell would allow (the
     track at 0.55 m, outside this cell's working range): they hold the robot to the cell
-    the chain plans for."""
+    the chain plans for (named relative to where the run starts, not where they do)."""
     import numpy as np
 
     from robot.cell import DEFAULT_CELL, load_cell
@@ -187,8 +188,9 @@ def test_the_cell_file_given_is_the_one_the_bridge_guards_and_the_mock_plays(tmp
     text = DEFAULT_CELL.read_text()
     text = text.replace("usable_range_mm = [0, 1000]", "usable_range_mm = [600, 1000]")
     text = text.replace("neutral_mm = 500 ", "neutral_mm = 700 ")
-    path = tmp_path / "narrow-cell.toml"
-    path.write_text(text)
+    (tmp_path / "narrow-cell.toml").write_text(text)
+    monkeypatch.chdir(tmp_path)
+    path = Path("narrow-cell.toml")  # relative, as a user types it: the processes start elsewhere
     cell = load_cell(path)
     assert cell.neutral[0] == 0.7 and cell.lower[0] == 0.6
     states = []
