@@ -13,7 +13,9 @@ with the playback's and the servo's lag in it.
 
 A setpoint is played when, within the playback's lead of its time (in real time, within its
 band: the bridge's ``max_lead_s``), the robot reported a position within
-:data:`FOLLOWING_TOLERANCE` (:data:`REALTIME_TOLERANCE`) of it on every axis; setpoints not played for
+:data:`FOLLOWING_TOLERANCE` (:data:`REALTIME_TOLERANCE`) of it on every axis, half the
+setpoint's step to its neighbours aside (the feedback's grid is aligned by whole cycles, so
+a fast axis that follows exactly is up to half a step off); setpoints not played for
 longer than the lead make a lapse (the robot stopped, was held or went elsewhere, or the
 controller reported nothing). A robot at rest where its commands rest is following them.
 """
@@ -224,7 +226,13 @@ def _refined_shift(positions: np.ndarray, q: np.ndarray, coarse: int, window: in
 def _deviation(positions: np.ndarray, known: np.ndarray, q: np.ndarray, shift: int,
                window: int) -> np.ndarray:
     """Per setpoint, the smallest distance [m or rad, its worst axis] of a reported feedback
-    sample within ``window`` samples of its aligned time (inf if none was reported)."""
+    sample within ``window`` samples of its aligned time (inf if none was reported). The
+    feedback is sampled on a grid a cycle apart and aligned by whole cycles, so a moving
+    robot that follows exactly is up to half a cycle off its setpoints' times: on each axis,
+    half the setpoint's step (its distance to the neighbouring setpoints) is not counted."""
+    half_step = np.zeros_like(q)
+    if len(q) > 1:
+        half_step = 0.5 * np.abs(np.gradient(q, axis=0))
     rows = np.arange(len(q) + 2 * window) + shift - window
     inside = (rows >= 0) & (rows < len(positions))
     aligned = np.zeros((len(rows), q.shape[1]))
@@ -235,7 +243,8 @@ def _deviation(positions: np.ndarray, known: np.ndarray, q: np.ndarray, shift: i
     for start in range(0, len(q), _CHUNK):
         stop = min(start + _CHUNK, len(q))
         near = sliding_window_view(aligned[start:stop + 2 * window], 2 * window + 1, axis=0)
-        distance = np.abs(near - q[start:stop, :, None]).max(axis=1)
+        distance = np.maximum(np.abs(near - q[start:stop, :, None])
+                              - half_step[start:stop, :, None], 0.0).max(axis=1)
         heard = sliding_window_view(reported[start:stop + 2 * window], 2 * window + 1)
         best[start:stop] = np.where(heard, distance, np.inf).min(axis=1)
     return best

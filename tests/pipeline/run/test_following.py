@@ -176,3 +176,25 @@ def test_a_real_time_playback_that_wanders_in_its_band_follows_and_a_stop_does_n
     stopped = follow(feedback_track(rows), t, q, SPEEDS, LEAD, REALTIME_TOLERANCE, window=0.25)
     (lapse,) = stopped.lapses
     assert 2.0 < lapse.start_s < 2.5 and stopped.to_end(lapse)
+
+
+def test_a_fast_robot_half_a_cycle_off_the_grid_follows_and_a_stopped_one_does_not():
+    """Axes swinging at up to 0.9 rad/s (3.6 mrad a cycle) followed exactly, 2 ms off the
+    setpoints' 4 ms grid, are up to half a step from the nearest setpoint time, more than the
+    1 mrad tolerance: that is the grid, not the robot, and is no lapse; the same robot
+    stopping is one."""
+    t, slow = _setpoints(3.0)
+    q = 6.0 * slow
+    speed = np.abs(np.diff(q, axis=0)).max() / CYCLE
+    assert speed > 0.8 and 0.5 * speed * CYCLE > FOLLOWING_TOLERANCE
+    lag = LAG + 0.5 * CYCLE
+
+    def rows(frozen_from=math.inf):
+        s = np.arange(t[0] - 0.5, t[-1] + 0.5, CYCLE)
+        positions = np.column_stack([np.interp(np.minimum(s - lag, frozen_from), t, q[:, a])
+                                     for a in range(7)])
+        return np.column_stack([s + CLOCKS_APART, positions])
+
+    assert follow(feedback_track(rows()), t, q, SPEEDS, LEAD).lapses == ()
+    stopped = follow(feedback_track(rows(frozen_from=1.5)), t, q, SPEEDS, LEAD)
+    assert len(stopped.lapses) == 1 and stopped.lapses[0].start_s == pytest.approx(1.5, abs=0.05)
