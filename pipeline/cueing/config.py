@@ -51,6 +51,9 @@ def _mpc(t: Table) -> MpcParams:
                        neutral=t.number("neutral", 0, 1e6), velocity=t.number("velocity", 0, 1e6),
                        acceleration=t.number("acceleration", 1e-9, 1e6),
                        reference_decay_s=tuple(t.numbers("reference_decay_s", 6, 0.01, 1e6)),
+                       trend_s=tuple(t.numbers("trend_s", 6, 0, 100)),
+                       confidence_s=t.number("confidence_s", 0.01, 1e6),
+                       terminal=t.number("terminal", 0, 1e6),
                        solver=solver,
                        deadline_s=t.number("deadline_ms", 0.1, 1000) / 1000)
     t.finish()

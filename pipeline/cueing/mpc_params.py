@@ -23,7 +23,12 @@ class MpcParams:
     from neutral [1/(m² s) or 1/(rad² s)]; velocity, acceleration: of the squared axis
     velocity and acceleration; reference_decay_s: per channel, the time constant with
     which the aircraft's current input is assumed to decay to rest over the horizon [s] (a
-    large value holds it);
+    large value holds it); trend_s: per channel, how long the input's present rate of
+    change is carried forward [s] (0: none; :mod:`pipeline.mpc.prediction`); confidence_s: the
+    sensed error at a step starting t after now is weighted by e^(−t/confidence_s), the
+    prediction's falling confidence [s]; terminal: the weight of the terminal cost, the neutral, velocity
+    and acceleration terms' cost from the horizon's end on (1 counts it in full, 0 leaves
+    the horizon's end free inside its terminal set);
     solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that
     takes longer in a real-time run brakes instead [s] (None: no deadline)."""
 
@@ -32,5 +37,8 @@ class MpcParams:
     velocity: float
     acceleration: float
     reference_decay_s: tuple[float, ...]
+    trend_s: tuple[float, ...]
+    confidence_s: float
+    terminal: float
     solver: str
     deadline_s: float | None

@@ -2,7 +2,7 @@
 around it is :mod:`pipeline.mpc.stage`).
 
 Each 60 Hz frame solves one quadratic programme over a horizon of non-uniform steps (a frame
-first, then longer ones to 2 s; :data:`STEPS`) for the seven axes' accelerations, piecewise
+first, then longer ones to 4 s; :data:`STEPS`) for the seven axes' accelerations, piecewise
 constant over the steps, that make the simulator pilot's sensations follow the aircraft
 pilot's:
 
@@ -11,11 +11,14 @@ pilot's:
   the nominal trajectory (the last solved plan from now on, resampled on the steps) with
   :class:`robot.model.head_sensing.HeadSensingModel`, once a frame (real-time iteration);
   both pilots' otoliths and canals (:mod:`pipeline.cueing.vestibular`) run on them, the
-  simulator's from its current state, the aircraft's on its current input held or decaying
-  per channel (``reference_decay_s``), or on its known future;
+  simulator's from its current state, the aircraft's on its input predicted from the present
+  one (:mod:`pipeline.mpc.prediction`: held or decaying per channel, its trend carried
+  forward), or on its known future;
 - **cost**: the sensed error of every channel over its threshold, squared and weighted by
-  the step's length and the channel's weight; small terms pull the axes toward neutral and
-  penalise velocity and acceleration (:class:`pipeline.cueing.mpc_params.MpcParams`). Tilt
+  the step's length, the channel's weight and the prediction's confidence there
+  (``confidence_s``); small terms pull the axes toward neutral and penalise velocity and
+  acceleration (:class:`pipeline.cueing.mpc_params.MpcParams`), and a terminal cost counts
+  what those terms cost after the horizon's end (:func:`terminal_value`). Tilt
   coordination is not coded: gravity in the head's specific force is part of the model, so
   tilting is what the optimum does when it pays, and the canals sense the tilting (the
   tilt-rate perception limit is that channel's threshold in the cost, not a post-limiter);
@@ -24,7 +27,9 @@ pilot's:
   by between step ends (a·h²/8 of the longer neighbouring step); its velocity within
   :data:`PLAN_SHARE` of the cell's; its acceleration within :data:`PLAN_ACCELERATION` and
   its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
-  MPC follows such targets smoothly); every axis at rest at the horizon's end; and every
+  MPC follows such targets smoothly); the terminal set: every axis, braking from the
+  horizon's end within the plan's acceleration and jerk, comes to rest inside those position
+  bounds (a linear bound on its stop point, :meth:`JointSpaceMpc._stopping_time`); and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
   current configuration, at every step's end and at the trajectory limiter's stop point of
   the first steps' ends (:mod:`pipeline.mpc.clearance`). Position, velocity and
@@ -37,8 +42,9 @@ pilot's:
   start (OSQP and ProxQP use it; DAQP and Clarabel start cold).
 
 The first step's end state is the frame's target configuration. A solve that fails, or runs
-past the deadline, is counted and the last solved plan goes on (it brakes every axis to rest
-inside the limits by its horizon's end); the next frame solves again.
+past the deadline, is counted and the last solved plan goes on to its end and brakes there
+(its terminal set lets every axis come to rest inside the limits from there); the next frame
+solves again.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_continuous_are
 from scipy.signal import cont2discrete
 
 from aircraft.flight_model import FRAME_DT
@@ -54,6 +61,7 @@ from aircraft.units import G0
 from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 from pipeline.mpc.clearance import MpcClearance
+from pipeline.mpc.prediction import InputPredictor
 from pipeline.mpc.solvers import SOLVERS, QuadraticProgram
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
@@ -81,8 +89,8 @@ LIMIT_FRAMES = 2
 """A plan keeps off each position limit by what the axis covers in this many frames at full
 speed."""
 
-STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2
-"""The horizon's steps [s]: four frames, then 50, 150 and 300 ms (1.87 s in all)."""
+STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2 + (0.55,) * 4
+"""The horizon's steps [s]: four frames, then 50, 150, 300 and 550 ms (4.07 s in all)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +109,19 @@ class MpcFrame:
     solved: bool
     late: bool = False
     qp_s: float = 0.0
+
+
+def terminal_value(params: MpcParams) -> np.ndarray:
+    """P (2×2) of the cost x'Px [per axis] of bringing one axis from x = (q − q₀, v) back to
+    neutral at rest, optimally, under the cost per second neutral·(q − q₀)² + velocity·v² +
+    acceleration·a² (the double integrator's continuous Riccati solution); zero without a
+    neutral pull (nothing then brings it back)."""
+    if params.neutral <= 0:
+        return np.zeros((2, 2))
+    a = np.array(((0.0, 1.0), (0.0, 0.0)))
+    b = np.array(((0.0,), (1.0,)))
+    q = np.diag((params.neutral, params.velocity))
+    return solve_continuous_are(a, b, q, np.array(((params.acceleration,),)))
 
 
 _REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
@@ -187,14 +208,29 @@ class JointSpaceMpc:
             grad_q += 2 * h * params.neutral * qe.T
             grad_v += 2 * h * (params.neutral * t * qe.T + params.velocity * ve.T)
         hessian[np.diag_indices(nz)] += np.repeat(2 * h_all * params.acceleration, 7)
+        # The terminal cost: what the neutral, velocity and acceleration terms cost from the
+        # horizon's end on, each axis brought back to neutral at rest optimally (the value
+        # x'Px of that infinite-horizon problem, x = (q − q₀, v) at the end), times
+        # ``params.terminal``.
+        (p_qq, p_qv), (_, p_vv) = params.terminal * terminal_value(params)
+        t_end, qn, vn = self._edges[-1], ends_q[-1], ends_v[-1]
+        hessian += 2 * (p_qq * qn.T @ qn + p_qv * (qn.T @ vn + vn.T @ qn) + p_vv * vn.T @ vn)
+        grad_q += 2 * (p_qq * qn.T + p_qv * vn.T)
+        grad_v += 2 * (t_end * (p_qq * qn.T + p_qv * vn.T) + p_qv * qn.T + p_vv * vn.T)
         self._hessian_axes, self._grad_q, self._grad_v = hessian, grad_q, grad_v
-        # Rows: at rest at the horizon's end; the jerk (differences of accelerations); the
-        # softened position and velocity bounds at every step's end, shifted by s_q, s_v.
+        # Rows: the jerk (differences of accelerations); the softened position and velocity
+        # bounds at every step's end, shifted by s_q, s_v; and the terminal set: each axis's
+        # stop point from the horizon's end, q + τ·v (:meth:`_stopping_time`), inside the
+        # position bounds, shifted by s_q.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
+        tau = self._stopping_time()
+        soft = np.vstack((soft, qn + tau[:, None] * vn))
         shifts = np.zeros((len(soft), _SLACKS))
-        shifts[:, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
-        shifts[:, 7:14] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
-        hard = np.vstack((ends_v[-1], self._difference))
+        shifts[:-7, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
+        shifts[:-7, 7:14] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
+        shifts[-7:, :7] = -_EYE7
+        self._terminal_offset = t_end + tau  # the stop point is q + (T + τ)·v + (Qₙ + τVₙ) z
+        hard = self._difference
         self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), _SLACKS)))),
                                 np.hstack((soft, shifts))))
         a_plan = np.tile(PLAN_ACCELERATION * self.a_max, n_steps)
@@ -206,8 +242,8 @@ class JointSpaceMpc:
         self._ends_q = np.array(ends_q)  # (steps, 7, nz)
         self._ends_v = np.array(ends_v)
         self._step_a = [np.eye(7, nz, 7 * i) for i in range(n_steps)]  # each step's a
-        starts = self._edges[:-1]
-        self._decay = np.exp(-starts[:, None] / np.array(params.reference_decay_s))
+        self._confidence = np.exp(-self._edges[:-1] / params.confidence_s)
+        self.predictor = InputPredictor(self.steps, params.reference_decay_s, params.trend_s)
         # Linearised afresh at every step but the second of each pair of frame-long steps.
         self._relinearise = [not (0 < i < 4 and i % 2 == 1) for i in range(n_steps)]
 
@@ -220,6 +256,7 @@ class JointSpaceMpc:
         f, omega = self.sensing.at(self.positions, self.velocities, np.zeros(7))
         self.x_sim = self._settled(_vestibular_input(f, omega))
         self.x_ref = self._settled(first)
+        self.predictor.reset(first)
         self.plan = self._solved = np.zeros((steps, 7))
         self._age = 0.0
         self.a_last = np.zeros(7)
@@ -259,9 +296,10 @@ class JointSpaceMpc:
         started = time.perf_counter()
         u_ref = np.asarray(u_ref, float)
         h_all, n_steps = self.steps, len(self.steps)
-        # The reference over the horizon: the known future, or the current input decaying
-        # toward rest (held when the decay time is infinite).
-        u_steps = self._decay * u_ref if future is None else future
+        # The reference over the horizon: the known future, or the prediction from the
+        # present input (:mod:`pipeline.mpc.prediction`).
+        predicted = self.predictor.rows(u_ref)
+        u_steps = predicted if future is None else future
         # The nominal trajectory: the last solved plan from now on, resampled.
         nominal_a = self._shifted(self._solved, self._age + FRAME_DT)
         q_nom, v_nom = [self.positions], [self.velocities]
@@ -301,7 +339,7 @@ class JointSpaceMpc:
             sensed_off = self._c @ x_off + self._d @ u_off
             sensed_lin = self._c @ x_lin + self._d @ y_lin
             reference = self._c @ x_ref + self._d @ u_step
-            weight = np.sqrt(2 * h) * scale
+            weight = np.sqrt(2 * h * self._confidence[i]) * scale
             cost_rows.append(sensed_lin * weight[:, None])
             cost_offsets.append((sensed_off - reference) * weight)
             t_start += h
@@ -316,9 +354,12 @@ class JointSpaceMpc:
         v_rows = np.broadcast_to(v, q_ends.shape)
         soft_low = np.stack((self._plan_lower + room - q_ends, -self._v_plan - v_rows), axis=1)
         soft_high = np.stack((self._plan_upper - room - q_ends, self._v_plan - v_rows), axis=1)
+        stop = q + self._terminal_offset * v
         jerk = self._jerk_room
-        low = np.concatenate((-v, self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel()))
-        high = np.concatenate((-v, self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel()))
+        low = np.concatenate((self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel(),
+                              self._plan_lower - stop))
+        high = np.concatenate((self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel(),
+                               self._plan_upper - stop))
         rows = self._rows
         if self.clearance is not None:
             extra, extra_low = self.clearance.rows_for(q, v, self._ends_t, self._ends_q)
@@ -360,9 +401,10 @@ class JointSpaceMpc:
             self.plan = self._solved = z.reshape(n_steps, 7)
             self._age = 0.0
         else:
-            # The last solved plan goes on: it brakes every axis to rest inside the limits.
+            # The last solved plan goes on to its end, from where its terminal set lets
+            # every axis brake to rest inside the limits, and brakes there.
             self.failures += 1
-            self.plan = nominal_a
+            self.plan = self._braking_after(nominal_a, self._edges[-1] - self._age - FRAME_DT)
             self._age += FRAME_DT
         h = h_all[0]
         a0 = np.clip(self.plan[0], -self.a_max, self.a_max)
@@ -380,6 +422,26 @@ class JointSpaceMpc:
             self._brake_from_here()  # an axis at its limit stops: the plan no longer holds
         return MpcFrame(self.positions.copy(), self.velocities.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
+
+    def _stopping_time(self) -> np.ndarray:
+        """Per axis, τ [s] such that q + τ·v bounds where the axis comes to rest braking
+        from v at no acceleration, within the plan's speed, acceleration and jerk:
+        v²/(2a) + v·a/(2j) ≤ v·(v_max/(2a) + a/(2j)) for |v| ≤ v_max."""
+        a_plan = PLAN_ACCELERATION * self.a_max
+        j_plan = PLAN_JERK * np.array([a.jerk for a in self.model.cell.axes])
+        return self._v_plan / (2 * a_plan) + a_plan / (2 * j_plan)
+
+    def _braking_after(self, plan: np.ndarray, remaining: float) -> np.ndarray:
+        """``plan`` (one row per step from now) where it runs ``remaining`` [s] more, and
+        from the first step that starts after that, braking each axis to rest within the
+        plan's acceleration."""
+        a_plan = PLAN_ACCELERATION * self.a_max
+        plan, v = plan.copy(), self.velocities.copy()
+        for i, h in enumerate(self.steps):
+            if self._edges[i] >= remaining - 1e-9:
+                plan[i] = np.clip(-v / h, -a_plan, a_plan)
+            v = v + h * plan[i]
+        return plan
 
     def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
         """The piecewise-constant ``plan`` (one row of accelerations per step) from

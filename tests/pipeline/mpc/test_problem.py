@@ -13,7 +13,7 @@ from aircraft.mock_model import MockFlightModel, MotionScript
 from aircraft.units import G0
 from pipeline.cueing.config import load_config
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
-from pipeline.mpc.problem import JointSpaceMpc
+from pipeline.mpc.problem import PLAN_ACCELERATION, PLAN_JERK, JointSpaceMpc
 from pipeline.mpc.solvers import SOLVERS
 from robot.cell import load_cell
 from robot.model.collision import CollisionFilter
@@ -104,9 +104,16 @@ def test_hostile_input_keeps_every_axis_inside_its_limits(model):
     assert mpc.failures == sum(not f.solved for f in frames) < len(frames) // 20
 
 
+def _horizon_and_braking(mpc):
+    """Frames of the horizon and of braking from full speed after it."""
+    a_min = min(a.acceleration for a in mpc.model.cell.axes)
+    v_max = max(a.speed for a in mpc.model.cell.axes)
+    return int(np.ceil((sum(mpc.steps) + v_max / a_min) / FRAME_DT)) + 1
+
+
 def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
-    """Every solve failing from a moving state: each frame counted, the last plan goes on,
-    and by the end of its horizon every axis is at rest inside its limits."""
+    """Every solve failing from a moving state: each frame counted, the last plan goes on to
+    its end and brakes there, and every axis comes to rest inside its limits."""
     def failing(qp, start):
         raise ValueError("no solution")
 
@@ -115,7 +122,7 @@ def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
     moving = np.abs(frames[-1].velocities).max()
     assert moving > 0.01
     mpc.solve = failing
-    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
+    horizon = _horizon_and_braking(mpc)
     braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
     assert mpc.failures == horizon and not any(f.solved for f in braked)
     assert np.abs(braked[-1].velocities).max() < 1e-9
@@ -148,8 +155,7 @@ def test_after_an_adopted_state_a_failed_solve_still_brakes_to_rest(model):
     moved = frames[-1].positions + 0.5 * (frames[-1].positions - frames[-2].positions)
     mpc.adopt(moved, 1.5 * frames[-1].velocities, np.zeros(7))
     mpc.solve = failing
-    horizon = int(np.ceil(sum(mpc.steps) / FRAME_DT)) + 1
-    braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    braked = [mpc.step(_u(samples[-1])) for _ in range(_horizon_and_braking(mpc))]
     assert np.abs(braked[-1].velocities).max() < 1e-9
     q = np.array([f.positions for f in braked])
     assert np.all(q > model.cell.lower) and np.all(q < model.cell.upper)
@@ -182,3 +188,32 @@ def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
     unsafe = sum(not check.safe(_stop_point(model.cell, mpc.step(_u(s))),
                                 RobotMotionStage.PREDICTION_CLEARANCE) for s in samples[1:])
     assert (unsafe == 0) == keeps, unsafe
+
+
+def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limits(model):
+    """Surge, sway and heave held at 3 m/s² and a roll rate held: the axes run toward their
+    limits, and at the end of every solved plan each axis, braking from there at the plan's
+    acceleration and jerk, comes to rest inside its working range (the terminal set; the
+    horizon does not end at rest)."""
+    def sustained(t):
+        return (3.0, -3.0, -G0 + 3.0), (0.3, 0.0, 0.0)
+
+    params = replace(PARAMS, neutral=0.0, terminal=0.0, velocity=0.0)
+    mpc = JointSpaceMpc(model, params)
+    samples = _samples(sustained, 4)
+    mpc.reset(model.cell.neutral, _u(samples[0]))
+    cell = model.cell
+    a_plan = PLAN_ACCELERATION * np.array([a.acceleration for a in cell.axes])
+    j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
+    ends_moving = 0
+    for s in samples[1:]:
+        q, v = mpc.positions.copy(), mpc.velocities.copy()
+        frame = mpc.step(_u(s))
+        if not frame.solved:
+            continue
+        for h, a in zip(mpc.steps, mpc.plan, strict=True):
+            q, v = q + h * v + 0.5 * h * h * a, v + h * a
+        ends_moving += np.abs(v).max() > 0.05
+        stop = q + np.sign(v) * (v * v / (2 * a_plan) + np.abs(v) * a_plan / (2 * j_plan))
+        assert np.all(stop >= cell.lower - 1e-6) and np.all(stop <= cell.upper + 1e-6)
+    assert ends_moving > 0  # the horizon's end is not at rest
