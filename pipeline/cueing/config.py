@@ -48,7 +48,8 @@ class CueingConfig:
 def _mpc(t: Table) -> MpcParams:
     solver = t.string("solver", SOLVER_NAMES)
     params = MpcParams(sensed=tuple(t.numbers("sensed", 6, 0, 1e6)),
-                       neutral=t.number("neutral", 0, 1e6), velocity=t.number("velocity", 0, 1e6),
+                       neutral=t.number("neutral", 0, 1e6),
+                       neutral_band=t.number("neutral_band", 0, 1), velocity=t.number("velocity", 0, 1e6),
                        acceleration=t.number("acceleration", 1e-9, 1e6),
                        reference_decay_s=tuple(t.numbers("reference_decay_s", 6, 0.01, 1e6)),
                        trend_s=tuple(t.numbers("trend_s", 6, 0, 100)),

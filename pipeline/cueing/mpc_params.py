@@ -4,8 +4,9 @@ shipped values and their sources are in ``pipeline/data/cueing.toml``).
 
 The cost per second of horizon is Σ sensed_i·(e_i / threshold_i)² over the six vestibular
 channels (e_i the sensed error of channel i, threshold_i its perception threshold, so a unit
-weight makes one threshold of error on any channel cost the same), plus neutral·|q − q₀|²,
-velocity·|v|² and acceleration·|a|² over the seven axes (track [m], joints [rad]).
+weight makes one threshold of error on any channel cost the same), plus neutral·|q − q₀|²
+(beyond a band around neutral), velocity·|v|² and acceleration·|a|² over the seven axes
+(track [m], joints [rad]), and a terminal cost.
 """
 
 from __future__ import annotations
@@ -18,22 +19,26 @@ SOLVER_NAMES = ("daqp", "osqp", "proxqp", "clarabel")
 
 @dataclass(frozen=True, slots=True)
 class MpcParams:
-    """sensed: weights of the squared sensed error in threshold units per channel, in the
-    order of :data:`pipeline.cueing.vestibular.AXES` [1/s]; neutral: of the squared distance
-    from neutral [1/(m² s) or 1/(rad² s)]; velocity, acceleration: of the squared axis
-    velocity and acceleration; reference_decay_s: per channel, the time constant with
-    which the aircraft's current input is assumed to decay to rest over the horizon [s] (a
-    large value holds it); trend_s: per channel, how long the input's present rate of
-    change is carried forward [s] (0: none; :mod:`pipeline.mpc.prediction`); confidence_s: the
-    sensed error at a step starting t after now is weighted by e^(−t/confidence_s), the
-    prediction's falling confidence [s]; terminal: the weight of the terminal cost, the neutral, velocity
-    and acceleration terms' cost from the horizon's end on (1 counts it in full, 0 leaves
-    the horizon's end free inside its terminal set);
-    solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that
-    takes longer in a real-time run brakes instead [s] (None: no deadline)."""
+    """The ``[mpc]`` table (docs: the file reference).
+
+    sensed: weights of the squared sensed error in threshold units per channel, in the order
+    of :data:`pipeline.cueing.vestibular.AXES` [1/s]; neutral: of the squared distance from
+    neutral [1/(m² s) or 1/(rad² s)] beyond a band around it, neutral_band: the share of the
+    way from neutral to each working limit that the pull leaves free (0: none); velocity,
+    acceleration: of the squared axis velocity and acceleration; reference_decay_s: per
+    channel, the time constant with which the aircraft's current input is assumed to decay
+    to rest over the horizon [s] (a large value holds it); trend_s: per channel, how long
+    the input's present rate of change is carried forward [s] (0: not at all;
+    :mod:`pipeline.mpc.prediction`); confidence_s: the sensed error at a step starting t
+    ahead is weighted by e^(−t/confidence_s), the prediction's falling confidence [s];
+    terminal: the weight of the terminal cost, what the neutral, velocity and acceleration
+    terms cost from the horizon's end on (0 leaves the end free inside its terminal set);
+    solver: one of :data:`SOLVER_NAMES`; deadline_s: a solve that takes longer in a
+    real-time run brakes instead [s] (None: no deadline)."""
 
     sensed: tuple[float, ...]
     neutral: float
+    neutral_band: float
     velocity: float
     acceleration: float
     reference_decay_s: tuple[float, ...]

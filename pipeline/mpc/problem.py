@@ -124,6 +124,13 @@ def terminal_value(params: MpcParams) -> np.ndarray:
     return solve_continuous_are(a, b, q, np.array(((params.acceleration,),)))
 
 
+def _upper_factor(p: np.ndarray) -> np.ndarray:
+    """U upper triangular with U'U = p (2×2, positive semi-definite)."""
+    u_qq = np.sqrt(max(p[0, 0], 0.0))
+    u_qv = p[0, 1] / u_qq if u_qq > 0 else 0.0
+    return np.array(((u_qq, u_qv), (0.0, np.sqrt(max(p[1, 1] - u_qv * u_qv, 0.0)))))
+
+
 _REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
 """Added to (f, ω): a pilot's vestibular input is the specific force less the 1 g of rest."""
 
@@ -183,8 +190,9 @@ class JointSpaceMpc:
     def _constant_parts(self, params: MpcParams) -> None:
         """What does not change from frame to frame: the axes' positions and velocities at
         the steps' ends are q + t·v + Q z and v + V z with constant Q, V; so are the cost's
-        neutral, velocity and acceleration terms (a constant Hessian part, a gradient
-        linear in q and v) and every constraint row (only the bounds move)."""
+        velocity and acceleration terms (a constant Hessian part, a gradient linear in v)
+        and every constraint row (only the bounds move). The neutral pull and the terminal
+        cost depend on where the nominal plan runs (:meth:`_neutral_pull`)."""
         h_all, n_steps = self.steps, len(self.steps)
         nz = 7 * n_steps
         q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
@@ -202,22 +210,22 @@ class JointSpaceMpc:
         self._starts_q = [np.zeros((7, nz))] + ends_q[:-1]
         self._starts_v = [np.zeros((7, nz))] + ends_v[:-1]
         hessian = np.zeros((nz, nz))
-        grad_q, grad_v = np.zeros((nz, 7)), np.zeros((nz, 7))
-        for h, t, qe, ve in zip(h_all, self._ends_t, ends_q, ends_v, strict=True):
-            hessian += 2 * h * (params.neutral * qe.T @ qe + params.velocity * ve.T @ ve)
-            grad_q += 2 * h * params.neutral * qe.T
-            grad_v += 2 * h * (params.neutral * t * qe.T + params.velocity * ve.T)
+        grad_v = np.zeros((nz, 7))
+        for h, ve in zip(h_all, ends_v, strict=True):
+            hessian += 2 * h * params.velocity * ve.T @ ve
+            grad_v += 2 * h * params.velocity * ve.T
         hessian[np.diag_indices(nz)] += np.repeat(2 * h_all * params.acceleration, 7)
-        # The terminal cost: what the neutral, velocity and acceleration terms cost from the
-        # horizon's end on, each axis brought back to neutral at rest optimally (the value
-        # x'Px of that infinite-horizon problem, x = (q − q₀, v) at the end), times
-        # ``params.terminal``.
-        (p_qq, p_qv), (_, p_vv) = params.terminal * terminal_value(params)
         t_end, qn, vn = self._edges[-1], ends_q[-1], ends_v[-1]
-        hessian += 2 * (p_qq * qn.T @ qn + p_qv * (qn.T @ vn + vn.T @ qn) + p_vv * vn.T @ vn)
-        grad_q += 2 * (p_qq * qn.T + p_qv * vn.T)
-        grad_v += 2 * (t_end * (p_qq * qn.T + p_qv * vn.T) + p_qv * qn.T + p_vv * vn.T)
-        self._hessian_axes, self._grad_q, self._grad_v = hessian, grad_q, grad_v
+        self._hessian_axes, self._grad_v = hessian, grad_v
+        # The neutral pull acts beyond a band around neutral (a share ``neutral_band`` of
+        # the way to each limit), decided per step and axis on the nominal trajectory.
+        self._band_low = self.neutral - params.neutral_band * (self.neutral - self.lower)
+        self._band_high = self.neutral + params.neutral_band * (self.upper - self.neutral)
+        self._neutral_weight = np.sqrt(2 * params.neutral * h_all)[:, None]  # (steps, 1)
+        # The terminal cost, terminal·x'Px = ½|√(2·terminal)·U x|² with P = U'U, per axis.
+        (u_qq, u_qv), (_, u_vv) = np.sqrt(2 * params.terminal) * _upper_factor(
+            terminal_value(params))
+        self._terminal_factor = u_qq, u_qv, u_vv
         # Rows: the jerk (differences of accelerations); the softened position and velocity
         # bounds at every step's end, shifted by s_q, s_v; and the terminal set: each axis's
         # stop point from the horizon's end, q + τ·v (:meth:`_stopping_time`), inside the
@@ -344,8 +352,10 @@ class JointSpaceMpc:
             cost_offsets.append((sensed_off - reference) * weight)
             t_start += h
         m, r = np.vstack(cost_rows), np.concatenate(cost_offsets)
+        pull_rows, pull_offsets = self._neutral_pull(q, v, np.array(q_nom[1:]))
+        m, r = np.vstack((m, pull_rows)), np.concatenate((r, pull_offsets))
         hessian = m.T @ m + self._hessian_axes
-        gradient = m.T @ r + self._grad_q @ (q - self.neutral) + self._grad_v @ v
+        gradient = m.T @ r + self._grad_v @ v
         # Bounds: at rest, the jerk from the last frame's acceleration, and the softened
         # position (less a·h²/8 of the longer neighbouring step: the overshoot between step
         # ends) and velocity bounds at each step's end.
@@ -356,9 +366,15 @@ class JointSpaceMpc:
         soft_high = np.stack((self._plan_upper - room - q_ends, self._v_plan - v_rows), axis=1)
         stop = q + self._terminal_offset * v
         jerk = self._jerk_room
-        low = np.concatenate((self.a_last - jerk[0], -jerk[1:].ravel(), soft_low.ravel(),
+        # The first step's acceleration within a frame's jerk of the last, met with the
+        # plan's acceleration box (a safety layer may have left the axes accelerating harder
+        # than a plan may: the first step then returns to the box at once).
+        a_plan = self._z_upper[:7]
+        first_low = np.minimum(self.a_last - jerk[0], a_plan)
+        first_high = np.maximum(self.a_last + jerk[0], -a_plan)
+        low = np.concatenate((first_low, -jerk[1:].ravel(), soft_low.ravel(),
                               self._plan_lower - stop))
-        high = np.concatenate((self.a_last + jerk[0], jerk[1:].ravel(), soft_high.ravel(),
+        high = np.concatenate((first_high, jerk[1:].ravel(), soft_high.ravel(),
                                self._plan_upper - stop))
         rows = self._rows
         if self.clearance is not None:
@@ -422,6 +438,28 @@ class JointSpaceMpc:
             self._brake_from_here()  # an axis at its limit stops: the plan no longer holds
         return MpcFrame(self.positions.copy(), self.velocities.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
+
+    def _neutral_pull(self, q: np.ndarray, v: np.ndarray,
+                      nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The neutral pull as ½|M z + r|² rows: at each step's end, each axis whose nominal
+        position (``nominal``, steps × 7) is beyond its band is pulled toward the band's
+        edge on that side, neutral·h·(q − edge)²; inside the band it is free. With no band
+        every axis is pulled toward neutral."""
+        high = nominal >= self._band_high
+        low = nominal <= self._band_low
+        edge = np.where(high, self._band_high, self._band_low)
+        weight = self._neutral_weight * (high | low)  # (steps, 7)
+        offsets = (q + self._ends_t[:, None] * v - edge) * weight
+        rows = self._ends_q * weight[:, :, None]
+        # The terminal cost on x = (q − edge, v) at the horizon's end, its position part
+        # beyond the band only (with no band: about neutral).
+        u_qq, u_qv, u_vv = self._terminal_factor
+        beyond = (high[-1] | low[-1]) * u_qq
+        qn, vn = self._ends_q[-1], self._ends_v[-1]
+        first = beyond[:, None] * qn + u_qv * vn
+        first_off = beyond * (q + self._ends_t[-1] * v - edge[-1]) + u_qv * v
+        rows = np.vstack((rows.reshape(-1, rows.shape[-1]), first, u_vv * vn))
+        return rows, np.concatenate((offsets.ravel(), first_off, u_vv * v))
 
     def _stopping_time(self) -> np.ndarray:
         """Per axis, τ [s] such that q + τ·v bounds where the axis comes to rest braking

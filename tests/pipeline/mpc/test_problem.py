@@ -217,3 +217,48 @@ def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limi
         stop = q + np.sign(v) * (v * v / (2 * a_plan) + np.abs(v) * a_plan / (2 * j_plan))
         assert np.all(stop >= cell.lower - 1e-6) and np.all(stop <= cell.upper + 1e-6)
     assert ends_moving > 0  # the horizon's end is not at rest
+
+
+@pytest.mark.parametrize("band", [0.0, 0.3])
+def test_the_neutral_pull_brings_an_axis_back_to_its_band_and_leaves_it_free_inside(model, band):
+    """No sensed error counted, the track started 20 % of the way to its upper limit and
+    joint 1 at 50 % of the way to its lower: with no band both return to neutral; with a band
+    of 30 % the track, inside it, stays where it is, and joint 1 comes back to the band's edge,
+    not to neutral."""
+    params = replace(PARAMS, sensed=(0.0,) * 6, neutral_band=band)
+    cell = model.cell
+    q0 = cell.neutral.copy()
+    q0[0] += 0.2 * (cell.upper[0] - cell.neutral[0])
+    q0[1] -= 0.5 * (cell.neutral[1] - cell.lower[1])
+    mpc = JointSpaceMpc(model, params)
+    mpc.reset(q0)
+    rest = np.array((0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    for _ in range(int(12 / FRAME_DT)):
+        frame = mpc.step(rest)
+    q = frame.positions
+    edge = cell.neutral[1] - band * (cell.neutral[1] - cell.lower[1])
+    if band == 0.0:
+        assert np.abs(q[:2] - cell.neutral[:2]).max() < 1e-3
+    else:
+        assert q[0] == pytest.approx(q0[0], abs=1e-6)
+        # back inside the band, near its edge (the pull is decided on the nominal plan, so
+        # the axis coasts a little way in), far from neutral
+        assert edge - 1e-3 <= q[1] <= edge + 0.1 * (cell.neutral[1] - edge)
+    assert mpc.failures == 0
+
+
+def test_a_plan_is_found_after_a_safety_layer_left_the_axes_accelerating_past_the_plans_box(model):
+    """The robot stage passed a frame whose setpoints end at each axis's full acceleration
+    (more than a plan may use, and more than a frame's jerk above it): the next solve still
+    finds a plan, its first step back inside the plan's acceleration."""
+    cell = model.cell
+    a_max = np.array([a.acceleration for a in cell.axes])
+    mpc = JointSpaceMpc(model, PARAMS)
+    level = _u(_samples(_level, 0)[0])
+    mpc.reset(cell.neutral, level)
+    for sign in (1.0, -1.0):
+        mpc.adopt(cell.neutral, np.zeros(7), sign * a_max)
+        frame = mpc.step(level)
+        assert frame.solved
+        assert np.all(np.abs(mpc.plan[0]) <= PLAN_ACCELERATION * a_max + 1e-9)
+    assert mpc.failures == 0
