@@ -18,7 +18,7 @@ pilot's:
   the step's length, the channel's weight and the prediction's confidence there
   (``confidence_s``); small terms pull the axes toward neutral and penalise velocity and
   acceleration (:class:`pipeline.cueing.mpc_params.MpcParams`), and a terminal cost counts
-  what those terms cost after the horizon's end (:func:`terminal_value`). Tilt
+  what those terms cost after the horizon's end (:mod:`pipeline.mpc.pull`). Tilt
   coordination is not coded: gravity in the head's specific force is part of the model, so
   tilting is what the optimum does when it pays, and the canals sense the tilting (the
   tilt-rate perception limit is that channel's threshold in the cost, not a post-limiter);
@@ -29,7 +29,8 @@ pilot's:
   its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
   MPC follows such targets smoothly); the terminal set: every axis, braking from the
   horizon's end within the plan's acceleration and jerk, comes to rest inside those position
-  bounds (a linear bound on its stop point, :meth:`JointSpaceMpc._stopping_time`); and every
+  bounds (a linear bound on its stop point, :func:`pipeline.mpc.plans.stopping_time`);
+  and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
   current configuration, at every step's end and at the trajectory limiter's stop point of
   the first steps' ends (:mod:`pipeline.mpc.clearance`). Position, velocity and
@@ -50,10 +51,8 @@ solves again.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import solve_continuous_are
 from scipy.signal import cont2discrete
 
 from aircraft.flight_model import FRAME_DT
@@ -61,7 +60,10 @@ from aircraft.units import G0
 from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 from pipeline.mpc.clearance import MpcClearance
+from pipeline.mpc.frame import MpcFrame
+from pipeline.mpc.plans import braking_after, shifted, stopping_time
 from pipeline.mpc.prediction import InputPredictor
+from pipeline.mpc.pull import NeutralPull
 from pipeline.mpc.solvers import SOLVERS, QuadraticProgram
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
@@ -91,44 +93,6 @@ speed."""
 
 STEPS = (FRAME_DT,) * 4 + (0.05,) * 6 + (0.15,) * 6 + (0.3,) * 2 + (0.55,) * 4
 """The horizon's steps [s]: four frames, then 50, 150, 300 and 550 ms (4.07 s in all)."""
-
-
-@dataclass(frozen=True, slots=True)
-class MpcFrame:
-    """One frame: the target configuration (7,), the axes' velocity and acceleration there,
-    the predicted head specific force and angular velocity (pilot's axes), the solve time
-    [s] (the whole frame: linearisation, condensing, QP) and the QP solver's alone (qp_s),
-    whether the solve succeeded and whether it was late (past the deadline: braked)."""
-
-    positions: np.ndarray
-    velocities: np.ndarray
-    accelerations: np.ndarray
-    specific_force: np.ndarray
-    omega: np.ndarray
-    solve_s: float
-    solved: bool
-    late: bool = False
-    qp_s: float = 0.0
-
-
-def terminal_value(params: MpcParams) -> np.ndarray:
-    """P (2×2) of the cost x'Px [per axis] of bringing one axis from x = (q − q₀, v) back to
-    neutral at rest, optimally, under the cost per second neutral·(q − q₀)² + velocity·v² +
-    acceleration·a² (the double integrator's continuous Riccati solution); zero without a
-    neutral pull (nothing then brings it back)."""
-    if params.neutral <= 0:
-        return np.zeros((2, 2))
-    a = np.array(((0.0, 1.0), (0.0, 0.0)))
-    b = np.array(((0.0,), (1.0,)))
-    q = np.diag((params.neutral, params.velocity))
-    return solve_continuous_are(a, b, q, np.array(((params.acceleration,),)))
-
-
-def _upper_factor(p: np.ndarray) -> np.ndarray:
-    """U upper triangular with U'U = p (2×2, positive semi-definite)."""
-    u_qq = np.sqrt(max(p[0, 0], 0.0))
-    u_qv = p[0, 1] / u_qq if u_qq > 0 else 0.0
-    return np.array(((u_qq, u_qv), (0.0, np.sqrt(max(p[1, 1] - u_qv * u_qv, 0.0)))))
 
 
 _REST = np.array((0.0, 0.0, G0, 0.0, 0.0, 0.0))
@@ -192,7 +156,7 @@ class JointSpaceMpc:
         the steps' ends are q + t·v + Q z and v + V z with constant Q, V; so are the cost's
         velocity and acceleration terms (a constant Hessian part, a gradient linear in v)
         and every constraint row (only the bounds move). The neutral pull and the terminal
-        cost depend on where the nominal plan runs (:meth:`_neutral_pull`)."""
+        cost depend on where the nominal plan runs (:mod:`pipeline.mpc.pull`)."""
         h_all, n_steps = self.steps, len(self.steps)
         nz = 7 * n_steps
         q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
@@ -217,21 +181,13 @@ class JointSpaceMpc:
         hessian[np.diag_indices(nz)] += np.repeat(2 * h_all * params.acceleration, 7)
         t_end, qn, vn = self._edges[-1], ends_q[-1], ends_v[-1]
         self._hessian_axes, self._grad_v = hessian, grad_v
-        # The neutral pull acts beyond a band around neutral (a share ``neutral_band`` of
-        # the way to each limit), decided per step and axis on the nominal trajectory.
-        self._band_low = self.neutral - params.neutral_band * (self.neutral - self.lower)
-        self._band_high = self.neutral + params.neutral_band * (self.upper - self.neutral)
-        self._neutral_weight = np.sqrt(2 * params.neutral * h_all)[:, None]  # (steps, 1)
-        # The terminal cost, terminal·x'Px = ½|√(2·terminal)·U x|² with P = U'U, per axis.
-        (u_qq, u_qv), (_, u_vv) = np.sqrt(2 * params.terminal) * _upper_factor(
-            terminal_value(params))
-        self._terminal_factor = u_qq, u_qv, u_vv
         # Rows: the jerk (differences of accelerations); the softened position and velocity
         # bounds at every step's end, shifted by s_q, s_v; and the terminal set: each axis's
-        # stop point from the horizon's end, q + τ·v (:meth:`_stopping_time`), inside the
+        # stop point from the horizon's end, q + τ·v (plans.stopping_time), inside the
         # position bounds, shifted by s_q.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
-        tau = self._stopping_time()
+        tau = stopping_time(self._v_plan, PLAN_ACCELERATION * self.a_max,
+                            PLAN_JERK * np.array([a.jerk for a in self.model.cell.axes]))
         soft = np.vstack((soft, qn + tau[:, None] * vn))
         shifts = np.zeros((len(soft), _SLACKS))
         shifts[:-7, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
@@ -251,6 +207,8 @@ class JointSpaceMpc:
         self._ends_v = np.array(ends_v)
         self._step_a = [np.eye(7, nz, 7 * i) for i in range(n_steps)]  # each step's a
         self._confidence = np.exp(-self._edges[:-1] / params.confidence_s)
+        self.pull = NeutralPull(params, self.neutral, self.lower, self.upper, h_all,
+                                self._ends_t, self._ends_q, self._ends_v)
         self.predictor = InputPredictor(self.steps, params.reference_decay_s, params.trend_s)
         # Linearised afresh at every step but the second of each pair of frame-long steps.
         self._relinearise = [not (0 < i < 4 and i % 2 == 1) for i in range(n_steps)]
@@ -280,15 +238,12 @@ class JointSpaceMpc:
         self._brake_from_here()
 
     def _brake_from_here(self) -> None:
-        """The stored plan becomes braking from the current state: each step's acceleration
-        takes the velocity toward zero within the plan's acceleration (the trajectory
-        limiter after the MPC bounds the jerk), starting now."""
-        v, a_plan = self.velocities.copy(), PLAN_ACCELERATION * self.a_max
+        """The stored plan becomes braking from the current state, starting now (the
+        trajectory limiter after the MPC bounds the jerk)."""
         plan = np.zeros((len(self.steps), 7))
-        for i, h in enumerate(self.steps):
-            plan[i] = np.clip(-v / h, -a_plan, a_plan)
-            v = v + h * plan[i]
-        self._solved, self._age = plan, -FRAME_DT  # read from its start at the next frame
+        self._solved = braking_after(plan, self.steps, self.velocities, 0.0,
+                                     PLAN_ACCELERATION * self.a_max)
+        self._age = -FRAME_DT  # read from its start at the next frame
 
     def _settled(self, u: np.ndarray | None) -> np.ndarray:
         a_d, b_d = self._frame
@@ -309,7 +264,7 @@ class JointSpaceMpc:
         predicted = self.predictor.rows(u_ref)
         u_steps = predicted if future is None else future
         # The nominal trajectory: the last solved plan from now on, resampled.
-        nominal_a = self._shifted(self._solved, self._age + FRAME_DT)
+        nominal_a = shifted(self._solved, self.steps, self._age + FRAME_DT)
         q_nom, v_nom = [self.positions], [self.velocities]
         for h, acc in zip(h_all, nominal_a, strict=True):
             q_nom.append(q_nom[-1] + h * v_nom[-1] + 0.5 * h * h * acc)
@@ -352,7 +307,7 @@ class JointSpaceMpc:
             cost_offsets.append((sensed_off - reference) * weight)
             t_start += h
         m, r = np.vstack(cost_rows), np.concatenate(cost_offsets)
-        pull_rows, pull_offsets = self._neutral_pull(q, v, np.array(q_nom[1:]))
+        pull_rows, pull_offsets = self.pull.rows(q, v, np.array(q_nom[1:]))
         m, r = np.vstack((m, pull_rows)), np.concatenate((r, pull_offsets))
         hessian = m.T @ m + self._hessian_axes
         gradient = m.T @ r + self._grad_v @ v
@@ -420,7 +375,9 @@ class JointSpaceMpc:
             # The last solved plan goes on to its end, from where its terminal set lets
             # every axis brake to rest inside the limits, and brakes there.
             self.failures += 1
-            self.plan = self._braking_after(nominal_a, self._edges[-1] - self._age - FRAME_DT)
+            self.plan = braking_after(nominal_a, self.steps, self.velocities,
+                                      self._edges[-1] - self._age - FRAME_DT,
+                                      PLAN_ACCELERATION * self.a_max)
             self._age += FRAME_DT
         h = h_all[0]
         a0 = np.clip(self.plan[0], -self.a_max, self.a_max)
@@ -438,57 +395,3 @@ class JointSpaceMpc:
             self._brake_from_here()  # an axis at its limit stops: the plan no longer holds
         return MpcFrame(self.positions.copy(), self.velocities.copy(), a0, f, omega,
                         time.perf_counter() - started, solved, late, qp_s)
-
-    def _neutral_pull(self, q: np.ndarray, v: np.ndarray,
-                      nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The neutral pull as ½|M z + r|² rows: at each step's end, each axis whose nominal
-        position (``nominal``, steps × 7) is beyond its band is pulled toward the band's
-        edge on that side, neutral·h·(q − edge)²; inside the band it is free. With no band
-        every axis is pulled toward neutral."""
-        high = nominal >= self._band_high
-        low = nominal <= self._band_low
-        edge = np.where(high, self._band_high, self._band_low)
-        weight = self._neutral_weight * (high | low)  # (steps, 7)
-        offsets = (q + self._ends_t[:, None] * v - edge) * weight
-        rows = self._ends_q * weight[:, :, None]
-        # The terminal cost on x = (q − edge, v) at the horizon's end, its position part
-        # beyond the band only (with no band: about neutral).
-        u_qq, u_qv, u_vv = self._terminal_factor
-        beyond = (high[-1] | low[-1]) * u_qq
-        qn, vn = self._ends_q[-1], self._ends_v[-1]
-        first = beyond[:, None] * qn + u_qv * vn
-        first_off = beyond * (q + self._ends_t[-1] * v - edge[-1]) + u_qv * v
-        rows = np.vstack((rows.reshape(-1, rows.shape[-1]), first, u_vv * vn))
-        return rows, np.concatenate((offsets.ravel(), first_off, u_vv * v))
-
-    def _stopping_time(self) -> np.ndarray:
-        """Per axis, τ [s] such that q + τ·v bounds where the axis comes to rest braking
-        from v at no acceleration, within the plan's speed, acceleration and jerk:
-        v²/(2a) + v·a/(2j) ≤ v·(v_max/(2a) + a/(2j)) for |v| ≤ v_max."""
-        a_plan = PLAN_ACCELERATION * self.a_max
-        j_plan = PLAN_JERK * np.array([a.jerk for a in self.model.cell.axes])
-        return self._v_plan / (2 * a_plan) + a_plan / (2 * j_plan)
-
-    def _braking_after(self, plan: np.ndarray, remaining: float) -> np.ndarray:
-        """``plan`` (one row per step from now) where it runs ``remaining`` [s] more, and
-        from the first step that starts after that, braking each axis to rest within the
-        plan's acceleration."""
-        a_plan = PLAN_ACCELERATION * self.a_max
-        plan, v = plan.copy(), self.velocities.copy()
-        for i, h in enumerate(self.steps):
-            if self._edges[i] >= remaining - 1e-9:
-                plan[i] = np.clip(-v / h, -a_plan, a_plan)
-            v = v + h * plan[i]
-        return plan
-
-    def _shifted(self, plan: np.ndarray, delay: float) -> np.ndarray:
-        """The piecewise-constant ``plan`` (one row of accelerations per step) from
-        ``delay`` [s] after its start, on the horizon's steps: each step's mean of it (zero
-        beyond its end), so that the velocity it gives at every step's end is the plan's."""
-        edges, h = self._edges, self.steps
-        integral = np.vstack((np.zeros(7), np.cumsum(h[:, None] * plan, axis=0)))
-        later = edges + delay
-        k = np.clip(np.searchsorted(edges, later, side="right") - 1, 0, len(h) - 1)
-        share = np.clip((later - edges[k]) / h[k], 0.0, 1.0)[:, None]
-        moved = integral[k] + share * (integral[k + 1] - integral[k])
-        return np.diff(moved, axis=0) / h[:, None]
