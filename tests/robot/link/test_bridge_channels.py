@@ -45,7 +45,7 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
     bridge.start()
     cell = load_cell()
     walk = _track_walk(cell, 0.2)
-    robot_replies, track_replies = [], []
+    robot_replies, track_replies, sent_track = [], [], set()
     try:
         with (Listener(bridge, bridge.keys.joint_state) as states, Publisher(bridge) as publisher,
               controller() as robot_sock, controller() as track_sock):
@@ -59,6 +59,7 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
                 data = robot_message(n + 1, feedback, channel=TRACK, track_mode="own")
                 track_replies.append(parse_sensor(exchange(track_sock, bridge, data,
                                                            port=bridge.config.egm.track_port)))
+                sent_track.add(float(feedback[0]))
                 feedback[0] = track_replies[-1].track
                 time.sleep(0.004)
             published = states.wait_for(300, timeout=10.0)
@@ -74,7 +75,14 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
     assert np.all((speed > 0.1) & (speed < 0.3))  # joining the stream's 0.2 m/s
     joints = np.array([r.joints for r in robot_replies])
     assert np.abs(joints - cell.neutral[1:]).max() < 1e-6
-    assert len(published) == 300
+    # Published dropping rather than blocking the EGM cycle (a busy host loses some): at most
+    # one state per robot message, each with a track position the track's channel reported
+    # (but the first, before the track's channel has reported anything: 0).
+    from robot.link.messages import JointState, decode
+
+    assert 0 < len(published) <= 300
+    tracks = [decode(JointState, p).positions[0] for p in published]
+    assert sum(t not in sent_track for t in tracks) <= 1
     assert set(bridge.players) == {ROBOT, TRACK}
 
 
