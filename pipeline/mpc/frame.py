@@ -12,7 +12,8 @@ class MpcFrame:
     """One frame: the target configuration (7,), the axes' velocity and acceleration there,
     the predicted head specific force and angular velocity (pilot's axes), the solve time
     [s] (the whole frame: linearisation, condensing, QP) and the QP solver's alone (qp_s),
-    whether the solve succeeded and whether it was late (past the deadline: braked)."""
+    whether the solve succeeded and whether it was late (past the deadline: the last plan
+    continued)."""
 
     positions: np.ndarray
     velocities: np.ndarray

@@ -311,9 +311,9 @@ class JointSpaceMpc:
         m, r = np.vstack((m, pull_rows)), np.concatenate((r, pull_offsets))
         hessian = m.T @ m + self._hessian_axes
         gradient = m.T @ r + self._grad_v @ v
-        # Bounds: at rest, the jerk from the last frame's acceleration, and the softened
+        # Bounds: the jerk from the last frame's acceleration, the softened
         # position (less a·h²/8 of the longer neighbouring step: the overshoot between step
-        # ends) and velocity bounds at each step's end.
+        # ends) and velocity bounds at each step's end, and the terminal set.
         q_ends = q + self._ends_t[:, None] * v
         room = self._room
         v_rows = np.broadcast_to(v, q_ends.shape)

@@ -13,9 +13,9 @@ specific force and rates), so that recordings, reports and the fidelity measures
 run as they read a washout's. The MPC does not separate tilt from rotation: ``tilt`` and
 ``tilt_rate`` carry the head's roll and pitch and their rates.
 
-A solve that fails, or runs past the deadline in a real-time run, brakes the axes for the
-frame and is an event ('mpc-braking'; one per episode, its frames counted in
-:attr:`MpcCueingStage.braked`).
+A solve that fails, or runs past the deadline in a real-time run, continues the last plan for
+the frame (to its end, then braking) and is an event ('mpc-braking'; one per episode, its
+frames counted in :attr:`MpcCueingStage.braked`).
 
 The known future (:class:`KnownFuture`): for a scripted flight flown beforehand, the
 conditioned input at the start of each horizon step instead of the current one held; the bound

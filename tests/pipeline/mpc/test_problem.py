@@ -13,6 +13,7 @@ from aircraft.mock_model import MockFlightModel, MotionScript
 from aircraft.units import G0
 from pipeline.cueing.config import load_config
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
+from pipeline.mpc.plans import shifted
 from pipeline.mpc.problem import PLAN_ACCELERATION, PLAN_JERK, JointSpaceMpc
 from pipeline.mpc.solvers import SOLVERS
 from robot.cell import load_cell
@@ -122,8 +123,11 @@ def test_a_failed_solve_is_counted_and_the_last_plan_brakes_to_rest(model):
     moving = np.abs(frames[-1].velocities).max()
     assert moving > 0.01
     mpc.solve = failing
+    a_max = np.array([a.acceleration for a in model.cell.axes])
+    going_on = np.clip(shifted(mpc.plan, mpc.steps, FRAME_DT)[0], -a_max, a_max)
     horizon = _horizon_and_braking(mpc)
     braked = [mpc.step(_u(samples[-1])) for _ in range(horizon)]
+    assert np.allclose(braked[0].accelerations, going_on)  # the plan went on, not a brake
     assert mpc.failures == horizon and not any(f.solved for f in braked)
     assert np.abs(braked[-1].velocities).max() < 1e-9
     q = np.array([f.positions for f in braked])
@@ -192,9 +196,10 @@ def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
 
 def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limits(model):
     """Surge, sway and heave held at 3 m/s² and a roll rate held: the axes run toward their
-    limits, and at the end of every solved plan each axis, braking from there at the plan's
-    acceleration and jerk, comes to rest inside its working range (the terminal set; the
-    horizon does not end at rest)."""
+    limits, and at the end of every solved plan each axis, braking from the end's speed at no
+    acceleration within the plan's acceleration and jerk (the terminal set's model; the end's
+    own acceleration is not in it), comes to rest inside its working range; the horizon does
+    not end at rest."""
     def sustained(t):
         return (3.0, -3.0, -G0 + 3.0), (0.3, 0.0, 0.0)
 
