@@ -23,10 +23,11 @@ from pipeline.cueing.mpc_params import MpcParams
 def terminal_value(params: MpcParams) -> np.ndarray:
     """P (2×2) of the cost x'Px [per axis] of bringing one axis from x = (q − q₀, v) back to
     neutral at rest, optimally, under the cost per second neutral·(q − q₀)² + velocity·v² +
-    acceleration·a² (the double integrator's continuous Riccati solution); zero without a
-    neutral pull (nothing then brings it back)."""
+    acceleration·a² (the double integrator's continuous Riccati solution). Without a
+    neutral pull nothing brings the position back, and only the stop costs:
+    √(velocity·acceleration)·v²."""
     if params.neutral <= 0:
-        return np.zeros((2, 2))
+        return np.diag((0.0, np.sqrt(params.velocity * params.acceleration)))
     a = np.array(((0.0, 1.0), (0.0, 0.0)))
     b = np.array(((0.0,), (1.0,)))
     q = np.diag((params.neutral, params.velocity))
