@@ -24,11 +24,26 @@ def _shm():
     return {p for p in os.listdir("/dev/shm") if not p.startswith("psm_")}
 
 
+def _mapped_by_a_live_process() -> set[str]:
+    """Shared-memory segments some running process has mapped (other test workers' Zenoh
+    sessions make and hold their own while this test runs: not left behind by it)."""
+    names = set()
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            maps = Path(f"/proc/{pid}/maps").read_text()
+        except OSError:
+            continue
+        names.update(line.rsplit("/dev/shm/", 1)[1].split(" ")[0]
+                     for line in maps.splitlines() if "/dev/shm/" in line)
+    return names
+
+
 @pytest.fixture()
 def no_leftovers():
     before = _shm()
     yield
-    assert _shm() - before == set(), "shared-memory segments left behind"
+    left = _shm() - before - _mapped_by_a_live_process()
+    assert left == set(), "shared-memory segments left behind"
 
 
 def _no_fault(cell):
