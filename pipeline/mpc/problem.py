@@ -133,12 +133,12 @@ class JointSpaceMpc:
         self._v_plan = PLAN_SHARE * self.v_max
         self.a_max = np.array([a.acceleration for a in cell.axes])
         self.neutral = cell.neutral
-        a_plan = PLAN_ACCELERATION * self.a_max
+        self._a_plan = a_plan = PLAN_ACCELERATION * self.a_max
         longer = np.maximum(self.steps, np.append(self.steps[1:], 0.0))
         self._edges = np.concatenate(([0.0], np.cumsum(self.steps)))
         n_steps = len(self.steps)
         self._difference = np.eye(7 * n_steps) - np.eye(7 * n_steps, k=-7)
-        j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
+        self._j_plan = j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
         spacing = np.concatenate(([self.steps[0]], (self.steps[1:] + self.steps[:-1]) / 2))
         self._jerk_room = spacing[:, None] * j_plan
         self._overshoot = [a_plan * h * h / 8 for h in longer]
@@ -186,8 +186,7 @@ class JointSpaceMpc:
         # stop point from the horizon's end, q + τ·v (plans.stopping_time), inside the
         # position bounds, shifted by s_q.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
-        tau = stopping_time(self._v_plan, PLAN_ACCELERATION * self.a_max,
-                            PLAN_JERK * np.array([a.jerk for a in self.model.cell.axes]))
+        tau = stopping_time(self._v_plan, self._a_plan, self._j_plan)
         soft = np.vstack((soft, qn + tau[:, None] * vn))
         shifts = np.zeros((len(soft), _SLACKS))
         shifts[:-7, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
@@ -197,7 +196,7 @@ class JointSpaceMpc:
         hard = self._difference
         self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), _SLACKS)))),
                                 np.hstack((soft, shifts))))
-        a_plan = np.tile(PLAN_ACCELERATION * self.a_max, n_steps)
+        a_plan = np.tile(self._a_plan, n_steps)
         free = np.full(_SLACKS, np.inf)
         self._z_lower = np.concatenate((-a_plan, -free))
         self._z_upper = np.concatenate((a_plan, free))
@@ -242,7 +241,7 @@ class JointSpaceMpc:
         trajectory limiter after the MPC bounds the jerk)."""
         plan = np.zeros((len(self.steps), 7))
         self._solved = braking_after(plan, self.steps, self.velocities, 0.0,
-                                     PLAN_ACCELERATION * self.a_max)
+                                     self._a_plan)
         self._age = -FRAME_DT  # read from its start at the next frame
 
     def _settled(self, u: np.ndarray | None) -> np.ndarray:
@@ -307,10 +306,9 @@ class JointSpaceMpc:
             cost_offsets.append((sensed_off - reference) * weight)
             t_start += h
         m, r = np.vstack(cost_rows), np.concatenate(cost_offsets)
-        pull_rows, pull_offsets = self.pull.rows(q, v, np.array(q_nom[1:]))
-        m, r = np.vstack((m, pull_rows)), np.concatenate((r, pull_offsets))
-        hessian = m.T @ m + self._hessian_axes
-        gradient = m.T @ r + self._grad_v @ v
+        pull_hessian, pull_gradient = self.pull.terms(q, v, np.array(q_nom[1:]))
+        hessian = m.T @ m + pull_hessian + self._hessian_axes
+        gradient = m.T @ r + pull_gradient + self._grad_v @ v
         # Bounds: the jerk from the last frame's acceleration, the softened
         # position (less a·h²/8 of the longer neighbouring step: the overshoot between step
         # ends) and velocity bounds at each step's end, and the terminal set.
@@ -324,9 +322,8 @@ class JointSpaceMpc:
         # The first step's acceleration within a frame's jerk of the last, met with the
         # plan's acceleration box (a safety layer may have left the axes accelerating harder
         # than a plan may: the first step then returns to the box at once).
-        a_plan = self._z_upper[:7]
-        first_low = np.minimum(self.a_last - jerk[0], a_plan)
-        first_high = np.maximum(self.a_last + jerk[0], -a_plan)
+        first_low = np.minimum(self.a_last - jerk[0], self._a_plan)
+        first_high = np.maximum(self.a_last + jerk[0], -self._a_plan)
         low = np.concatenate((first_low, -jerk[1:].ravel(), soft_low.ravel(),
                               self._plan_lower - stop))
         high = np.concatenate((first_high, jerk[1:].ravel(), soft_high.ravel(),
@@ -377,7 +374,7 @@ class JointSpaceMpc:
             self.failures += 1
             self.plan = braking_after(nominal_a, self.steps, self.velocities,
                                       self._edges[-1] - self._age - FRAME_DT,
-                                      PLAN_ACCELERATION * self.a_max)
+                                      self._a_plan)
             self._age += FRAME_DT
         h = h_all[0]
         a0 = np.clip(self.plan[0], -self.a_max, self.a_max)

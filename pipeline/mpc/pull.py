@@ -1,5 +1,5 @@
-"""The MPC's pull toward neutral and its terminal cost (:mod:`pipeline.mpc.problem`), as rows
-of its least-squares cost ½|M z + r|², z the horizon's accelerations.
+"""The MPC's pull toward neutral and its terminal cost (:mod:`pipeline.mpc.problem`), as the
+Hessian and gradient of a least-squares cost ½|M z + r|², z the horizon's accelerations.
 
 - **Neutral pull**: at each step's end, an axis beyond a band around neutral (a share
   ``neutral_band`` of the way to each working limit) costs neutral·h·(q − edge)², the edge
@@ -57,21 +57,36 @@ class NeutralPull:
             terminal_value(params))
         self._factor = u_qq, u_qv, u_vv
         self._ends_t, self._ends_q, self._ends_v = ends_t, ends_q, ends_v
+        self._kept: tuple[bytes, np.ndarray, np.ndarray] | None = None
 
-    def rows(self, q: np.ndarray, v: np.ndarray,
-             nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(M, r) for axes at q moving at v [m, rad; /s] now, the nominal plan's positions at
-        the steps' ends ``nominal`` (steps, 7)."""
+    def terms(self, q: np.ndarray, v: np.ndarray,
+              nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The cost's Hessian M'M and gradient M'r for axes at q moving at v [m, rad; /s]
+        now, the nominal plan's positions at the steps' ends ``nominal`` (steps, 7). M
+        depends only on which axes are beyond their band at which steps' ends, which rarely
+        changes from frame to frame: it and M'M are kept for the last such pattern."""
         high = nominal >= self._band_high
         low = nominal <= self._band_low
+        pulled = high | low
         edge = np.where(high, self._band_high, self._band_low)
-        weight = self._weight * (high | low)  # (steps, 7)
-        offsets = (q + self._ends_t[:, None] * v - edge) * weight
-        rows = self._ends_q * weight[:, :, None]
+        key = pulled.tobytes()
+        if self._kept is None or self._kept[0] != key:
+            rows = self._rows(pulled)
+            self._kept = key, rows, rows.T @ rows
+        _, rows, hessian = self._kept
+        weight = self._weight * pulled  # (steps, 7)
         u_qq, u_qv, u_vv = self._factor
-        beyond = (high[-1] | low[-1]) * u_qq
+        beyond = pulled[-1] * u_qq
+        offsets = np.concatenate((((q + self._ends_t[:, None] * v - edge) * weight).ravel(),
+                                  beyond * (q + self._ends_t[-1] * v - edge[-1]) + u_qv * v,
+                                  u_vv * v))
+        return hessian, rows.T @ offsets
+
+    def _rows(self, pulled: np.ndarray) -> np.ndarray:
+        """M for the pattern ``pulled`` (steps, 7) of axes beyond their band."""
+        weight = self._weight * pulled
+        u_qq, u_qv, u_vv = self._factor
         qn, vn = self._ends_q[-1], self._ends_v[-1]
-        first = beyond[:, None] * qn + u_qv * vn
-        first_off = beyond * (q + self._ends_t[-1] * v - edge[-1]) + u_qv * v
-        rows = np.vstack((rows.reshape(-1, rows.shape[-1]), first, u_vv * vn))
-        return rows, np.concatenate((offsets.ravel(), first_off, u_vv * v))
+        first = (pulled[-1] * u_qq)[:, None] * qn + u_qv * vn
+        rows = (self._ends_q * weight[:, :, None]).reshape(-1, qn.shape[-1])
+        return np.vstack((rows, first, u_vv * vn))
