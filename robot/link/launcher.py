@@ -14,6 +14,7 @@ should it end without closing them (SIGKILL), they stop on their own and free th
 from __future__ import annotations
 
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -44,7 +45,32 @@ from robot.link.zenoh_session import Keys, close_session, file_keys, open_sessio
 ROOT = Path(__file__).resolve().parents[2]
 
 
+_EPHEMERAL = Path("/proc/sys/net/ipv4/ip_local_port_range")
+_LOWEST = 10000
+"""Ports below the system's ephemeral range start here."""
+_RANDOM = random.SystemRandom()  # not the seeded module state: two test workers differ
+
+
+def _ephemeral_start() -> int:
+    try:
+        return int(_EPHEMERAL.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
 def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    """A loopback port free now, taken below the system's ephemeral range where it has one:
+    a port the system hands out for outgoing connections (any process's Zenoh client, say)
+    can be taken by one between this choice and the listener's bind."""
+    top = _ephemeral_start()
+    if top > _LOWEST + 1000:
+        for port in _RANDOM.sample(range(_LOWEST, top), 64):
+            with socket.socket(socket.AF_INET, kind) as sock:
+                try:
+                    sock.bind(("127.0.0.1", port))
+                except OSError:
+                    continue
+                return port
     with socket.socket(socket.AF_INET, kind) as sock:
         sock.bind(("127.0.0.1", 0))
         return sock.getsockname()[1]
@@ -110,9 +136,10 @@ class _Process:
     ``robot.link``), ending with ``lifeline``; its output lines are kept."""
 
     def __init__(self, name: str, args: list[str], lifeline: Lifeline,
-                 module: str = "robot.link"):
+                 module: str = "robot.link", ready: str = ""):
         self.name = name
         self.lines: list[str] = []
+        self._marker = ready
         self._ready = threading.Event()
         self.popen = subprocess.Popen(
             lifeline.command(module, args), cwd=ROOT, stdout=subprocess.PIPE,
@@ -124,7 +151,9 @@ class _Process:
     def _read(self) -> None:
         for line in self.popen.stdout:
             self.lines.append(line.rstrip("\n"))
-            self._ready.set()
+            if line.startswith(self._marker):
+                self._ready.set()
+        self.popen.wait()  # ended: wait_ready sees it
         self._ready.set()
 
     def wait_ready(self, timeout: float = 20.0) -> None:
@@ -241,7 +270,7 @@ class LinkProcesses:
         try:
             self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config),
                                               *self._cell_args(), *self._cpu_args()],
-                                   self._lifeline)
+                                   self._lifeline, ready="bridge: ")
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
@@ -272,7 +301,7 @@ class LinkProcesses:
         self.controller = _Process("mock-robot", ["mock-robot", "--link",
                                                   str(self.controller_config), *where,
                                                   *self._cell_args(), *self._cpu_args()],
-                                   self._lifeline)
+                                   self._lifeline, ready="mock-robot: ")
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:

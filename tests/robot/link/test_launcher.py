@@ -2,13 +2,15 @@
 processes over real UDP and Zenoh on loopback, with faults injected."""
 
 import os
+import socket
 import time
 from pathlib import Path
 
 import pytest
 
 from pipeline.chain.synthetic_publisher import start_synthetic
-from robot.link.launcher import LaunchSettings, LinkProcesses
+from robot.errors import LinkProcessError
+from robot.link.launcher import LaunchSettings, LinkProcesses, free_port
 from robot.link.udp_impairment import Impairment
 from tests.soak import soak_seconds
 
@@ -222,3 +224,28 @@ def test_the_cell_file_given_is_the_one_the_bridge_guards_and_the_mock_plays(tmp
         assert any("track): setpoint outside the working limits" in e
                    for e in link.bridge_status.events)
         assert link.controller_status.faults == 0
+
+
+def test_a_bridge_that_cannot_listen_fails_the_start_with_its_own_reason(tmp_path, no_leftovers):
+    """The Zenoh port taken by someone else between its choice and the bridge's bind: the
+    start fails naming the bridge (its error line, not a later "cannot connect"), and leaves
+    no process behind."""
+    cell = LinkProcesses(tmp_path)
+    squatter = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    squatter.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    squatter.bind(("127.0.0.1", cell._ports[0]))
+    squatter.listen()
+    try:
+        with pytest.raises(LinkProcessError, match="bridge did not start"):
+            cell.start()
+    finally:
+        squatter.close()
+    assert cell.bridge.popen.poll() is not None
+
+
+def test_free_ports_are_below_the_ephemeral_range():
+    """Outgoing connections take ports from the ephemeral range: a listener's port chosen
+    there can be taken before the listener binds it."""
+    low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    ports = {free_port() for _ in range(20)} | {free_port(socket.SOCK_DGRAM) for _ in range(20)}
+    assert all(port < low for port in ports) and len(ports) > 30
