@@ -31,7 +31,8 @@ sys.path.insert(0, str(ROOT))
 
 from robot.cell import load_cell  # noqa: E402
 from robot.link.egm import robot_bytes  # noqa: E402
-from robot.link.launcher import free_port, link_toml  # noqa: E402
+from robot.link.launcher import link_toml  # noqa: E402
+from robot.link.ports import free_port  # noqa: E402
 
 CYCLE = 0.004
 

@@ -33,7 +33,7 @@ from pipeline.live.flight import live  # noqa: E402
 from pipeline.live.recording import LiveRecording  # noqa: E402
 from pipeline.live.scripted_pilot import ScriptedPilot  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
-from robot.link.launcher import free_port  # noqa: E402
+from robot.link.ports import free_port  # noqa: E402
 from robot.model.kinematics import RobotModel  # noqa: E402
 from robot.motion.stage import RobotMotionStage  # noqa: E402
 

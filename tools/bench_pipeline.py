@@ -28,7 +28,8 @@ from pipeline.cueing.washouts.registry import make_stage
 from robot.cell import load_cell
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
+from robot.link.launcher import link_toml
+from robot.link.ports import free_port
 from robot.link.zenoh_session import Keys, open_session
 from robot.model.kinematics import RobotModel
 from robot.motion.stage import RobotMotionStage

@@ -19,7 +19,7 @@ from pipeline.chain.recorded_motion import read_motion  # noqa: E402
 from pipeline.view.page import ViewPage  # noqa: E402
 from pipeline.view.timeline import Timeline  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
-from robot.link.launcher import free_port  # noqa: E402
+from robot.link.ports import free_port  # noqa: E402
 from tests.pipeline.view.browser import chromium_page, settled  # noqa: E402
 from tests.pipeline.view.recorded import record  # noqa: E402
 

@@ -8,7 +8,7 @@ import struct
 import pytest
 
 from aircraft.recording import read_run
-from robot.link.launcher import free_port
+from robot.link.ports import free_port
 from tests.pipeline.cli.runner import (
     assert_one_line_error,
     datagram_listener,

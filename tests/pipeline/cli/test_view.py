@@ -10,7 +10,7 @@ from aircraft.flight import fly
 from aircraft.mock_model import MockFlightModel, MotionScript
 from aircraft.recording import RunRecorder
 from aircraft.scenario import load_scenario
-from robot.link.launcher import free_port
+from robot.link.ports import free_port
 from tests.pipeline.cli.runner import assert_one_line_error, robocue
 from tests.pipeline.view.recorded import record
 

@@ -14,7 +14,7 @@ import pytest
 from pipeline.errors import ViewError
 from pipeline.view.live_feed import LiveView, _Ring
 from robot.cell import load_cell
-from robot.link.launcher import free_port
+from robot.link.ports import free_port
 from tests.pipeline.view.browser import changed, chromium_page, drawn, pixels, settled
 
 

@@ -9,7 +9,7 @@ from pipeline.chain.recorded_motion import read_motion
 from pipeline.view.page import ViewPage
 from pipeline.view.timeline import Timeline
 from robot.cell import load_cell
-from robot.link.launcher import free_port
+from robot.link.ports import free_port
 from tests.pipeline.view.browser import changed, chromium_page, coloured, drawn, settled
 from tests.pipeline.view.recorded import record
 

@@ -15,8 +15,9 @@ from robot.joint_command import JointCommand
 from robot.link.bridge import EgmBridge
 from robot.link.config import load_link
 from robot.link.egm import ROBOT, robot_bytes
-from robot.link.launcher import free_port, link_toml
+from robot.link.launcher import link_toml
 from robot.link.messages import Stamper, encode_joint_command
+from robot.link.ports import free_port
 from robot.link.zenoh_session import open_session
 
 

@@ -27,9 +27,10 @@ from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.config import load_link
 from robot.link.egm import robot_bytes, sensor_bytes
-from robot.link.launcher import LinkProcesses, free_port, link_toml
+from robot.link.launcher import LinkProcesses, link_toml
 from robot.link.messages import JointState, Stamper, decode, encode_aircraft_state, encode_joint_command
 from robot.link.mock.controller import MockController
+from robot.link.ports import free_port
 from robot.model.clearance_anchor import ClearanceAnchor, chain_levers
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel

@@ -110,7 +110,7 @@ def test_only_the_configured_controller_port_is_served(tmp_path):
     foreign, before and after the controller is heard and after any silence."""
     import socket
 
-    from robot.link.launcher import free_port
+    from robot.link.ports import free_port
 
     port = free_port(socket.SOCK_DGRAM)
     bridge = make_bridge(tmp_path, controller_port=port)

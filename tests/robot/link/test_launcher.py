@@ -10,7 +10,8 @@ import pytest
 
 from pipeline.chain.synthetic_publisher import start_synthetic
 from robot.errors import LinkProcessError
-from robot.link.launcher import LaunchSettings, LinkProcesses, free_port
+from robot.link.launcher import LaunchSettings, LinkProcesses
+from robot.link.ports import free_port
 from robot.link.udp_impairment import Impairment
 from tests.soak import soak_seconds
 

@@ -19,7 +19,8 @@ from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.egm import robot_bytes
-from robot.link.launcher import ROOT, LaunchSettings, LinkProcesses, free_port, link_toml
+from robot.link.launcher import ROOT, LaunchSettings, LinkProcesses, link_toml
+from robot.link.ports import free_port
 
 pytestmark = pytest.mark.hil
 

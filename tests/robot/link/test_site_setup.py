@@ -19,8 +19,9 @@ from robot.cell import load_cell
 from robot.joint_command import JointCommand
 from robot.link.command_publisher import JointCommandPublisher
 from robot.link.config import load_link
-from robot.link.launcher import ROOT, free_port
+from robot.link.launcher import ROOT
 from robot.link.messages import BridgeStatus, Stamper, decode, encode_aircraft_state
+from robot.link.ports import free_port
 from robot.link.site_setup import load_site, write_site
 from robot.link.zenoh_session import Keys, open_session
 

@@ -10,7 +10,8 @@ import pytest
 
 from robot.errors import LinkConfigError
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
+from robot.link.launcher import link_toml
+from robot.link.ports import free_port
 from robot.link.zenoh_session import Keys, close_session, open_session, session_config
 
 

@@ -4,7 +4,8 @@ import os
 import time
 
 from robot.link.config import load_link
-from robot.link.launcher import free_port, link_toml
+from robot.link.launcher import link_toml
+from robot.link.ports import free_port
 from robot.link.zenoh_session import Keys, open_session
 
 ACL = """{

@@ -9,8 +9,9 @@ import numpy as np
 from robot.cell import load_cell
 from robot.link.config import load_link
 from robot.link.egm import sensor_bytes
-from robot.link.launcher import free_port, link_toml
+from robot.link.launcher import link_toml
 from robot.link.mock.controller import MockController
+from robot.link.ports import free_port
 
 
 def test_foreign_and_malformed_datagrams_are_counted_and_reported(tmp_path):
