@@ -35,8 +35,10 @@ def braking_after(plan: np.ndarray, steps: np.ndarray, velocity: np.ndarray,
     return plan
 
 
-def stopping_time(v_plan: np.ndarray, a_plan: np.ndarray, j_plan: np.ndarray) -> np.ndarray:
-    """Per axis, τ [s] such that q + τ·v bounds where the axis comes to rest braking from
-    v at no acceleration within speed ``v_plan``, acceleration ``a_plan`` and jerk ``j_plan``:
-    v²/(2a) + v·a/(2j) ≤ v·(v_max/(2a) + a/(2j)) for |v| ≤ v_max."""
-    return v_plan / (2 * a_plan) + a_plan / (2 * j_plan)
+def stopping_time(v_plan: np.ndarray, a_stop: np.ndarray, j_stop: np.ndarray) -> np.ndarray:
+    """Per axis, τ [s] such that q + τ·v bounds the trajectory limiter's stop point
+    (:func:`robot.speed_window.stopping_offset`, braking within ``a_stop`` and ``j_stop``)
+    of an axis at q moving at v with no acceleration, for any |v| ≤ ``v_plan``: the stop
+    distance v²/(2a) + v·a/j is convex in v and 0 at rest, so it lies under its chord,
+    v·(v_plan/(2a) + a/j)."""
+    return v_plan / (2 * a_stop) + a_stop / j_stop

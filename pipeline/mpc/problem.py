@@ -27,10 +27,11 @@ pilot's:
   by between step ends (a·h²/8 of the longer neighbouring step); its velocity within
   :data:`PLAN_SHARE` of the cell's; its acceleration within :data:`PLAN_ACCELERATION` and
   its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
-  MPC follows such targets smoothly); the terminal set: every axis, braking from the
-  horizon's end within the plan's acceleration and jerk, comes to rest inside those position
-  bounds (a linear bound on its stop point, :func:`pipeline.mpc.plans.stopping_time`);
-  and every
+  MPC follows such targets smoothly); the terminal set: the last step's acceleration is
+  zero, and from the horizon's end the trajectory limiter's stop point of every axis (the
+  robot stage's and the clearance rows' definition, :func:`robot.speed_window.stopping_offset`)
+  lies inside those position bounds (a linear bound on it,
+  :func:`pipeline.mpc.plans.stopping_time`); and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
   current configuration, at every step's end and at the trajectory limiter's stop point of
   the first steps' ends (:mod:`pipeline.mpc.clearance`). Position, velocity and
@@ -68,6 +69,7 @@ from pipeline.mpc.solvers import SOLVERS, QuadraticProgram
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
+from robot.motion.trajectory import LIMIT_SHARE
 
 _EYE7 = np.eye(7)
 
@@ -184,9 +186,11 @@ class JointSpaceMpc:
         # Rows: the jerk (differences of accelerations); the softened position and velocity
         # bounds at every step's end, shifted by s_q, s_v; and the terminal set: each axis's
         # stop point from the horizon's end, q + τ·v (plans.stopping_time), inside the
-        # position bounds, shifted by s_q.
+        # position bounds, shifted by s_q; the stop is the trajectory limiter's, and the last
+        # step does not accelerate (an end still accelerating would need more room to stop).
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
-        tau = stopping_time(self._v_plan, self._a_plan, self._j_plan)
+        tau = stopping_time(self._v_plan, LIMIT_SHARE * self.a_max,
+                            LIMIT_SHARE * np.array([a.jerk for a in self.model.cell.axes]))
         soft = np.vstack((soft, qn + tau[:, None] * vn))
         shifts = np.zeros((len(soft), _SLACKS))
         shifts[:-7, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
@@ -197,6 +201,7 @@ class JointSpaceMpc:
         self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), _SLACKS)))),
                                 np.hstack((soft, shifts))))
         a_plan = np.tile(self._a_plan, n_steps)
+        a_plan[-7:] = 0.0
         free = np.full(_SLACKS, np.inf)
         self._z_lower = np.concatenate((-a_plan, -free))
         self._z_upper = np.concatenate((a_plan, free))

@@ -14,7 +14,7 @@ from aircraft.units import G0
 from pipeline.cueing.config import load_config
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularModel
 from pipeline.mpc.plans import shifted
-from pipeline.mpc.problem import PLAN_ACCELERATION, PLAN_JERK, JointSpaceMpc
+from pipeline.mpc.problem import PLAN_ACCELERATION, JointSpaceMpc
 from pipeline.mpc.solvers import SOLVERS
 from robot.cell import load_cell
 from robot.model.collision import CollisionFilter
@@ -196,10 +196,9 @@ def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
 
 def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limits(model):
     """Surge, sway and heave held at 3 m/s² and a roll rate held: the axes run toward their
-    limits, and at the end of every solved plan each axis, braking from the end's speed at no
-    acceleration within the plan's acceleration and jerk (the terminal set's model; the end's
-    own acceleration is not in it), comes to rest inside its working range; the horizon does
-    not end at rest."""
+    limits, and at the end of every solved plan the trajectory limiter's stop point of each
+    axis (braking from the end's speed and acceleration, the robot stage's definition) lies
+    inside its working range; the horizon does not end at rest."""
     def sustained(t):
         return (3.0, -3.0, -G0 + 3.0), (0.3, 0.0, 0.0)
 
@@ -208,8 +207,8 @@ def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limi
     samples = _samples(sustained, 4)
     mpc.reset(model.cell.neutral, _u(samples[0]))
     cell = model.cell
-    a_plan = PLAN_ACCELERATION * np.array([a.acceleration for a in cell.axes])
-    j_plan = PLAN_JERK * np.array([a.jerk for a in cell.axes])
+    a_stop = [LIMIT_SHARE * a.acceleration for a in cell.axes]
+    j_stop = [LIMIT_SHARE * a.jerk for a in cell.axes]
     ends_moving = 0
     for s in samples[1:]:
         q, v = mpc.positions.copy(), mpc.velocities.copy()
@@ -219,7 +218,8 @@ def test_every_plan_ends_where_each_axis_can_still_brake_to_rest_inside_its_limi
         for h, a in zip(mpc.steps, mpc.plan, strict=True):
             q, v = q + h * v + 0.5 * h * h * a, v + h * a
         ends_moving += np.abs(v).max() > 0.05
-        stop = q + np.sign(v) * (v * v / (2 * a_plan) + np.abs(v) * a_plan / (2 * j_plan))
+        stop = q + np.array([stopping_offset(*axis) for axis in
+                             zip(v, mpc.plan[-1], a_stop, j_stop, strict=True)])
         assert np.all(stop >= cell.lower - 1e-6) and np.all(stop <= cell.upper + 1e-6)
     assert ends_moving > 0  # the horizon's end is not at rest
 
