@@ -1,7 +1,6 @@
 """The MPC's plans as arrays of piecewise-constant accelerations, one row of the seven axes
 per horizon step: one read from later on, one braking to rest, and one that goes on to its
-end and brakes there (what a failed solve continues); and the stopping time that bounds
-where an axis comes to rest (the terminal set's)."""
+end and brakes there (what a failed solve continues)."""
 
 from __future__ import annotations
 
@@ -33,12 +32,3 @@ def braking_after(plan: np.ndarray, steps: np.ndarray, velocity: np.ndarray,
             plan[i] = np.clip(-v / h, -a_plan, a_plan)
         v = v + h * plan[i]
     return plan
-
-
-def stopping_time(v_plan: np.ndarray, a_stop: np.ndarray, j_stop: np.ndarray) -> np.ndarray:
-    """Per axis, τ [s] such that q + τ·v bounds the trajectory limiter's stop point
-    (:func:`robot.speed_window.stopping_offset`, braking within ``a_stop`` and ``j_stop``)
-    of an axis at q moving at v with no acceleration, for any |v| ≤ ``v_plan``: the stop
-    distance v²/(2a) + v·a/j is convex in v and 0 at rest, so it lies under its chord,
-    v·(v_plan/(2a) + a/j)."""
-    return v_plan / (2 * a_stop) + a_stop / j_stop

@@ -27,11 +27,12 @@ pilot's:
   by between step ends (a·h²/8 of the longer neighbouring step); its velocity within
   :data:`PLAN_SHARE` of the cell's; its acceleration within :data:`PLAN_ACCELERATION` and
   its change within :data:`PLAN_JERK` of the cell's jerk (the trajectory limiter after the
-  MPC follows such targets smoothly); the terminal set: the last step's acceleration is
-  zero, and from the horizon's end the trajectory limiter's stop point of every axis (the
-  robot stage's and the clearance rows' definition, :func:`robot.speed_window.stopping_offset`)
-  lies inside those position bounds (a linear bound on it,
-  :func:`pipeline.mpc.plans.stopping_time`); and every
+  MPC follows such targets smoothly); the terminal set: from the horizon's end the
+  trajectory limiter's stop point of every axis (the robot stage's and the clearance rows'
+  definition, :func:`robot.speed_window.stopping_offset`, the end's acceleration included
+  where it pushes toward a limit) lies inside those position bounds (linear bounds on it,
+  :func:`pipeline.mpc.plans.stopping_time` and :func:`~pipeline.mpc.plans.acceleration_reach`);
+  and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
   current configuration, at every step's end and at the trajectory limiter's stop point of
   the first steps' ends (:mod:`pipeline.mpc.clearance`). Position, velocity and
@@ -62,10 +63,11 @@ from pipeline.cueing.mpc_params import MpcParams
 from pipeline.cueing.vestibular import DEFAULT_VESTIBULAR, VestibularParams
 from pipeline.mpc.clearance import MpcClearance
 from pipeline.mpc.frame import MpcFrame
-from pipeline.mpc.plans import braking_after, shifted, stopping_time
+from pipeline.mpc.plans import braking_after, shifted
 from pipeline.mpc.prediction import InputPredictor
 from pipeline.mpc.pull import NeutralPull
 from pipeline.mpc.solvers import SOLVERS, QuadraticProgram
+from pipeline.mpc.terminal_set import terminal_rows
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
@@ -160,6 +162,7 @@ class JointSpaceMpc:
         and every constraint row (only the bounds move). The neutral pull and the terminal
         cost depend on where the nominal plan runs (:mod:`pipeline.mpc.pull`)."""
         h_all, n_steps = self.steps, len(self.steps)
+        cell_axes = self.model.cell.axes
         nz = 7 * n_steps
         q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
         ends_q, ends_v = [], []
@@ -184,24 +187,22 @@ class JointSpaceMpc:
         t_end, qn, vn = self._edges[-1], ends_q[-1], ends_v[-1]
         self._hessian_axes, self._grad_v = hessian, grad_v
         # Rows: the jerk (differences of accelerations); the softened position and velocity
-        # bounds at every step's end, shifted by s_q, s_v; and the terminal set: each axis's
-        # stop point from the horizon's end, q + τ·v (plans.stopping_time), inside the
-        # position bounds, shifted by s_q; the stop is the trajectory limiter's, and the last
-        # step does not accelerate (an end still accelerating would need more room to stop).
+        # bounds at every step's end, shifted by s_q, s_v; and the terminal set's two rows per
+        # axis (pipeline.mpc.terminal_set), inside the position bounds, shifted by s_q.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
-        tau = stopping_time(self._v_plan, LIMIT_SHARE * self.a_max,
-                            LIMIT_SHARE * np.array([a.jerk for a in self.model.cell.axes]))
-        soft = np.vstack((soft, qn + tau[:, None] * vn))
+        terminal, tau = terminal_rows(qn, vn, np.eye(7, nz, nz - 7), self._v_plan, self._a_plan,
+                                      LIMIT_SHARE * self.a_max,
+                                      LIMIT_SHARE * np.array([a.jerk for a in cell_axes]))
+        soft = np.vstack((soft, terminal))
         shifts = np.zeros((len(soft), _SLACKS))
-        shifts[:-7, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
-        shifts[:-7, 7:14] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
-        shifts[-7:, :7] = -_EYE7
+        shifts[:-14, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))
+        shifts[:-14, 7:14] = np.tile(np.vstack((np.zeros((7, 7)), -_EYE7)), (n_steps, 1))
+        shifts[-14:-7, :7] = shifts[-7:, :7] = -_EYE7
         self._terminal_offset = t_end + tau  # the stop point is q + (T + τ)·v + (Qₙ + τVₙ) z
         hard = self._difference
         self._rows = np.vstack((np.hstack((hard, np.zeros((len(hard), _SLACKS)))),
                                 np.hstack((soft, shifts))))
         a_plan = np.tile(self._a_plan, n_steps)
-        a_plan[-7:] = 0.0
         free = np.full(_SLACKS, np.inf)
         self._z_lower = np.concatenate((-a_plan, -free))
         self._z_upper = np.concatenate((a_plan, free))
@@ -330,9 +331,9 @@ class JointSpaceMpc:
         first_low = np.minimum(self.a_last - jerk[0], self._a_plan)
         first_high = np.maximum(self.a_last + jerk[0], -self._a_plan)
         low = np.concatenate((first_low, -jerk[1:].ravel(), soft_low.ravel(),
-                              self._plan_lower - stop))
+                              self._plan_lower - stop, self._plan_lower - stop))
         high = np.concatenate((first_high, jerk[1:].ravel(), soft_high.ravel(),
-                               self._plan_upper - stop))
+                               self._plan_upper - stop, self._plan_upper - stop))
         rows = self._rows
         if self.clearance is not None:
             extra, extra_low = self.clearance.rows_for(q, v, self._ends_t, self._ends_q)

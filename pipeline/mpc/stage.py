@@ -49,20 +49,28 @@ def _conditioner(config: CueingConfig) -> InputConditioner:
 
 
 class KnownFuture:
-    """The conditioned inputs of a whole flight (one sample a frame), looked up by frame at
-    the starts of the horizon's steps; beyond the flight's end its last input held."""
+    """The conditioned inputs of a whole flight (one sample a frame), looked up by frame
+    over the horizon's steps: each step's mean of the inputs it covers (the horizon holds an
+    input constant over a step, and a step's first input alone lags a changing input by half
+    the step); beyond the flight's end its last input held."""
 
     def __init__(self, samples: list[AircraftSample], config: CueingConfig,
                  steps: tuple[float, ...] = STEPS):
         conditioner = _conditioner(config)
         conditioner.reset(samples[0])
         self.inputs, _, _ = conditioner.run(samples)
-        starts = np.concatenate(([0.0], np.cumsum(steps)[:-1]))
-        self.offsets = np.rint(starts / FRAME_DT).astype(int)
+        frames = np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
+        self.offsets = np.concatenate(([0], np.cumsum(frames)[:-1]))
+        self._frames = frames
+        # Sums of the inputs up to each frame, the last input repeated past the end.
+        padded = np.vstack((self.inputs, np.repeat(self.inputs[-1:], frames.sum(), axis=0)))
+        self._sums = np.vstack((np.zeros((1, self.inputs.shape[1])), np.cumsum(padded, axis=0)))
 
     def at(self, k: int) -> np.ndarray:
         """One input row per horizon step for the flight's frame k (its k-th sample)."""
-        return self.inputs[np.clip(k + self.offsets, 0, len(self.inputs) - 1)]
+        k = min(max(k, 0), len(self.inputs) - 1)
+        first = k + self.offsets
+        return (self._sums[first + self._frames] - self._sums[first]) / self._frames[:, None]
 
 
 class MpcCueingStage:

@@ -143,3 +143,25 @@ def test_hostile_input_through_the_chain_keeps_limits_and_margin(model):
                 refused.add(t)
             previous = (p, v)
     assert refused <= braked, sorted(refused - braked)
+
+
+def test_the_known_future_is_each_steps_mean_of_the_inputs_it_covers():
+    """A ramp of surge: each step's row is the mean of the conditioned inputs over its
+    frames (about the input at its middle), not its first; past the flight's end the last
+    input is held."""
+    from pipeline.mpc.stage import KnownFuture
+
+    def ramp(t):
+        return (0.5 * t, 0.0, -G0), (0.0, 0.0, 0.0)
+
+    samples = _samples(ramp, 3)
+    steps = (FRAME_DT, 0.05, 0.5)
+    future = KnownFuture(samples, load_config(), steps)
+    inputs = future.inputs
+    rows = future.at(10)
+    assert np.allclose(rows[0], inputs[10])
+    assert np.allclose(rows[1], inputs[11:14].mean(axis=0))
+    assert np.allclose(rows[2], inputs[14:44].mean(axis=0))
+    assert rows[2][0] > inputs[14][0] + 0.2 * 0.5 * 0.4  # well past the step's first input
+    end = future.at(len(samples) - 1)
+    assert np.allclose(end, inputs[-1])
