@@ -9,7 +9,8 @@ and how far above the bound's it is.
 
 ``--delivered``: the JSON ``robocue omct --json`` prints (or ``--out DIR`` writes); a point
 is ``over`` when its delivered |1 − H| exceeds the bound's by more than ``--allowance``.
-Exit 0; 1 if a delivered point is over; 2 on a bad file or argument.
+Exit 0; 1 if a delivered point is over; 2 on a bad file or argument (a result without the
+delivered motion included), or a bound that could not be solved.
 """
 
 from __future__ import annotations
@@ -34,7 +35,9 @@ def _delivered(path: Path) -> dict[tuple[str, float], complex]:
         out = {}
         for name, entry in plain["tests"].items():
             for p in entry["points"]:
-                d = p["delivered"] or p["cue"]
+                d = p["delivered"]
+                if d is None:  # a result made without the robot: no delivered motion
+                    continue
                 out[(name, round(float(p["omega"]), 3))] = (float(d["gain"]),
                                                            float(d["phase_deg"]))
         return out
@@ -70,15 +73,26 @@ def main(argv: list[str] | None = None) -> int:
     except PipelineError as exc:
         print(f"omct_bound: {exc}", file=sys.stderr)
         return 2
+    if any(not omega > 0 for omega in args.frequencies):
+        print("omct_bound: --frequencies must be positive [rad/s]", file=sys.stderr)
+        return 2
     try:
         delivered = _delivered(args.delivered) if args.delivered else {}
     except ValueError as exc:
         print(exc, file=sys.stderr)
         return 2
+    if args.delivered and not delivered:
+        print(f"omct_bound: {args.delivered}: no delivered motion in it (made with "
+              "--no-delivered?)", file=sys.stderr)
+        return 2
     rows, over = [], 0
     for test in tests:
         for omega in args.frequencies:
-            b = omct_bound(test, omega, config.budget, config.vestibular, config.mpc.sensed)
+            try:
+                b = omct_bound(test, omega, config.budget, config.vestibular, config.mpc.sensed)
+            except ArithmeticError as exc:
+                print(f"omct_bound: {exc}", file=sys.stderr)
+                return 2
             row = {"test": test, "omega": omega, "bound_gain": b.gain,
                    "bound_phase_deg": round(b.phase_deg, 6) + 0.0, "bound_remaining": b.remaining,
                    "binding": list(b.binding),

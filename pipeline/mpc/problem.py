@@ -31,8 +31,7 @@ pilot's:
   trajectory limiter's stop point of every axis (the robot stage's and the clearance rows'
   definition, :func:`robot.speed_window.stopping_offset`, the end's acceleration included
   where it pushes toward a limit) lies inside those position bounds (linear bounds on it,
-  :func:`pipeline.mpc.plans.stopping_time` and :func:`~pipeline.mpc.plans.acceleration_reach`);
-  and every
+  :mod:`pipeline.mpc.terminal_set`); and every
   collision pair near its required clearance kept clear, its FCL distance linearised at the
   current configuration, at every step's end and at the trajectory limiter's stop point of
   the first steps' ends (:mod:`pipeline.mpc.clearance`). Position, velocity and
@@ -260,7 +259,7 @@ class JointSpaceMpc:
         """The next frame toward the sensations of the aircraft pilot's vestibular input
         ``u_ref`` (specific force less the 1 g of rest [m/s²], body rates [rad/s]; the
         pilot's axes), held over the horizon, or with ``future`` (one row per step) the
-        input at the start of each step (the known future of a scripted flight)."""
+        input over each step (the known future of a scripted flight, each step's mean)."""
         started = time.perf_counter()
         u_ref = np.asarray(u_ref, float)
         h_all, n_steps = self.steps, len(self.steps)

@@ -131,7 +131,10 @@ class _Process:
 
     def kill(self) -> None:
         if self.popen.poll() is None:
-            os.killpg(self.popen.pid, signal.SIGKILL)
+            try:
+                os.killpg(self.popen.pid, signal.SIGKILL)
+            except ProcessLookupError:  # ended meanwhile (the reader's wait collected it)
+                pass
         self.popen.wait(timeout=10)
         self._reader.join(timeout=5)
 
@@ -239,7 +242,7 @@ class LinkProcesses:
         try:
             self.bridge = _Process("bridge", ["bridge", "--link", str(self.bridge_config),
                                               *self._cell_args(), *self._cpu_args()],
-                                   self._lifeline, ready="bridge: ")
+                                   self._lifeline, ready="bridge: serving")
             self.bridge.wait_ready()
             for proxy in self._proxies:
                 proxy.start()
@@ -270,7 +273,7 @@ class LinkProcesses:
         self.controller = _Process("mock-robot", ["mock-robot", "--link",
                                                   str(self.controller_config), *where,
                                                   *self._cell_args(), *self._cpu_args()],
-                                   self._lifeline, ready="mock-robot: ")
+                                   self._lifeline, ready="mock-robot: sending")
         self.controller.wait_ready()
 
     def restart_controller(self) -> None:

@@ -36,6 +36,13 @@ def test_a_roll_is_met_with_the_sway_that_cancels_the_gravity_its_tilt_leaks():
     assert point.motion[1] / point.motion[3] == pytest.approx(-G0, rel=1e-6)
 
 
+def test_a_pitch_is_met_with_the_surge_that_cancels_the_gravity_its_tilt_leaks():
+    """Pitched up, gravity leaves +g·θ of longitudinal specific force; the head accelerates
+    back by g·θ: in a sinusoid, surge of +g/ω² times the pitch."""
+    point = _bound("pitch", 1.0)
+    assert point.motion[0] / point.motion[4] == pytest.approx(G0, rel=1e-6)
+
+
 def test_below_the_frequency_the_sway_budget_can_cancel_the_roll_shrinks():
     """At 0.5 rad/s cancelling the roll's gravity would take g·φ/ω² = 2.74 m of sway, over
     the 1.35 m budget: the sway runs at its budget and the roll is cut to what it cancels,

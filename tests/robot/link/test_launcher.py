@@ -237,8 +237,10 @@ def test_a_bridge_that_cannot_listen_fails_the_start_with_its_own_reason(tmp_pat
     squatter.bind(("127.0.0.1", cell._ports[0]))
     squatter.listen()
     try:
-        with pytest.raises(LinkProcessError, match="bridge did not start"):
+        began = time.monotonic()
+        with pytest.raises(LinkProcessError, match="bridge did not start.*already in use"):
             cell.start()
+        assert time.monotonic() - began < 15.0  # its own error, not the 20 s wait running out
     finally:
         squatter.close()
     assert cell.bridge.popen.poll() is not None
@@ -247,6 +249,9 @@ def test_a_bridge_that_cannot_listen_fails_the_start_with_its_own_reason(tmp_pat
 def test_free_ports_are_below_the_ephemeral_range():
     """Outgoing connections take ports from the ephemeral range: a listener's port chosen
     there can be taken before the listener binds it."""
-    low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    span = Path("/proc/sys/net/ipv4/ip_local_port_range")
+    low = int(span.read_text().split()[0]) if span.exists() else 0
+    if low <= 11000:
+        pytest.skip("no room below this system's ephemeral range")
     ports = {free_port() for _ in range(20)} | {free_port(socket.SOCK_DGRAM) for _ in range(20)}
     assert all(port < low for port in ports) and len(ports) > 30
