@@ -362,6 +362,11 @@ class EgmBridge(LinkService):
     # -- publications ---------------------------------------------------------------------
 
     def _publish_state(self, message: ControllerMessage) -> None:
+        """The joint state of ``message``: once every axis has reported where it is (with the
+        track on a channel of its own, none before that channel has spoken: a state does not
+        claim a position the bridge does not know)."""
+        if not np.isfinite(self._feedback).all():
+            return
         state = self._stampers["state"].stamp(JointState())
         state.controller_time = 0.0 if message.time is None else message.time
         state.positions.extend(_zero_unknown(self._feedback.tolist()))

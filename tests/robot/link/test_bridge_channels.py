@@ -62,7 +62,7 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
                 sent_track.add(float(feedback[0]))
                 feedback[0] = track_replies[-1].track
                 time.sleep(0.004)
-            published = states.wait_for(300, timeout=10.0)
+            published = states.wait_for(299, timeout=10.0)
     finally:
         bridge.close()
     assert all(r.track is None and r.joints is not None for r in robot_replies)
@@ -76,13 +76,14 @@ def test_the_track_on_its_own_channel_is_served_on_its_own_port(tmp_path):
     joints = np.array([r.joints for r in robot_replies])
     assert np.abs(joints - cell.neutral[1:]).max() < 1e-6
     # Published dropping rather than blocking the EGM cycle (a busy host loses some): at most
-    # one state per robot message, each with a track position the track's channel reported
-    # (but the first, before the track's channel has reported anything: 0).
+    # one state per robot message after the track's channel has first spoken (the first
+    # robot message comes before it: no state, rather than one claiming a track at 0), each
+    # with a track position that channel reported.
     from robot.link.messages import JointState, decode
 
-    assert 0 < len(published) <= 300
+    assert 0 < len(published) <= 299
     tracks = [decode(JointState, p).positions[0] for p in published]
-    assert sum(t not in sent_track for t in tracks) <= 1
+    assert all(t in sent_track for t in tracks)
     assert set(bridge.players) == {ROBOT, TRACK}
 
 
