@@ -58,11 +58,6 @@ FAILURES_TO_END = 250
 end it: the fault is not passing, and ``robocue bridge`` exits on it."""
 
 
-def _zero_unknown(values: list[float]) -> list[float]:
-    """An axis not reported yet (NaN) as 0; every value the controller sent is finite."""
-    return [v if v == v else 0.0 for v in values]
-
-
 class EgmBridge(LinkService):
     """Serves one controller for ``cell`` as ``config`` says. :meth:`start` opens the sockets
     and the Zenoh session and starts serving on a thread of its own; :meth:`close` stops."""
@@ -362,17 +357,16 @@ class EgmBridge(LinkService):
     # -- publications ---------------------------------------------------------------------
 
     def _publish_state(self, message: ControllerMessage) -> None:
-        """The joint state of ``message``: once every axis has reported where it is (with the
-        track on a channel of its own, none before that channel has spoken: a state does not
-        claim a position the bridge does not know)."""
+        """The joint state of ``message``, once every axis has reported (none claims a position
+        not known; every value the controller sent is finite)."""
         if not np.isfinite(self._feedback).all():
             return
         state = self._stampers["state"].stamp(JointState())
         state.controller_time = 0.0 if message.time is None else message.time
-        state.positions.extend(_zero_unknown(self._feedback.tolist()))
+        state.positions.extend(self._feedback.tolist())
         if message.planned_joints is not None:
             track = self._feedback[0] if message.planned_track is None else message.planned_track
-            state.planned.extend(_zero_unknown([float(track), *message.planned_joints.tolist()]))
+            state.planned.extend([float(track), *message.planned_joints.tolist()])
         state.motors_on = message.motors_on
         state.mci_state = message.mci_state
         state.rapid_state = message.rapid_state
