@@ -98,11 +98,12 @@ def omct_bound(test: str, omega: float, budget: WorkspaceBudget,
     # The input sinusoid A·sin(ωt) is Re(−jA·e^{jωt}); every phasor below is of that form.
     reference = np.zeros(6, complex)
     reference[spec.input] = -1j * spec.amplitude
-    scale = np.sqrt(np.asarray(sensed, float)) / vestibular.thresholds
-    error = (scale * _channels(vestibular, omega))[:, None] * _sensing(omega)
+    weighted = np.sqrt(np.asarray(sensed, float)) / vestibular.thresholds * _channels(
+        vestibular, omega)  # each channel's sensed error per input error, over its threshold
+    error = weighted[:, None] * _sensing(omega)
     # Real form: X = a + jb, z = (a, b); the weighted sensed error is E z − r.
     e = np.vstack((np.hstack((error.real, -error.imag)), np.hstack((error.imag, error.real))))
-    target = scale * _channels(vestibular, omega) * reference
+    target = weighted * reference
     r = np.concatenate((target.real, target.imag))
     limits = np.concatenate((budget.displacement, budget.rotation))
     # A whisper of amplitude cost picks one optimum where several motions sense alike.

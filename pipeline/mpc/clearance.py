@@ -27,7 +27,7 @@ import numpy as np
 from robot.model.clearance_anchor import chain_levers
 from robot.model.collision import CollisionFilter
 from robot.motion.stage import RobotMotionStage
-from robot.motion.trajectory import LIMIT_SHARE
+from robot.motion.trajectory import braking_limits
 from robot.speed_window import stopping_offset
 
 ACTIVE = 1.0
@@ -60,8 +60,7 @@ class MpcClearance:
         self.stop_steps = stop_steps
         """The steps at whose ends the stop point is kept clear (0: none)."""
         cell = collision.model.cell
-        self._a_stop = [LIMIT_SHARE * a.acceleration for a in cell.axes]
-        self._j_stop = [LIMIT_SHARE * a.jerk for a in cell.axes]
+        self._a_stop, self._j_stop = (limit.tolist() for limit in braking_limits(cell))
         self._lower, self._upper = cell.lower, cell.upper
         self._v_max = np.array([a.speed for a in cell.axes])
         self._levers = chain_levers(collision.model)

@@ -70,7 +70,7 @@ from pipeline.mpc.terminal_set import terminal_rows
 from robot.model.collision import CollisionFilter
 from robot.model.head_sensing import HeadSensingModel
 from robot.model.kinematics import RobotModel
-from robot.motion.trajectory import LIMIT_SHARE
+from robot.motion.trajectory import braking_limits
 
 _EYE7 = np.eye(7)
 
@@ -161,7 +161,6 @@ class JointSpaceMpc:
         and every constraint row (only the bounds move). The neutral pull and the terminal
         cost depend on where the nominal plan runs (:mod:`pipeline.mpc.pull`)."""
         h_all, n_steps = self.steps, len(self.steps)
-        cell_axes = self.model.cell.axes
         nz = 7 * n_steps
         q_lin, v_lin = np.zeros((7, nz)), np.zeros((7, nz))
         ends_q, ends_v = [], []
@@ -190,8 +189,7 @@ class JointSpaceMpc:
         # axis (pipeline.mpc.terminal_set), inside the position bounds, shifted by s_q.
         soft = np.vstack([m for pair in zip(ends_q, ends_v, strict=True) for m in pair])
         terminal, tau = terminal_rows(qn, vn, np.eye(7, nz, nz - 7), self._v_plan, self._a_plan,
-                                      LIMIT_SHARE * self.a_max,
-                                      LIMIT_SHARE * np.array([a.jerk for a in cell_axes]))
+                                      *braking_limits(self.model.cell))
         soft = np.vstack((soft, terminal))
         shifts = np.zeros((len(soft), _SLACKS))
         shifts[:-14, :7] = np.tile(np.vstack((-_EYE7, np.zeros((7, 7)))), (n_steps, 1))

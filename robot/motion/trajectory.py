@@ -55,6 +55,13 @@ LIMIT_SHARE = 0.98
 that rounding never puts a setpoint over a limit."""
 
 
+def braking_limits(cell: Cell, margin: float = LIMIT_SHARE) -> tuple[np.ndarray, np.ndarray]:
+    """The acceleration and jerk (7,) the limiter of ``cell`` works and brakes with (its
+    stop point, :meth:`TrajectoryLimiter.stop_point`): each axis's limit times ``margin``."""
+    return (np.array([a.acceleration for a in cell.axes]) * margin,
+            np.array([a.jerk for a in cell.axes]) * margin)
+
+
 class TrajectoryLimiter:
     """Jerk-limited setpoints for the seven axes of ``cell``; cycle [s], frame [s]."""
 
@@ -70,8 +77,7 @@ class TrajectoryLimiter:
         self.lower = cell.lower + position_margin
         self.upper = cell.upper - position_margin
         self.v_max = np.array([a.speed for a in cell.axes]) * margin
-        self.a_max = np.array([a.acceleration for a in cell.axes]) * margin
-        self.j_max = np.array([a.jerk for a in cell.axes]) * margin
+        self.a_max, self.j_max = braking_limits(cell, margin)
         # The same as plain floats, for the per-axis arithmetic of every frame.
         self._lower, self._upper = self.lower.tolist(), self.upper.tolist()
         self._v_max, self._a_max, self._j_max = (self.v_max.tolist(), self.a_max.tolist(),
