@@ -2,6 +2,7 @@
 foreign senders are dropped and counted, and a joint command beyond a limit never reaches
 the controller."""
 
+import collections
 import math
 import time
 
@@ -164,6 +165,9 @@ def test_an_exception_on_the_egm_thread_is_a_safe_stop_and_a_visible_fault(bridg
         return real(*args, **kwargs)
 
     setattr(owner, name, failing)
+    # Every event kept (the status shows the last 20): on a busy host the stream's stops and
+    # resumptions after the failure can be more than that.
+    bridge.player.events = collections.deque(bridge.player.events)
     replies = _drive(bridge, 500, _walk(cell, 3, 0.3, cell.upper[3] - 0.05))
     assert sum(r is None for r in replies) <= 1  # at most the cycle that failed
     joint = np.array([math.nan if r is None else r.joints[2] for r in replies])
