@@ -53,6 +53,7 @@ def _mpc(t: Table) -> MpcParams:
                        acceleration=t.number("acceleration", 1e-9, 1e6),
                        reference_decay_s=tuple(t.numbers("reference_decay_s", 6, 0.01, 1e6)),
                        trend_s=tuple(t.numbers("trend_s", 6, 0, 100)),
+                       identify_s=tuple(t.numbers("identify_s", 6, 0, 30)),
                        confidence_s=t.number("confidence_s", 0.01, 1e6),
                        terminal=t.number("terminal", 0, 1e6),
                        solver=solver,

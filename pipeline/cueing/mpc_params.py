@@ -29,7 +29,9 @@ class MpcParams:
     channel, the time constant with which the aircraft's current input is assumed to decay
     to rest over the horizon [s] (a large value holds it); trend_s: per channel, how long
     the input's present rate of change is carried forward [s] (0: not at all;
-    :mod:`pipeline.mpc.prediction`); confidence_s: the sensed error at a step starting t
+    :mod:`pipeline.mpc.prediction`); identify_s: per channel, the window over which a model
+    of the input is identified and forecast instead [s] (0: not at all;
+    :mod:`pipeline.mpc.identified`); confidence_s: the sensed error at a step starting t
     ahead is weighted by e^(−t/confidence_s), the prediction's falling confidence [s];
     terminal: the weight of the terminal cost, what the neutral, velocity and acceleration
     terms cost from the horizon's end on (0 leaves the end free inside its terminal set);
@@ -43,6 +45,7 @@ class MpcParams:
     acceleration: float
     reference_decay_s: tuple[float, ...]
     trend_s: tuple[float, ...]
+    identify_s: tuple[float, ...]
     confidence_s: float
     terminal: float
     solver: str

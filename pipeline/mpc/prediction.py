@@ -11,6 +11,10 @@ and trend_c the ``[mpc]`` keys ``reference_decay_s`` and ``trend_s`` [s]. The tr
 extrapolates the present slope for about trend_c and then levels off: it takes away most of
 the phase lag a held input leaves against a sinusoid, and, bounded by u̇₀·trend_c, it cannot
 run away on a ramp. A trend of 0 holds the input (decaying).
+
+A channel with an identification window (``[mpc] identify_s`` > 0) is forecast instead by a
+model identified on its own recent past (:mod:`pipeline.mpc.identified`), each step's mean,
+decaying as above.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from aircraft.flight_model import FRAME_DT
+from pipeline.mpc.identified import IdentifiedForecast
 
 SLOPE_FRAMES = 4
 """Frames the input's slope is fitted over (the present one included)."""
@@ -25,9 +30,11 @@ SLOPE_FRAMES = 4
 
 class InputPredictor:
     """The input over the horizon of ``steps`` [s] with per-channel ``decay_s`` and
-    ``trend_s`` [s] (six each; see the module)."""
+    ``trend_s`` [s] (six each; see the module); channels with a positive ``identify_s`` [s]
+    forecast by the model identified over that window."""
 
-    def __init__(self, steps: np.ndarray, decay_s: tuple[float, ...], trend_s: tuple[float, ...]):
+    def __init__(self, steps: np.ndarray, decay_s: tuple[float, ...], trend_s: tuple[float, ...],
+                 identify_s: tuple[float, ...] = (0.0,) * 6):
         starts = np.concatenate(([0.0], np.cumsum(steps)[:-1]))[:, None]
         trend = np.array(trend_s, float)
         self._decay = np.exp(-starts / np.array(decay_s, float))
@@ -39,10 +46,12 @@ class InputPredictor:
         centred = ages - ages.mean()
         self._slope_weights = centred / (centred @ centred)  # least-squares slope of a line
         self._history = np.zeros((SLOPE_FRAMES, 6))
+        self._identified = IdentifiedForecast(steps, identify_s, trend_s)
 
     def reset(self, u: np.ndarray | None) -> None:
         """The input has been ``u`` (rest if None) for a while: no trend."""
         self._history[:] = 0.0 if u is None else np.asarray(u, float)
+        self._identified.reset(u)
 
     def rows(self, u: np.ndarray) -> np.ndarray:
         """The predicted input (steps, 6) at each step's start, given this frame's ``u`` (one
@@ -51,4 +60,9 @@ class InputPredictor:
         history[:-1] = history[1:]
         history[-1] = u
         slope = self._slope_weights @ history
-        return self._decay * (u + self._lead * slope)
+        rows = u + self._lead * slope
+        channels = self._identified.channels
+        if len(channels):
+            self._identified.push(u)
+            rows[:, channels] = self._identified.forecast()
+        return self._decay * rows

@@ -11,9 +11,10 @@ pilot's:
   the nominal trajectory (the last solved plan from now on, resampled on the steps) with
   :class:`robot.model.head_sensing.HeadSensingModel`, once a frame (real-time iteration);
   both pilots' otoliths and canals (:mod:`pipeline.cueing.vestibular`) run on them, the
-  simulator's from its current state, the aircraft's on its input predicted from the present
-  one (:mod:`pipeline.mpc.prediction`: held or decaying per channel, its trend carried
-  forward), or on its known future;
+  simulator's from its current state, the aircraft's on its input forecast from its own
+  recent past (:mod:`pipeline.mpc.prediction`: per channel a model identified over a window,
+  :mod:`pipeline.mpc.identified`, or the present input held or decaying with its trend),
+  or on its known future;
 - **cost**: the sensed error of every channel over its threshold, squared and weighted by
   the step's length, the channel's weight and the prediction's confidence there
   (``confidence_s``); small terms pull the axes toward neutral and penalise velocity and
@@ -211,7 +212,8 @@ class JointSpaceMpc:
         self._confidence = np.exp(-self._edges[:-1] / params.confidence_s)
         self.pull = NeutralPull(params, self.neutral, self.lower, self.upper, h_all,
                                 self._ends_t, self._ends_q, self._ends_v)
-        self.predictor = InputPredictor(self.steps, params.reference_decay_s, params.trend_s)
+        self.predictor = InputPredictor(self.steps, params.reference_decay_s, params.trend_s,
+                                        params.identify_s)
         # Linearised afresh at every step but the second of each pair of frame-long steps.
         self._relinearise = [not (0 < i < 4 and i % 2 == 1) for i in range(n_steps)]
 

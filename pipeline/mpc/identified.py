@@ -1,0 +1,139 @@
+"""The aircraft's input over the MPC's horizon from a model of each channel identified on its
+own recent past: a sinusoid goes on, a ramp levels off, a steady input is held.
+
+Per channel, every :data:`SAMPLE_FRAMES` frames (Δ = 0.1 s) back over the channel's window,
+the input's increments d_n = x_n − x_{n−1} are fitted by least squares with a second-order
+autoregression, d_n = a₁·d_{n−1} + a₂·d_{n−2} (the increments remove the channel's level,
+which the fit then need not know; two terms are what a sinusoid needs, whose increments obey
+it exactly with a₁ = 2·cos(ωΔ), a₂ = −1), with a ridge of :data:`RIDGE` of the data's own
+weight for the numerics. How far the forecast trusts the model is its share w of the
+increments' variance the model explains (counting its two parameters against the samples,
+so that a window with few changes in it explains little), times r²/(r² + :data:`FLOOR`²)
+with r the increments' RMS: the forecast is the held input plus w times what the model adds
+to it, and that addition at most the input's span over the window (max − min), so that
+noise (which the model cannot explain), an input changing by less than its floor and a
+single jump are held or nearly so. The
+fitted model's two roots z (z² = a₁·z + a₂) are kept where a forecast stays bounded:
+
+- a pair of complex roots (an oscillation) within a magnitude of e^(−Δ/:data:`MEMORY_S`),
+  so that an oscillation is carried on for several seconds, fading;
+- real roots (a trend) within [0, e^(−Δ/trend)], trend the channel's ``[mpc] trend_s``
+  [s], so that a ramp's slope is carried for about that long and levels off (a negative
+  root, an alternation at the sampling's Nyquist rate, is no motion of an aircraft: 0).
+
+The increments are run forward from the last two on the kept model and summed onto the
+present input; between the samples the forecast is linear, and each horizon step gets the
+mean of the forecast over the frames it covers (as the known future's steps do).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aircraft.flight_model import FRAME_DT
+
+SAMPLE_FRAMES = 6
+"""Frames between the fit's samples (Δ = 0.1 s)."""
+
+MEMORY_S = 4.0
+"""How long an identified oscillation is carried on [s]: its roots' magnitude at most
+e^(−Δ/MEMORY_S)."""
+
+RIDGE = 1e-6
+"""The fit's regularisation, as a share of the data's own weight (numerics only)."""
+
+FLOOR = np.array((3e-3, 3e-3, 3e-3, 3e-4, 3e-4, 3e-4))
+"""Per channel, the RMS change per sample [m/s², rad/s] below which the input is held rather
+than modelled (about a sixtieth of the otoliths' thresholds, a hundredth of the canals')."""
+
+
+def _kept(a1: float, a2: float, real_radius: float, complex_radius: float) -> tuple[float, float]:
+    """(a₁, a₂) with the roots of z² = a₁·z + a₂ moved inside the radii (see the module)."""
+    disc = a1 * a1 + 4 * a2
+    if disc < 0:  # a complex pair, magnitude √(−a₂)
+        radius = math.sqrt(-a2)
+        if radius > complex_radius:
+            shrink = complex_radius / radius
+            a1, a2 = a1 * shrink, a2 * shrink * shrink
+        return a1, a2
+    root = math.sqrt(disc)
+    r1 = min(max((a1 + root) / 2, 0.0), real_radius)
+    r2 = min(max((a1 - root) / 2, 0.0), real_radius)
+    return r1 + r2, -r1 * r2
+
+
+class IdentifiedForecast:
+    """Forecasts over the horizon of ``steps`` [s] for the channels whose ``window_s`` [s] is
+    positive (six, 0: not identified), their ramps carried for ``trend_s`` [s]."""
+
+    def __init__(self, steps: np.ndarray, window_s: tuple[float, ...],
+                 trend_s: tuple[float, ...]):
+        window = np.asarray(window_s, float)
+        self.channels = np.flatnonzero(window > 0)
+        dt = SAMPLE_FRAMES * FRAME_DT
+        self._samples = {int(c): max(int(round(window[c] / dt)), 4) for c in self.channels}
+        longest = max(self._samples.values(), default=0)
+        self._history = np.zeros((longest * SAMPLE_FRAMES + 1, 6))
+        self._real_radius = [math.exp(-dt / t) if t > 0 else 0.0 for t in trend_s]
+        self._complex_radius = math.exp(-dt / MEMORY_S)
+        frames = np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
+        total = int(frames.sum())
+        self._ahead = -(-total // SAMPLE_FRAMES)  # samples forecast
+        # Each step's mean over its frames of the forecast, linear between the samples:
+        # rows = means @ samples (the present input first).
+        frame_weights = np.zeros((total, self._ahead + 1))
+        for k in range(total):
+            position = (k + 1) / SAMPLE_FRAMES  # frame k+1 ahead, in samples
+            low = int(position)
+            share = position - low
+            frame_weights[k, low] += 1 - share
+            if share:
+                frame_weights[k, low + 1] += share
+        starts = np.concatenate(([0], np.cumsum(frames)[:-1]))
+        self._means = np.array([frame_weights[s:s + n].mean(axis=0)
+                                for s, n in zip(starts, frames, strict=True)])
+
+    def reset(self, u: np.ndarray | None) -> None:
+        """The input has been ``u`` (rest if None) for a while: a steady input."""
+        self._history[:] = 0.0 if u is None else np.asarray(u, float)
+
+    def push(self, u: np.ndarray) -> None:
+        """This frame's input ``u`` (6,), once a frame."""
+        history = self._history
+        history[:-1] = history[1:]
+        history[-1] = u
+
+    def forecast(self) -> np.ndarray:
+        """(steps, k) the forecast step means of the identified channels (in the order of
+        :attr:`channels`) after the inputs pushed so far."""
+        out = np.empty((self._ahead + 1, len(self.channels)))
+        for j, c in enumerate(self.channels):
+            n = self._samples[int(c)]
+            x = self._history[::-1][:n * SAMPLE_FRAMES + 1:SAMPLE_FRAMES, c][::-1]
+            d = np.diff(x)
+            rows = np.column_stack((d[1:-1], d[:-2]))
+            target = d[2:]
+            gram = rows.T @ rows
+            power = float(target @ target)
+            column = out[:, j]
+            column[:] = x[-1]
+            if power == 0.0:
+                continue
+            fit = np.linalg.solve(gram + RIDGE * np.trace(gram) * np.eye(2) + 1e-300 * np.eye(2),
+                                  rows.T @ target)
+            samples = len(target)
+            residual = float(np.sum((target - rows @ fit) ** 2)) / max(samples - 2, 1)
+            explained = max(0.0, 1.0 - residual * samples / power)
+            mean_square = power / samples
+            span = float(x.max() - x.min())
+            trust = explained * mean_square / (mean_square + FLOOR[c] ** 2)
+            a1, a2 = _kept(float(fit[0]), float(fit[1]), self._real_radius[c],
+                           self._complex_radius)
+            level, last, before = 0.0, float(d[-1]), float(d[-2])
+            for k in range(1, self._ahead + 1):
+                last, before = a1 * last + a2 * before, last
+                level += last
+                column[k] += min(max(trust * level, -span), span)
+        return self._means @ out
