@@ -49,19 +49,20 @@ FLOOR = np.array((3e-3, 3e-3, 3e-3, 3e-4, 3e-4, 3e-4))
 than modelled (about a sixtieth of the otoliths' thresholds, a hundredth of the canals')."""
 
 
-def _kept(a1: float, a2: float, real_radius: float, complex_radius: float) -> tuple[float, float]:
-    """(a₁, a₂) with the roots of z² = a₁·z + a₂ moved inside the radii (see the module)."""
+def _kept(a1: np.ndarray, a2: np.ndarray, real_radius: np.ndarray,
+          complex_radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(a₁, a₂) per channel with the roots of z² = a₁·z + a₂ moved inside the radii (see
+    the module)."""
     disc = a1 * a1 + 4 * a2
-    if disc < 0:  # a complex pair, magnitude √(−a₂)
-        radius = math.sqrt(-a2)
-        if radius > complex_radius:
-            shrink = complex_radius / radius
-            a1, a2 = a1 * shrink, a2 * shrink * shrink
-        return a1, a2
-    root = math.sqrt(disc)
-    r1 = min(max((a1 + root) / 2, 0.0), real_radius)
-    r2 = min(max((a1 - root) / 2, 0.0), real_radius)
-    return r1 + r2, -r1 * r2
+    oscillating = disc < 0
+    # A complex pair has magnitude √(−a₂): shrunk to the radius, a₁ by the factor, a₂ by its
+    # square.
+    shrink = np.minimum(1.0, complex_radius / np.sqrt(np.maximum(-a2, 1e-300)))
+    root = np.sqrt(np.maximum(disc, 0.0))
+    r1 = np.clip((a1 + root) / 2, 0.0, real_radius)
+    r2 = np.clip((a1 - root) / 2, 0.0, real_radius)
+    return (np.where(oscillating, a1 * shrink, r1 + r2),
+            np.where(oscillating, a2 * shrink * shrink, -r1 * r2))
 
 
 class IdentifiedForecast:
@@ -73,10 +74,15 @@ class IdentifiedForecast:
         window = np.asarray(window_s, float)
         self.channels = np.flatnonzero(window > 0)
         dt = SAMPLE_FRAMES * FRAME_DT
-        self._samples = {int(c): max(int(round(window[c] / dt)), 4) for c in self.channels}
-        longest = max(self._samples.values(), default=0)
+        samples = {int(c): max(int(round(window[c] / dt)), 4) for c in self.channels}
+        # The channels in groups of one window length, each group's columns in the output.
+        self._groups = [(n, np.array([c for c in self.channels if samples[int(c)] == n]),
+                         np.array([j for j, c in enumerate(self.channels)
+                                   if samples[int(c)] == n]))
+                        for n in sorted(set(samples.values()))]
+        longest = max(samples.values(), default=0)
         self._history = np.zeros((longest * SAMPLE_FRAMES + 1, 6))
-        self._real_radius = [math.exp(-dt / t) if t > 0 else 0.0 for t in trend_s]
+        self._real_radius = np.array([math.exp(-dt / t) if t > 0 else 0.0 for t in trend_s])
         self._complex_radius = math.exp(-dt / MEMORY_S)
         frames = np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
         total = int(frames.sum())
@@ -109,31 +115,35 @@ class IdentifiedForecast:
         """(steps, k) the forecast step means of the identified channels (in the order of
         :attr:`channels`) after the inputs pushed so far."""
         out = np.empty((self._ahead + 1, len(self.channels)))
-        for j, c in enumerate(self.channels):
-            n = self._samples[int(c)]
-            x = self._history[::-1][:n * SAMPLE_FRAMES + 1:SAMPLE_FRAMES, c][::-1]
-            d = np.diff(x)
-            rows = np.column_stack((d[1:-1], d[:-2]))
-            target = d[2:]
-            gram = rows.T @ rows
-            power = float(target @ target)
-            column = out[:, j]
-            column[:] = x[-1]
-            if power == 0.0:
-                continue
-            fit = np.linalg.solve(gram + RIDGE * np.trace(gram) * np.eye(2) + 1e-300 * np.eye(2),
-                                  rows.T @ target)
+        recent = self._history[::-1]
+        for n, channels, columns in self._groups:
+            x = recent[:n * SAMPLE_FRAMES + 1:SAMPLE_FRAMES, channels][::-1]  # (n+1, k)
+            d = np.diff(x, axis=0)
+            r1, r2, target = d[1:-1], d[:-2], d[2:]
+            g11, g12, g22 = (r1 * r1).sum(0), (r1 * r2).sum(0), (r2 * r2).sum(0)
+            b1, b2 = (r1 * target).sum(0), (r2 * target).sum(0)
+            power = (target * target).sum(0)
+            ridge = RIDGE * (g11 + g22)
+            g11r, g22r = g11 + ridge, g22 + ridge
+            det = g11r * g22r - g12 * g12
+            usable = det > 0
+            safe = np.where(usable, det, 1.0)
+            a1 = np.where(usable, (g22r * b1 - g12 * b2) / safe, 0.0)
+            a2 = np.where(usable, (g11r * b2 - g12 * b1) / safe, 0.0)
             samples = len(target)
-            residual = float(np.sum((target - rows @ fit) ** 2)) / max(samples - 2, 1)
-            explained = max(0.0, 1.0 - residual * samples / power)
+            residual = ((target - a1 * r1 - a2 * r2) ** 2).sum(0) / max(samples - 2, 1)
+            some = power > 0
+            explained = np.where(some, 1.0 - residual * samples / np.where(some, power, 1.0), 0.0)
             mean_square = power / samples
-            span = float(x.max() - x.min())
-            trust = explained * mean_square / (mean_square + FLOOR[c] ** 2)
-            a1, a2 = _kept(float(fit[0]), float(fit[1]), self._real_radius[c],
-                           self._complex_radius)
-            level, last, before = 0.0, float(d[-1]), float(d[-2])
-            for k in range(1, self._ahead + 1):
-                last, before = a1 * last + a2 * before, last
-                level += last
-                column[k] += min(max(trust * level, -span), span)
+            floor = FLOOR[channels] ** 2
+            trust = np.maximum(explained, 0.0) * mean_square / (mean_square + floor)
+            span = x.max(axis=0) - x.min(axis=0)
+            a1, a2 = _kept(a1, a2, self._real_radius[channels], self._complex_radius)
+            steps = np.empty((self._ahead + 2, len(channels)))
+            steps[0], steps[1] = d[-2], d[-1]
+            for k in range(2, self._ahead + 2):
+                np.add(a1 * steps[k - 1], a2 * steps[k - 2], out=steps[k])
+            added = np.clip(trust * np.cumsum(steps[2:], axis=0), -span, span)
+            out[0, columns] = x[-1]
+            out[1:, columns] = x[-1] + added
         return self._means @ out

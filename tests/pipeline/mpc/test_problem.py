@@ -174,16 +174,23 @@ def _stop_point(cell, frame):
     return np.clip(stops, cell.lower, cell.upper)
 
 
-@pytest.mark.parametrize("stop_steps, keeps", [(None, True), (0, False)])
-def test_the_plan_keeps_the_limiters_stop_point_clear(model, stop_steps, keeps):
+HELD_DECAYING = replace(PARAMS, identify_s=(0.0,) * 6, trend_s=(0.0,) * 6, neutral_band=0.0,
+                        reference_decay_s=(1e6, 1e6, 0.3, 0.3, 0.3, 1e6))
+"""The shipped weights with the input held or decaying (no identified forecast, no band):
+the MPC that swings the cabin hardest on a heave that comes and goes."""
+
+
+@pytest.mark.parametrize("params, stop_steps, keeps", [
+    (PARAMS, None, True), (HELD_DECAYING, None, True), (HELD_DECAYING, 0, False)])
+def test_the_plan_keeps_the_limiters_stop_point_clear(model, params, stop_steps, keeps):
     """Heave of ±4 m/s² for a second each: the arm swings the cabin at full speed past the
     track, where each axis braking on its own would take it inside the robot stage's
     clearance. With the stop-point rows no frame's stop point comes inside it; without them
-    (the control) some do."""
+    (the control, with the prediction that swings hardest) some do."""
     def heave(t):
         return (0.0, 0.0, -G0 + (4.0 if 1 < t < 2 else -4.0 if 2 < t < 3 else 0.0)), (0, 0, 0)
 
-    mpc = JointSpaceMpc(model, PARAMS, collision=CollisionFilter(model))
+    mpc = JointSpaceMpc(model, params, collision=CollisionFilter(model))
     if stop_steps is not None:
         mpc.clearance.stop_steps = stop_steps
     samples = _samples(heave, 4)
