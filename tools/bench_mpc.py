@@ -2,7 +2,8 @@
 per 60 Hz frame on a scenario flown by JSBSim, median and p99, and each QP solver of
 :data:`pipeline.mpc.solvers.SOLVERS` on the same problems (recorded from the run),
 with their agreement: solved count, median and p99 solve time, largest constraint
-violation and objective difference from the default solver's.
+violation and objective difference from the default solver's; and the forecast of the
+aircraft's input alone (:mod:`pipeline.mpc.prediction`), as shipped and held, per frame.
 
     .venv/bin/python tools/bench_mpc.py [SCENARIO] [--frames N] [--solvers daqp,osqp,...]
 """
@@ -25,6 +26,7 @@ from aircraft.jsbsim_model import JSBSimFlightModel  # noqa: E402
 from aircraft.scenario import load_scenario  # noqa: E402
 from aircraft.units import G0  # noqa: E402
 from pipeline.cueing.config import load_config  # noqa: E402
+from pipeline.mpc.prediction import InputPredictor  # noqa: E402
 from pipeline.mpc.problem import JointSpaceMpc  # noqa: E402
 from pipeline.mpc.solvers import SOLVERS  # noqa: E402
 from robot.cell import load_cell  # noqa: E402
@@ -54,6 +56,21 @@ def main() -> int:
           f"{len(problems[0][0].rows_lower)} constraints besides the bounds")
     print(f"whole MPC frame ({mpc.solve.__name__}): median {np.median(cost):.2f} ms, "
           f"p99 {np.percentile(cost, 99):.2f} ms, failed solves {mpc.failures}")
+    params = mpc.weights
+    medians = {}
+    for label, identify in (("identified", params.identify_s), ("held", (0.0,) * 6)):
+        predictor = InputPredictor(mpc.steps, params.reference_decay_s, params.trend_s, identify)
+        predictor.reset(inputs[0])
+        times = []
+        for u in inputs[1:]:
+            begun = time.perf_counter()
+            predictor.rows(u)
+            times.append(time.perf_counter() - begun)
+        us = np.array(times) * 1e6
+        medians[label] = np.median(us)
+        print(f"forecast, {label:10}: median {np.median(us):6.1f} us, p99 "
+              f"{np.percentile(us, 99):6.1f} us")
+    print(f"forecast identified / held: {medians['identified'] / medians['held']:.1f}x")
     reference = None
     for name in args.solvers.split(","):
         solve = SOLVERS[name]

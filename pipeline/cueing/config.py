@@ -47,13 +47,17 @@ class CueingConfig:
 
 def _mpc(t: Table) -> MpcParams:
     solver = t.string("solver", SOLVER_NAMES)
+    identify = tuple(t.numbers("identify_s", 6, 0, 30))
+    if any(0 < w < 1 for w in identify):
+        raise t.error("identify_s", "a window is 0 (off) or 1 s and longer (a model needs "
+                      "several samples of changes behind it)")
     params = MpcParams(sensed=tuple(t.numbers("sensed", 6, 0, 1e6)),
                        neutral=t.number("neutral", 0, 1e6),
                        neutral_band=t.number("neutral_band", 0, 1), velocity=t.number("velocity", 0, 1e6),
                        acceleration=t.number("acceleration", 1e-9, 1e6),
                        reference_decay_s=tuple(t.numbers("reference_decay_s", 6, 0.01, 1e6)),
                        trend_s=tuple(t.numbers("trend_s", 6, 0, 100)),
-                       identify_s=tuple(t.numbers("identify_s", 6, 0, 30)),
+                       identify_s=identify,
                        confidence_s=t.number("confidence_s", 0.01, 1e6),
                        terminal=t.number("terminal", 0, 1e6),
                        solver=solver,

@@ -6,14 +6,16 @@ the input's increments d_n = x_n − x_{n−1} are fitted by least squares with 
 autoregression, d_n = a₁·d_{n−1} + a₂·d_{n−2} (the increments remove the channel's level,
 which the fit then need not know; two terms are what a sinusoid needs, whose increments obey
 it exactly with a₁ = 2·cos(ωΔ), a₂ = −1), with a ridge of :data:`RIDGE` of the data's own
-weight for the numerics. How far the forecast trusts the model is its share w of the
-increments' variance the model explains (counting its two parameters against the samples,
+weight for the numerics, and its roots kept where a forecast stays bounded (below). How
+far the forecast trusts the kept model is its share w of the increments' mean square it
+explains (counting its two parameters against the samples,
 so that a window with few changes in it explains little), times r²/(r² + :data:`FLOOR`²)
 with r the increments' RMS: the forecast is the held input plus w times what the model adds
-to it, and that addition at most the input's span over the window (max − min), so that
-noise (which the model cannot explain), an input changing by less than its floor and a
-single jump are held or nearly so. The
-fitted model's two roots z (z² = a₁·z + a₂) are kept where a forecast stays bounded:
+to it, and that addition at most the input's span over the window (max − min), and less the
+fewer samples carry the window's changes (:data:`EVIDENCE_SAMPLES`), so that noise (which
+the model cannot explain), an input changing by less than its floor and a jump are held or
+nearly so. The fitted model's two roots z (z² = a₁·z + a₂) are kept where a forecast
+stays bounded:
 
 - a pair of complex roots (an oscillation) within a magnitude of e^(−Δ/:data:`MEMORY_S`),
   so that an oscillation is carried on for several seconds, fading;
@@ -40,6 +42,11 @@ SAMPLE_FRAMES = 6
 MEMORY_S = 4.0
 """How long an identified oscillation is carried on [s]: its roots' magnitude at most
 e^(−Δ/MEMORY_S)."""
+
+EVIDENCE_SAMPLES = 4.0
+"""How many samples' changes a model needs behind it: the trust falls by n⁴/(n⁴ + this⁴),
+n = (Σd²)²/Σd⁴ the number of samples that carry the window's changes (1 for a jump, about
+two thirds of the window for a sinusoid or a ramp)."""
 
 RIDGE = 1e-6
 """The fit's regularisation, as a share of the data's own weight (numerics only)."""
@@ -91,7 +98,7 @@ class IdentifiedForecast:
         # rows = means @ samples (the present input first).
         frame_weights = np.zeros((total, self._ahead + 1))
         for k in range(total):
-            position = (k + 1) / SAMPLE_FRAMES  # frame k+1 ahead, in samples
+            position = k / SAMPLE_FRAMES  # frame k from now (0: this one), in samples
             low = int(position)
             share = position - low
             frame_weights[k, low] += 1 - share
@@ -131,14 +138,23 @@ class IdentifiedForecast:
             a1 = np.where(usable, (g22r * b1 - g12 * b2) / safe, 0.0)
             a2 = np.where(usable, (g11r * b2 - g12 * b1) / safe, 0.0)
             samples = len(target)
-            residual = ((target - a1 * r1 - a2 * r2) ** 2).sum(0) / max(samples - 2, 1)
+            # What the model kept (its roots moved inside the radii) explains of the window:
+            # a fit that needs roots outside them (as a jump read off noise does) explains
+            # little once they are moved.
+            a1, a2 = _kept(a1, a2, self._real_radius[channels], self._complex_radius)
+            errors = target - a1 * r1 - a2 * r2
+            residual = (errors ** 2).sum(0) / max(samples - 2, 1)
             some = power > 0
             explained = np.where(some, 1.0 - residual * samples / np.where(some, power, 1.0), 0.0)
             mean_square = power / samples
             floor = FLOOR[channels] ** 2
             trust = np.maximum(explained, 0.0) * mean_square / (mean_square + floor)
+            # A model read off one or two changes (a jump, a manoeuvre's first moments) is
+            # not trusted: the samples that carry the window's changes, counted.
+            squares = target * target
+            carrying = power * power / np.maximum((squares * squares).sum(0), 1e-300)
+            trust *= carrying ** 4 / (carrying ** 4 + EVIDENCE_SAMPLES ** 4)
             span = x.max(axis=0) - x.min(axis=0)
-            a1, a2 = _kept(a1, a2, self._real_radius[channels], self._complex_radius)
             steps = np.empty((self._ahead + 2, len(channels)))
             steps[0], steps[1] = d[-2], d[-1]
             for k in range(2, self._ahead + 2):

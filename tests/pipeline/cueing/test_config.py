@@ -41,6 +41,8 @@ def test_partial_override(tmp_path):
     ("[scaling.y]\ns0 = 3.0\n", "not increasing"),
     ("[classical]\nrotational_wn = [1.0, 2.0]\n", "expected an array of 3 numbers"),
     ("[tilt\n", "mine.toml:1: invalid TOML"),
+    ("[mpc]\nidentify_s = [3.0, 3.0, 3.0, 0.5, 3.0, 3.0]\n",
+     "mine.toml:2: mpc.identify_s: a window is 0 \\(off\\) or 1 s and longer"),
 ])
 def test_errors(tmp_path, text, message):
     path = tmp_path / "mine.toml"

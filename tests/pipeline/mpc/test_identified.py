@@ -17,7 +17,7 @@ HOLD = (1e6,) * 6
 
 def _step_means(signal, t_now):
     """Each horizon step's mean of ``signal`` over the frames it covers after t_now."""
-    values = signal(t_now + (np.arange(FRAMES.sum()) + 1) * FRAME_DT)
+    values = signal(t_now + np.arange(FRAMES.sum()) * FRAME_DT)
     return np.array([values[s:s + n].mean() for s, n in zip(FIRST, FRAMES, strict=True)])
 
 
@@ -65,6 +65,23 @@ def test_a_step_older_than_the_window_is_held():
     for _ in range(int(4.0 / FRAME_DT)):
         forecast.push(np.full(6, 1.0))
     assert np.abs(forecast.forecast() - 1.0).max() < 1e-12
+
+
+@pytest.mark.parametrize("smoothing_frames", [1, 4])
+def test_a_jump_the_model_did_not_foresee_is_held(smoothing_frames):
+    """A unit jump (sudden, or over four frames) on an input with a little noise: while the
+    jump is new the model cannot explain it, and the forecast does not run on with it."""
+    forecast = IdentifiedForecast(np.array(STEPS), WINDOW, (1.0,) * 6)
+    forecast.reset(np.zeros(6))
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for k in range(int(6.0 / FRAME_DT)):
+        level = np.clip((k - 180) / smoothing_frames, 0.0, 1.0)
+        u = np.full(6, level) + 1e-6 * rng.standard_normal(6)
+        forecast.push(u)
+        if k >= 180 + smoothing_frames:
+            worst = max(worst, np.abs(forecast.forecast() - u).max())
+    assert worst < 0.1
 
 
 def _forecast_after(signal, seconds=8.0):
@@ -119,7 +136,8 @@ def test_a_ramp_is_carried_for_about_its_trend_time_and_levels_off():
     now = slope * t
     gained = rows - now
     assert np.all(np.diff(gained) >= -1e-12)  # it goes on rising ...
-    assert gained[0] == pytest.approx(slope * FRAME_DT, rel=0.15)  # ... at the ramp's slope
+    assert gained[0] == 0.0  # the first step is this frame
+    assert gained[1] == pytest.approx(slope * FRAME_DT, rel=0.2)  # ... at the ramp's slope
     # ... and levels off near the slope times the trend (a discrete first-order fade).
     assert slope * trend * 0.8 < gained[-1] < slope * trend * 1.2
 
@@ -161,3 +179,23 @@ def test_the_predictor_forecasts_only_the_identified_channels():
     ahead = np.cumsum(STEPS) <= 0.5
     assert np.abs(rows[ahead, 3] - truth[ahead]).max() < 0.05
     assert np.abs(rows[ahead, 4] - truth[ahead]).max() < 0.05
+
+
+@pytest.mark.parametrize("omega", [0.1, 0.2, 0.3, 0.5])
+def test_a_slow_wave_seen_over_part_of_its_period_is_not_carried_past_its_span(omega):
+    """A window that sees a fraction of a slow wave cannot tell it from a ramp that goes on
+    turning: the forecast moves from the present input by at most what the window spanned
+    (carried on as identified, up to six times as far)."""
+    worst = 0.0
+    for phase in np.linspace(0, 2 * np.pi, 13):
+        forecast = IdentifiedForecast(np.array(STEPS), WINDOW, (1.0,) * 6)
+        forecast.reset(np.zeros(6))
+        seen = []
+        for k in range(int(4.0 / FRAME_DT)):
+            u = np.full(6, np.sin(omega * k * FRAME_DT + phase))
+            forecast.push(u)
+            seen.append(u[3])
+        window = seen[-int(3.0 / FRAME_DT) - 1:]
+        span = max(window) - min(window)
+        worst = max(worst, np.abs(forecast.forecast()[:, 3] - u[3]).max() / span)
+    assert worst <= 1.0 + 1e-9
