@@ -35,6 +35,7 @@ import math
 import numpy as np
 
 from aircraft.flight_model import FRAME_DT
+from pipeline.mpc.plans import step_frames
 
 SAMPLE_FRAMES = 6
 """Frames between the fit's samples (Δ = 0.1 s)."""
@@ -91,7 +92,7 @@ class IdentifiedForecast:
         self._history = np.zeros((longest * SAMPLE_FRAMES + 1, 6))
         self._real_radius = np.array([math.exp(-dt / t) if t > 0 else 0.0 for t in trend_s])
         self._complex_radius = math.exp(-dt / MEMORY_S)
-        frames = np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
+        frames = step_frames(steps)
         total = int(frames.sum())
         self._ahead = -(-total // SAMPLE_FRAMES)  # samples forecast
         # Each step's mean over its frames of the forecast, linear between the samples:
@@ -129,7 +130,8 @@ class IdentifiedForecast:
             r1, r2, target = d[1:-1], d[:-2], d[2:]
             g11, g12, g22 = (r1 * r1).sum(0), (r1 * r2).sum(0), (r2 * r2).sum(0)
             b1, b2 = (r1 * target).sum(0), (r2 * target).sum(0)
-            power = (target * target).sum(0)
+            squares = target * target
+            power = squares.sum(0)
             ridge = RIDGE * (g11 + g22)
             g11r, g22r = g11 + ridge, g22 + ridge
             det = g11r * g22r - g12 * g12
@@ -151,7 +153,6 @@ class IdentifiedForecast:
             trust = np.maximum(explained, 0.0) * mean_square / (mean_square + floor)
             # A model read off one or two changes (a jump, a manoeuvre's first moments) is
             # not trusted: the samples that carry the window's changes, counted.
-            squares = target * target
             carrying = power * power / np.maximum((squares * squares).sum(0), 1e-300)
             trust *= carrying ** 4 / (carrying ** 4 + EVIDENCE_SAMPLES ** 4)
             span = x.max(axis=0) - x.min(axis=0)

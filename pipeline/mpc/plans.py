@@ -1,10 +1,18 @@
 """The MPC's plans as arrays of piecewise-constant accelerations, one row of the seven axes
 per horizon step: one read from later on, one braking to rest, and one that goes on to its
-end and brakes there (what a failed solve continues)."""
+end and brakes there (what a failed solve continues); and the frames each step covers, for
+what is averaged over a step."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from aircraft.flight_model import FRAME_DT
+
+
+def step_frames(steps) -> np.ndarray:
+    """The frames each horizon step of ``steps`` [s] covers (at least one)."""
+    return np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
 
 
 def shifted(plan: np.ndarray, steps: np.ndarray, delay: float) -> np.ndarray:

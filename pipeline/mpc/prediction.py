@@ -53,16 +53,28 @@ class InputPredictor:
         self._history[:] = 0.0 if u is None else np.asarray(u, float)
         self._identified.reset(u)
 
-    def rows(self, u: np.ndarray) -> np.ndarray:
-        """The predicted input (steps, 6) at each step's start, given this frame's ``u`` (one
-        call a frame)."""
+    def over_horizon(self, u: np.ndarray, future: np.ndarray | None) -> np.ndarray:
+        """The input over the horizon given this frame's ``u`` (one call a frame): ``future``
+        where it is known (``u`` only taken in, no forecast made), else :meth:`rows`."""
+        if future is None:
+            return self.rows(u)
+        self.observe(u)
+        return future
+
+    def observe(self, u: np.ndarray) -> None:
+        """This frame's input ``u`` taken in without a forecast (once a frame)."""
         history = self._history
         history[:-1] = history[1:]
         history[-1] = u
-        slope = self._slope_weights @ history
-        rows = u + self._lead * slope
+        if len(self._identified.channels):
+            self._identified.push(u)
+
+    def rows(self, u: np.ndarray) -> np.ndarray:
+        """The predicted input (steps, 6) at each step's start, given this frame's ``u`` (one
+        call a frame)."""
+        self.observe(u)
+        rows = u + self._lead * (self._slope_weights @ self._history)
         channels = self._identified.channels
         if len(channels):
-            self._identified.push(u)
             rows[:, channels] = self._identified.forecast()
         return self._decay * rows

@@ -263,10 +263,8 @@ class JointSpaceMpc:
         started = time.perf_counter()
         u_ref = np.asarray(u_ref, float)
         h_all, n_steps = self.steps, len(self.steps)
-        # The reference over the horizon: the known future, or the prediction from the
-        # present input (:mod:`pipeline.mpc.prediction`).
-        predicted = self.predictor.rows(u_ref)
-        u_steps = predicted if future is None else future
+        # The reference over the horizon: the known future, or the input's forecast.
+        u_steps = self.predictor.over_horizon(u_ref, future)
         # The nominal trajectory: the last solved plan from now on, resampled.
         nominal_a = shifted(self._solved, self.steps, self._age + FRAME_DT)
         q_nom, v_nom = [self.positions], [self.velocities]

@@ -36,6 +36,7 @@ from pipeline.cueing.config import CueingConfig
 from pipeline.cueing.head_cue import HeadCue
 from pipeline.cueing.stage import CueSeries
 from pipeline.cueing.vestibular import VestibularModel
+from pipeline.mpc.plans import step_frames
 from pipeline.mpc.problem import STEPS, JointSpaceMpc
 from robot.model.collision import CollisionFilter
 from robot.model.kinematics import RobotModel
@@ -59,7 +60,7 @@ class KnownFuture:
         conditioner = _conditioner(config)
         conditioner.reset(samples[0])
         self.inputs, _, _ = conditioner.run(samples)
-        frames = np.maximum(np.rint(np.asarray(steps) / FRAME_DT).astype(int), 1)
+        frames = step_frames(steps)
         self.offsets = np.concatenate(([0], np.cumsum(frames)[:-1]))
         self._frames = frames
         # Sums of the inputs up to each frame, the last input repeated past the end.
